@@ -1,0 +1,217 @@
+"""The hybrid feedback/feedforward controller of the paper's Algorithm 1.
+
+Two decision pieces, each a pure state machine (time and measurement in,
+torque out), so that the ROS nodes and the in-process reference simulator run
+the very same code:
+
+* :class:`~pendulum_ros.core.feedback.FeedbackController` -- saturated -Kx in
+  the feedback region, zero elsewhere (the feedback node).
+* :class:`FeedforwardTrigger` -- on the last visible sample before the
+  decision boundary, look up the protocol for |theta'_0| and schedule the burn
+  -u_max sign(theta'_0) on [t_c + t1, t_c + t1 + tau) (the feedforward node,
+  which realises the schedule with timers).
+
+:class:`HybridController` composes them the way the plant does: it holds each
+controller's latest command and applies the saturated sum.
+
+Times are integer nanoseconds (ROS time's own representation), so that a
+burn's switching instants compare exactly between the graph and the reference.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import IntEnum
+
+from .dynamics import saturate
+from .feedback import FeedbackController, FeedbackRegion
+from .params import PendulumParams
+from .protocols import ProtocolTable
+from .sensing import Measurement, predicted_exit_time_ns
+
+
+BOUNDARY_INSET = 1e-9  # rad, see boundary_state
+
+
+class Mode(IntEnum):
+    """What the hybrid controller is doing at a control step."""
+
+    FEEDBACK = 0  # visible and in the feedback region: u = sat(-Kx)
+    COAST_IN_VIEW = 1  # visible, outside the feedback region: u = 0
+    FEEDFORWARD_WAIT = 2  # out of view, protocol chosen, before t1
+    FEEDFORWARD_BURN = 3  # out of view, burning: u = -u_max sign(theta'_0)
+    COAST_OUT_OF_VIEW = 4  # out of view, no burn pending (after it, or none)
+
+
+@dataclass(frozen=True)
+class Firing:
+    """A protocol chosen at a decision-boundary crossing.
+
+    ``protocol_index`` is None when the crossing speed lies outside the table
+    (nothing is burnt). Times in ns, speeds in rad/s, t1/tau in s, torque N m.
+    """
+
+    protocol_index: int | None
+    protocol_name: str
+    boundary_speed: float  # |theta'_0|, rad/s
+    direction: int  # sign of theta'_0: +1 or -1
+    crossing_time_ns: int
+    t1: float  # s
+    tau: float  # s
+    burn_start_ns: int
+    burn_end_ns: int
+    torque: float  # N m during the burn
+
+    @property
+    def burns(self) -> bool:
+        return self.burn_end_ns > self.burn_start_ns
+
+
+@dataclass(frozen=True)
+class SampleOutcome:
+    """What a sample did to the trigger: a new firing and/or a cancelled one."""
+
+    fired: Firing | None = None
+    cancelled: Firing | None = None
+
+
+class FeedforwardTrigger:
+    """Chooses and times feedforward burns from the visible samples alone.
+
+    Rules:
+
+    * A sample predicted to be the last before the window edge (see
+      :func:`~pendulum_ros.core.sensing.predicted_exit_time_ns`) fires the
+      protocol for its speed, relative to the estimated crossing time.
+    * Any other visible sample cancels a firing still in force: in view the
+      pendulum is under feedback or coasts (Algorithm 1), never burnt.
+    * A new table is consulted from the next crossing on; a firing already
+      chosen keeps its t1 and tau, so a table never changes mid-burn.
+    """
+
+    def __init__(self, params: PendulumParams, table: ProtocolTable):
+        self.params = params
+        self.table = table
+        self.firing: Firing | None = None
+
+    def set_table(self, table: ProtocolTable) -> None:
+        """Use ``table`` from the next crossing on (the current firing is kept)."""
+        self.table = table
+
+    def on_sample(self, measurement: Measurement) -> SampleOutcome:
+        crossing_ns = predicted_exit_time_ns(measurement, self.params)
+        previous = self.firing
+        if crossing_ns is None:
+            self.firing = None
+            return SampleOutcome(cancelled=previous)
+        self.firing = self._fire(crossing_ns, measurement.omega)
+        return SampleOutcome(fired=self.firing, cancelled=previous)
+
+    def _fire(self, crossing_ns: int, omega: float) -> Firing:
+        index = self.table.lookup(omega)
+        direction = 1 if omega > 0.0 else -1
+        if index is None:
+            name, t1, tau = "uncovered", 0.0, 0.0
+        else:
+            row = self.table[index]
+            name, t1, tau = row.name, row.t1, row.tau
+        burn_start = crossing_ns + int(round(t1 * 1e9))
+        burn_end = burn_start + int(round(tau * 1e9))
+        return Firing(
+            protocol_index=index,
+            protocol_name=name,
+            boundary_speed=abs(float(omega)),
+            direction=direction,
+            crossing_time_ns=crossing_ns,
+            t1=t1,
+            tau=tau,
+            burn_start_ns=burn_start,
+            burn_end_ns=burn_end,
+            torque=-direction * self.params.max_torque,
+        )
+
+    def burning(self, t_ns: int) -> bool:
+        firing = self.firing
+        return firing is not None and firing.burn_start_ns <= t_ns < firing.burn_end_ns
+
+    def torque_at(self, t_ns: int) -> float:
+        """Feedforward torque (N m) in force at time ``t_ns``."""
+        return self.firing.torque if self.burning(t_ns) else 0.0
+
+    def next_switch_ns(self, t_ns: int) -> int | None:
+        """Earliest time after ``t_ns`` at which the torque changes without a sample.
+
+        The conservative lookahead a lockstep plant needs: until then this
+        controller cannot act unless a sample arrives.
+        """
+        firing = self.firing
+        if firing is None or not firing.burns:
+            return None
+        for switch in (firing.burn_start_ns, firing.burn_end_ns):
+            if switch > t_ns:
+                return switch
+        return None
+
+    def pending(self, t_ns: int) -> bool:
+        """True while a chosen burn has not started yet."""
+        firing = self.firing
+        return firing is not None and firing.burns and t_ns < firing.burn_start_ns
+
+
+def controller_mode(
+    measurement: Measurement | None, in_feedback_region: bool, trigger: FeedforwardTrigger, t_ns: int
+) -> Mode:
+    """The :class:`Mode` for a step, from what the controllers know at ``t_ns``."""
+    if measurement is not None:
+        return Mode.FEEDBACK if in_feedback_region else Mode.COAST_IN_VIEW
+    if trigger.burning(t_ns):
+        return Mode.FEEDFORWARD_BURN
+    if trigger.pending(t_ns):
+        return Mode.FEEDFORWARD_WAIT
+    return Mode.COAST_OUT_OF_VIEW
+
+
+@dataclass(frozen=True)
+class ControlOutput:
+    torque: float  # N m, saturated sum applied over the next control period
+    mode: Mode
+    sample: SampleOutcome | None  # what this step's sample did, if there was one
+
+
+class HybridController:
+    """Algorithm 1: feedback and feedforward trigger, summed like the plant sums.
+
+    Call :meth:`update` once per control step with the step's time and the
+    sensor's measurement (None when out of view). The feedback command is
+    held between samples, exactly as the plant holds the last command it got.
+    """
+
+    def __init__(self, params: PendulumParams, table: ProtocolTable, region: FeedbackRegion | None = None):
+        self.params = params
+        self.feedback = FeedbackController(params, region)
+        self.trigger = FeedforwardTrigger(params, table)
+        self.feedback_command = 0.0  # N m, last command of the feedback controller
+
+    def update(self, t_ns: int, measurement: Measurement | None) -> ControlOutput:
+        sample = None
+        in_region = False
+        if measurement is not None:
+            in_region = self.feedback.in_region(measurement.theta, measurement.omega)
+            self.feedback_command = self.feedback.command(measurement.theta, measurement.omega)
+            sample = self.trigger.on_sample(measurement)
+        torque = float(saturate(self.feedback_command + self.trigger.torque_at(t_ns), self.params))
+        return ControlOutput(torque, controller_mode(measurement, in_region, self.trigger, t_ns), sample)
+
+
+def boundary_state(boundary_speed: float, params: PendulumParams) -> tuple[float, float]:
+    """(theta, theta') on the decision boundary leaving the window at ``boundary_speed``.
+
+    Positive speeds leave through theta = pi + w, negative through pi - w. The
+    angle sits 1 nrad inside the edge so that the sample at t = 0 is visible
+    whatever the rounding of pi + w; the crossing follows within nanoseconds.
+    """
+    if boundary_speed == 0.0 or not math.isfinite(boundary_speed):
+        raise ValueError(f"boundary speed must be a finite non-zero rad/s value, got {boundary_speed!r}")
+    inside_edge = params.visible_half_width - BOUNDARY_INSET
+    return (math.pi + math.copysign(inside_edge, boundary_speed), float(boundary_speed))

@@ -1,0 +1,84 @@
+"""Partial sensing: the state is measured only inside the visible window.
+
+Observation (what a sensor sample carries when there is one):
+
+| element | meaning                         | unit  | range              |
+|---------|---------------------------------|-------|--------------------|
+| theta   | angle, wrapped                  | rad   | [pi - w, pi + w]   |
+| omega   | angular velocity                | rad/s | unbounded          |
+
+Outside the window there is no measurement at all (``observe`` returns
+``None``; the plant node publishes nothing). The decision boundary is the edge
+of the window; its crossing time is estimated from the last visible sample.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .dynamics import angle_from_upright, angular_acceleration, rk4_step, wrap_angle
+from .errors import StateError
+from .params import PendulumParams
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """One sensor sample: time (integer ns), angle (rad, in [0, 2 pi)), rate (rad/s)."""
+
+    t_ns: int
+    theta: float
+    omega: float
+
+
+def check_state(theta: float, omega: float) -> None:
+    """Raise :class:`StateError` unless both components are finite numbers."""
+    for name, value in (("theta", theta), ("omega", omega)):
+        if not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise StateError(f"state component '{name}' must be a finite number, got {value!r}")
+
+
+def is_visible(theta, params: PendulumParams):
+    """True where |theta - pi| (wrapped) <= w: the sensor sees the pendulum."""
+    return abs(angle_from_upright(theta)) <= params.visible_half_width
+
+
+def observe(t_ns: int, theta: float, omega: float, params: PendulumParams) -> Measurement | None:
+    """The sensor: a :class:`Measurement` inside the visible window, else ``None``."""
+    if not is_visible(theta, params):
+        return None
+    return Measurement(int(t_ns), float(wrap_angle(theta)), float(omega))
+
+
+def predicted_exit_time_ns(measurement: Measurement, params: PendulumParams) -> int | None:
+    """Estimated decision-boundary crossing time if this is the last visible sample.
+
+    The pendulum coasts while in view and outside the feedback region (both
+    controllers command zero there), so the model tells from the sample alone
+    whether the next sample, one control period later, will still be visible:
+    one RK4 step with zero torque, exactly what the plant integrates. If it
+    will not, the sample is the last one before the sensor goes dark and the
+    crossing time of the window edge |theta - pi| = w is returned (integer ns,
+    in [t, t + dt]); otherwise ``None``.
+
+    The crossing time within the step solves x1(s) = x1 + omega s +
+    1/2 alpha s^2 = +-w (x1 = theta - pi, alpha the unforced acceleration; +w
+    for omega > 0, -w for omega < 0), exact to O(dt^3) -- about 1e-11 s for the
+    defaults, far below the 1 ms resolution of the burn.
+    """
+    theta_next, _ = rk4_step(measurement.theta, measurement.omega, 0.0, params)
+    if is_visible(theta_next, params):
+        return None
+    dt = params.control_period
+    omega = measurement.omega
+    distance = math.copysign(params.visible_half_width, omega) - angle_from_upright(measurement.theta)
+    alpha = float(angular_acceleration(measurement.theta, 0.0, params))
+    discriminant = omega * omega + 2.0 * alpha * distance
+    if omega == 0.0 or discriminant < 0.0:
+        s = dt  # degenerate (turning point at the edge): the step's end is the best bound
+    else:
+        # First root s >= 0 of 1/2 alpha s^2 + omega s - distance = 0, in the
+        # cancellation-free form 2 d / (omega + sign(omega) sqrt(D)).
+        s = 2.0 * distance / (omega + math.copysign(math.sqrt(discriminant), omega))
+    s = min(max(s, 0.0), dt)
+    return measurement.t_ns + int(round(s * 1e9))
