@@ -1,0 +1,69 @@
+# shellcheck shell=bash
+# Source this (bash), don't run it: puts the checkout's venv and colcon install on the
+# environment so that `import pendulum_ros`, rclpy and ament_index lookups all work,
+# without a ROS distribution. scripts/setup.sh must have run once.
+#
+# With a real ROS 2 Jazzy already sourced, everything here is prepended, so the
+# venv's Python 3.11 stack wins for our processes and the user's paths stay behind it.
+# Safe under `set -euo pipefail`. colcon's install/local_setup.bash is not sourced on
+# purpose: it expands unset variables (breaks `set -u`) and would add nothing beyond
+# the three paths set below.
+
+PENDULUM_ROS_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+PENDULUM_ROS_PREFIX="$PENDULUM_ROS_ROOT/install/pendulum_ros"
+export PENDULUM_ROS_ROOT PENDULUM_ROS_PREFIX
+
+# Prepend DIR to the :-list in variable NAME, dropping an earlier copy of DIR.
+_pendulum_ros_prepend() {
+  local name="$1" dir="$2" old
+  old=":${!name:-}:"
+  old="${old//":$dir:"/:}"
+  old="${old#:}"
+  old="${old%:}"
+  export "$name=$dir${old:+:$old}"
+}
+
+_pendulum_ros_venv="$PENDULUM_ROS_ROOT/.venv"
+_pendulum_ros_site="$_pendulum_ros_venv/lib/python3.11/site-packages"
+
+export VIRTUAL_ENV="$_pendulum_ros_venv"
+unset PYTHONHOME
+_pendulum_ros_prepend PATH "$_pendulum_ros_venv/bin"
+
+# Native libraries of the wheels: <venv>/lib plus each site-packages/ros_*.libs.
+# The wheels' own .pth hook (ros_wheels_bootstrapper) would compute the same list and
+# re-exec every Python process once with it, but it joins the list through a set, so
+# the order against a sourced /opt/ros/jazzy/lib is random. We set it here, venv
+# first, and set the hook's guard variable so it skips the re-exec.
+for _pendulum_ros_libs in "$_pendulum_ros_site"/ros_*.libs; do
+  if [ -d "$_pendulum_ros_libs" ]; then
+    _pendulum_ros_prepend LD_LIBRARY_PATH "$_pendulum_ros_libs"
+  fi
+done
+_pendulum_ros_prepend LD_LIBRARY_PATH "$_pendulum_ros_venv/lib"
+export _ROS_WHEELS_BOOTSTRAP_COMPLETE=1
+
+# ament index: the wheels register rclpy, the messages and the RMW under the venv
+# prefix; our package is found in its own colcon install prefix (front).
+_pendulum_ros_prepend AMENT_PREFIX_PATH "$_pendulum_ros_venv"
+_pendulum_ros_prepend AMENT_PREFIX_PATH "$PENDULUM_ROS_PREFIX"
+
+# Python path, mirroring colcon's hooks for a --symlink-install ament_python build:
+# build/pendulum_ros holds the egg-info (entry points) and a symlink pendulum_ros ->
+# the source package, so edits need no rebuild; the install site-packages is colcon's
+# regular entry. The venv site-packages goes in front of any sourced ROS PYTHONPATH
+# (python3.12 there), which would otherwise shadow the venv's rclpy.
+_pendulum_ros_prepend PYTHONPATH "$_pendulum_ros_site"
+_pendulum_ros_prepend PYTHONPATH "$PENDULUM_ROS_PREFIX/lib/python3.11/site-packages"
+_pendulum_ros_prepend PYTHONPATH "$PENDULUM_ROS_ROOT/build/pendulum_ros"
+
+# The venv has exactly one RMW; a sourced ROS may have chosen another one.
+export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
+# Own DDS domain per run (1..101 is safe on Linux) so parallel runs don't hear each
+# other; localhost-only discovery. Both keep a value the caller set.
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( $$ % 101 + 1 ))}"
+export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+export ROS_LOG_DIR="${ROS_LOG_DIR:-$PENDULUM_ROS_ROOT/log/ros}"
+
+unset _pendulum_ros_venv _pendulum_ros_site _pendulum_ros_libs
+unset -f _pendulum_ros_prepend

@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# THE test command: set up the checkout, then run the whole pytest suite in its
+# environment. Extra arguments go to pytest (e.g. scripts/test.sh -k layout -x).
+set -euo pipefail
+
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+"$root/scripts/setup.sh"
+# shellcheck source=scripts/env.sh
+source "$root/scripts/env.sh"
+cd "$root"
+
+# -P: don't put the checkout root on sys.path, so the tests import pendulum_ros the
+# way every node process does, from the colcon install (PYTHONPATH), not by accident.
+status=0
+python -P -m pytest test/ "$@" || status=$?
+
+if [ "$status" -eq 5 ]; then
+  echo "test: ERROR: pytest collected no tests; a test command that tests nothing fails" >&2
+  exit 1
+fi
+exit "$status"

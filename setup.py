@@ -1,0 +1,40 @@
+"""ament_python build of pendulum_ros (colcon build, or plain pip in a venv)."""
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE_NAME = 'pendulum_ros'
+
+# The command-line tool (simulate, optimize, dp, replay, plot, bench).
+CLI_EXECUTABLES = [
+    'pendulum-ros = pendulum_ros.cli:main',
+]
+
+# ROS node executables, one per line: 'plant = pendulum_ros.nodes.plant:main'.
+# Each one becomes `ros2 run pendulum_ros <name>` (see setup.cfg for where).
+NODE_EXECUTABLES = [
+]
+
+setup(
+    name=PACKAGE_NAME,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        # The ament index marker: how get_package_prefix() and ros2 find the package.
+        ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE_NAME}']),
+        (f'share/{PACKAGE_NAME}', ['package.xml']),
+        # Parameter files and protocol tables; a new file needs a rebuild to show up.
+        (f'share/{PACKAGE_NAME}/config', sorted(glob('config/*.yaml'))),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='pendulum_ros maintainers',
+    maintainer_email='maintainers@users.noreply.pendulumros.example',
+    description='Sensor-denied inverted pendulum with timing-based feedforward '
+                '(after Mohren, Daniel & Brunton, IEEE L-CSS 2020).',
+    license='Apache-2.0',
+    extras_require={'test': ['pytest']},
+    entry_points={
+        'console_scripts': CLI_EXECUTABLES + NODE_EXECUTABLES,
+    },
+)
