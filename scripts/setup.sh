@@ -14,6 +14,11 @@ colcon_log="$root/log/setup-colcon.log"
 say() { printf 'setup: %s\n' "$*" >&2; }
 die() { printf 'setup: ERROR: %s\n' "$*" >&2; exit 1; }
 
+# Two scripts started at once in one checkout must not build over each other.
+mkdir -p "$root/log"
+exec 9>"$root/log/.setup.lock"
+flock 9
+
 # --- 1. venv -------------------------------------------------------------------------
 requirements_hash="$(sha256sum "$root/requirements.txt" | cut -d' ' -f1)"
 
@@ -61,7 +66,6 @@ if [ -f "$build_stamp" ] && [ "$(cat "$build_stamp")" = "$build_hash" ] \
   say "colcon build up to date (install/)"
 else
   say "colcon build --symlink-install (log: log/setup-colcon.log)"
-  mkdir -p "$root/log"
   # A --symlink-install build keeps a symlink per data file; after a config file is
   # deleted or renamed its link dangles and setup.py's glob would hand it to
   # setuptools, which fails ("can't copy ...: doesn't exist"). Drop such links first.
