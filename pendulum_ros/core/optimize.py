@@ -143,7 +143,7 @@ class CostMap:
         if n == 0:
             return 0.0, 0.0
         t1_ns = max(k_on * self.dt_ns - self.crossing_ns, 0)
-        return t1_ns * 1e-9, n * self.dt_ns * 1e-9
+        return t1_ns / 1e9, n * self.dt_ns / 1e9
 
     def value_of_cell(self, k_on: int, n: int) -> float:
         if n <= 0:
