@@ -19,7 +19,7 @@ import sys
 from ..core.errors import PendulumError
 from .common import UsageError
 
-SUBCOMMANDS = ("simulate",)
+SUBCOMMANDS = ("simulate", "optimize", "minimal_set", "dp", "plot")
 
 
 class OneLineParser(argparse.ArgumentParser):
