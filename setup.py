@@ -13,6 +13,7 @@ CLI_EXECUTABLES = [
 # ROS node executables, one per line: 'plant = pendulum_ros.nodes.plant:main'.
 # Each one becomes `ros2 run pendulum_ros <name>` (see setup.cfg for where).
 NODE_EXECUTABLES = [
+    'recorder = pendulum_ros.nodes.recorder:main',
 ]
 
 setup(
