@@ -19,7 +19,7 @@ import sys
 from ..core.errors import PendulumError
 from .common import UsageError
 
-SUBCOMMANDS = ("simulate", "optimize", "minimal_set", "dp", "plot")
+SUBCOMMANDS = ("simulate", "optimize", "minimal_set", "dp", "plot", "inspect", "replay")
 
 
 class OneLineParser(argparse.ArgumentParser):

@@ -49,8 +49,9 @@ def run(args: argparse.Namespace) -> int:
     from ..plotting import FIGURES, figure_policy, figure_protocols, save_figure
 
     prog = "pendulum-ros plot"
-    if args.figure.endswith(".mcap"):
-        raise UsageError(f"{prog}: error: plotting recordings is not available yet; figures: {', '.join(FIGURES)}")
+    if args.figure.endswith(".mcap") or Path(args.figure).is_dir():  # a recorded run: Fig. 4 + phase portrait
+        from ..recording.figures import plot_run_command
+        return plot_run_command(Path(args.figure), args.out, args.params, args.table, args.json)
     if args.figure not in FIGURES:
         raise UsageError(f"{prog}: error: unknown figure {args.figure!r}; choose from {', '.join(FIGURES)}")
     params = load_params(args.params or default_params_file())

@@ -274,6 +274,8 @@ def open_run(path: str | Path, topics: set[str] | None = None) -> McapRun:
                 break
             elif opcode == 0:  # 0x10-0xFF are future or private records: skipped, per the spec
                 raise RecordingError(f"{file_path}: corrupt data at byte {position} (opcode 0x{opcode:02x})")
+        except RecordingError:
+            raise
         except (struct.error, ValueError, UnicodeDecodeError) as error:
             raise RecordingError(f"{file_path}: corrupt record at byte {position}: {error}") from None
         position = body_end
@@ -283,6 +285,16 @@ def open_run(path: str | Path, topics: set[str] | None = None) -> McapRun:
         raise RecordingError(f"{file_path}: truncated after {position} of {len(data)} bytes; "
                              "no channel or message was recorded before the cut")
     return run
+
+
+def truncation_status(run: McapRun, prog: str) -> int:
+    """After a command used a run: 0 if it was complete, else one line on stderr and 2."""
+    import sys
+
+    if run.recovery.complete:
+        return 0
+    print(f"{prog}: error: {run.path}: {run.recovery.describe()}", file=sys.stderr)
+    return 2
 
 
 def _footer_valid(data: bytes) -> bool:

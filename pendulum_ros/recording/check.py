@@ -1,0 +1,114 @@
+"""Regression check of the controllers against a recording.
+
+The recorded ``/joint_states`` go through the project's own core
+:class:`~pendulum_ros.core.feedback.FeedbackController` and
+:class:`~pendulum_ros.core.controller.FeedforwardTrigger`, in stamp order, and
+every recorded command is compared with what the core says for its stamp:
+
+* feedback: the answer stamped with a sample's time must equal
+  ``command(theta, omega)`` of that sample;
+* feedforward: an answer stamped t (a sample's time or a timer deadline) must
+  equal ``torque_at(t)`` after every sample stamped <= t, and its announced next
+  switch must equal ``next_switch_ns(t)``;
+* recorded firing events must match the core's firings (protocol, crossing, burn).
+
+Commands of sources other than these two are counted, not checked.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from ..core.controller import FeedforwardTrigger
+from ..core.feedback import FeedbackController
+from ..core.params import PendulumParams
+from ..core.protocols import ProtocolTable
+from ..core.sensing import Measurement
+from .run import RecordedRun
+
+READY_STAMP_TOLERANCE = 0  # a command stamped before the first sample is the start-up "ready" answer
+
+
+@dataclass
+class CheckReport:
+    checked: dict[str, int] = field(default_factory=dict)
+    differences: list[str] = field(default_factory=list)
+    skipped: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return not self.differences
+
+
+def check_run(run: RecordedRun, params: PendulumParams, table: ProtocolTable, tolerance: float = 0.0) -> CheckReport:
+    report = CheckReport()
+    samples = list(zip(run.sample_ns.tolist(), run.theta.tolist(), run.omega.tolist()))
+    by_stamp = {t: (theta, omega) for t, theta, omega in samples}
+    first_sample = samples[0][0] if samples else None
+
+    def differs(a: float, b: float) -> bool:
+        return abs(a - b) > tolerance
+
+    feedback = FeedbackController(params)
+    if "feedback" in run.commands:
+        c = run.commands["feedback"]
+        n = 0
+        for stamp, effort in zip(c.stamp_ns.tolist(), c.effort.tolist()):
+            if stamp not in by_stamp:
+                report.skipped["feedback"] = report.skipped.get("feedback", 0) + 1
+                continue
+            expected = feedback.command(*by_stamp[stamp])
+            n += 1
+            if differs(effort, expected):
+                report.differences.append(
+                    f"feedback at t = {stamp * 1e-9:.6f} s: recorded {effort:+.12g} N m, core says {expected:+.12g} N m")
+        report.checked["feedback"] = n
+
+    trigger = FeedforwardTrigger(params, table)
+    fired = []
+    if "feedforward" in run.commands or run.recorded_firings():
+        c = run.commands.get("feedforward")
+        answers = sorted(zip(c.stamp_ns.tolist(), c.effort.tolist(), c.next_switch_ns.tolist())) if c else []
+        index = 0
+        n = 0
+        for stamp, effort, next_ns in answers:
+            while index < len(samples) and samples[index][0] <= stamp:
+                outcome = trigger.on_sample(Measurement(*samples[index]))
+                if outcome.fired is not None:
+                    fired.append(outcome.fired)
+                index += 1
+            if first_sample is None or stamp < first_sample:
+                report.skipped["feedforward"] = report.skipped.get("feedforward", 0) + 1
+                continue
+            expected = trigger.torque_at(stamp)
+            expected_next = trigger.next_switch_ns(stamp)
+            n += 1
+            if differs(effort, expected):
+                report.differences.append(
+                    f"feedforward at t = {stamp * 1e-9:.6f} s: recorded {effort:+.12g} N m, core says {expected:+.12g} N m")
+            elif (expected_next if expected_next is not None else -1) != next_ns:
+                report.differences.append(
+                    f"feedforward at t = {stamp * 1e-9:.6f} s: announced next switch {next_ns} ns, core says {expected_next} ns")
+        for t, theta, omega in samples[index:]:
+            outcome = trigger.on_sample(Measurement(t, theta, omega))
+            if outcome.fired is not None:
+                fired.append(outcome.fired)
+        report.checked["feedforward"] = n
+        recorded = run.recorded_firings()
+        for number, (event, firing) in enumerate(zip(recorded, fired)):
+            mismatch = []
+            if event.get("protocol") != firing.protocol_name:
+                mismatch.append(f"protocol {event.get('protocol')} vs {firing.protocol_name}")
+            for key, value in (("crossing_time_ns", firing.crossing_time_ns), ("burn_start_ns", firing.burn_start_ns),
+                               ("burn_end_ns", firing.burn_end_ns)):
+                if key in event and int(event[key]) != value:
+                    mismatch.append(f"{key} {event[key]} vs {value}")
+            if mismatch:
+                report.differences.append(f"firing {number + 1}: recorded vs core: " + ", ".join(mismatch))
+        if recorded and len(recorded) != len(fired):
+            report.differences.append(f"{len(recorded)} firings recorded, the core fires {len(fired)} on these samples")
+        report.checked["firings"] = min(len(recorded), len(fired))
+    for source in run.commands:
+        if source not in ("feedback", "feedforward"):
+            report.skipped[source] = len(run.commands[source].stamp_ns)
+    return report
