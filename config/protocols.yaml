@@ -2,12 +2,16 @@
 # v_min, v_max: |theta'| at the decision boundary, rad/s; t1: delay after the
 # crossing, s; tau: burn duration, s (torque -u_max sign(theta'_0)).
 format: pendulum_ros/protocol_table/1
-source: 'interim: 41x41 grid search (t1, tau in 0..0.8 s, 0.02 s steps) with the batch evaluator over speeds 0.5..6.2 rad/s (0.025 steps), greedy longest-coverage grouping; superseded by pendulum-ros minimal-set'
+source: pendulum-ros minimal-set --pool-step 0.05 --pool-max 6.15 --seed 0 --grid-step 0.01 --speed-margin 0.05 (greedy grouping, both directions)
 protocols:
-  - {name: U0, v_min: 0.0, v_max: 1.8, t1: 0.0, tau: 0.0}
-  - {name: U1, v_min: 1.8, v_max: 2.9125, t1: 0.04, tau: 0.24}
-  - {name: U2, v_min: 2.9125, v_max: 3.7625, t1: 0.06, tau: 0.36}
-  - {name: U3, v_min: 3.7625, v_max: 4.4375, t1: 0.02, tau: 0.48}
-  - {name: U4, v_min: 4.4375, v_max: 4.9625, t1: 0.04, tau: 0.56}
-  - {name: U5, v_min: 4.9625, v_max: 5.4125, t1: 0.0, tau: 0.68}
-  - {name: U6, v_min: 5.4125, v_max: 5.775, t1: 0.0, tau: 0.8}
+  - {name: U0, v_min: 0.0, v_max: 1.83, t1: 0.0, tau: 0.0}
+  - {name: U1, v_min: 1.83, v_max: 2.57, t1: 0.536, tau: 0.083}
+  - {name: U2, v_min: 2.57, v_max: 3.16, t1: 0.441, tau: 0.168}
+  - {name: U3, v_min: 3.16, v_max: 3.66, t1: 0.364, tau: 0.253}
+  - {name: U4, v_min: 3.66, v_max: 4.11, t1: 0.284, tau: 0.342}
+  - {name: U5, v_min: 4.11, v_max: 4.51, t1: 0.215, tau: 0.432}
+  - {name: U6, v_min: 4.51, v_max: 4.88, t1: 0.141, tau: 0.527}
+  - {name: U7, v_min: 4.88, v_max: 5.22, t1: 0.055, tau: 0.629}
+  - {name: U8, v_min: 5.22, v_max: 5.56, t1: 0.0, tau: 0.733}
+  - {name: U9, v_min: 5.56, v_max: 5.87, t1: 0.0, tau: 0.865}
+  - {name: U10, v_min: 5.87, v_max: 6.06, t1: 0.009, tau: 0.992}

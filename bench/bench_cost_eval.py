@@ -1,0 +1,58 @@
+"""Cost evaluations per second: batch evaluator and cost map vs the per-step odeint baseline.
+
+Run: PYTHONPATH=. python bench/bench_cost_eval.py
+"""
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from baseline import odeint_trip  # noqa: E402
+
+from pendulum_ros.core.evaluate import evaluate_protocols  # noqa: E402
+from pendulum_ros.core.optimize import OptimizeSettings, cost_maps  # noqa: E402
+from pendulum_ros.core.params import PendulumParams  # noqa: E402
+
+
+def main():
+    params = PendulumParams()
+    rng = np.random.default_rng(0)
+    speed = 3.5  # rad/s
+
+    n_base = 6
+    t1s, taus = rng.uniform(0.3, 0.5, n_base), rng.uniform(0.1, 0.3, n_base)
+    start = time.perf_counter()
+    base = [odeint_trip(speed, a, b, params) for a, b in zip(t1s, taus)]
+    base_rate = n_base / (time.perf_counter() - start)
+    ours = evaluate_protocols(speed, t1s, taus, params, horizon=6.0)
+    agree = max(abs(c - o) for (c, _), o in zip(base, ours.cost))
+
+    n = 24_000
+    t1s, taus = rng.uniform(0.0, 1.2, n), rng.uniform(0.0, 1.0, n)
+    start = time.perf_counter()
+    evaluate_protocols(speed, t1s, taus, params, horizon=4.0)
+    batch_rate = n / (time.perf_counter() - start)
+
+    settings = OptimizeSettings()
+    start = time.perf_counter()
+    (cost_map,) = cost_maps([speed], params, settings)
+    build = time.perf_counter() - start
+    cells = cost_map.values.size
+    xs = np.column_stack([rng.uniform(0, 1.2, 20_000), rng.uniform(0, 1.0, 20_000)])
+    start = time.perf_counter()
+    for x in xs:
+        cost_map(x)
+    lookup_rate = len(xs) / (time.perf_counter() - start)
+
+    print(f"odeint per-step baseline: {base_rate:10.1f} evaluations/s ({1 / base_rate * 1e3:.1f} ms each)")
+    print(f"  batch evaluator agrees with it to {agree:.2e} J (odeint vs RK4, same 1 ms steps)")
+    print(f"batch evaluate_protocols: {batch_rate:10.0f} evaluations/s  ratio {batch_rate / base_rate:8.0f}x")
+    print(f"cost map (all 1 ms cells): {cells} cells in {build:.3f} s = {cells / build:10.0f} cells/s  "
+          f"ratio {cells / build / base_rate:8.0f}x")
+    print(f"cost-map lookup (the basin-hopping objective): {lookup_rate:10.0f} calls/s  ratio {lookup_rate / base_rate:8.0f}x")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,54 @@
+"""The whole 31-speed optimisation vs the paper-style odeint baseline.
+
+Run: PYTHONPATH=. python bench/bench_optimize.py [--baseline-speeds 3]
+The baseline (basin hopping + Nelder-Mead on the per-step odeint cost) runs
+on a subset of the speeds (it takes tens of seconds per speed); its protocols
+are re-evaluated with the exact evaluator so both costs are on one scale.
+"""
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from baseline import baseline_optimize  # noqa: E402
+
+from pendulum_ros.core.evaluate import evaluate_protocols  # noqa: E402
+from pendulum_ros.core.optimize import PAPER_SPEEDS, optimize_speeds  # noqa: E402
+from pendulum_ros.core.params import PendulumParams  # noqa: E402
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--baseline-speeds", type=int, default=3)
+    args = parser.parse_args()
+    params = PendulumParams()
+    start = time.perf_counter()
+    ours = optimize_speeds(PAPER_SPEEDS, params, seed=0)
+    wall = time.perf_counter() - start
+    print(f"ours: 31 speeds in {wall:.2f} s, {int(ours.column('caught').sum())}/31 caught")
+
+    picks = np.linspace(10, 30, args.baseline_speeds).round().astype(int)
+    worse = 0
+    base_time = 0.0
+    for i in picks:
+        speed = float(PAPER_SPEEDS[i])
+        start = time.perf_counter()
+        t1, tau, _, calls = baseline_optimize(speed, params, seed=0)
+        elapsed = time.perf_counter() - start
+        base_time += elapsed
+        exact = evaluate_protocols(speed, t1, tau, params, horizon=6.0)
+        base_cost = float(exact.cost) + (0.0 if exact.caught else 1e4)
+        row = ours.rows[i]
+        worse += row.cost > base_cost + 1e-9
+        print(f"  theta'0 = {speed:.2f}: baseline {elapsed:6.1f} s ({calls} odeint evaluations) J = {base_cost:9.2f}"
+              f" {'caught' if exact.caught else 'missed'} | ours J = {row.cost:9.2f} {'caught' if row.caught else 'missed'}")
+    per_speed = base_time / len(picks)
+    print(f"baseline: {per_speed:.1f} s per speed -> about {31 * per_speed:.0f} s for 31 speeds "
+          f"(ratio {31 * per_speed / wall:.0f}x); ours costlier than the baseline at {worse}/{len(picks)} speeds")
+
+
+if __name__ == "__main__":
+    main()
