@@ -1,0 +1,152 @@
+"""The recording format, without DDS: schemas, the MCAP writer read by independent readers, damage."""
+
+import struct
+from pathlib import Path
+
+import pytest
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import Stores, get_typestore
+
+from pendulum_ros.cli import main
+from pendulum_ros.recording.bag import RunWriter
+from pendulum_ros.recording.cdr import decoder_for
+from pendulum_ros.recording.mcap import ChunkPolicy
+from pendulum_ros.recording.reader import RecordingError, open_run
+from pendulum_ros.recording.schema import DELIMITER, message_definition
+
+TYPESTORE = get_typestore(Stores.ROS2_JAZZY)  # only to make test bytes, independently of rclpy
+
+
+def joint_state_bytes(k: int) -> bytes:
+    JointState = TYPESTORE.types["sensor_msgs/msg/JointState"]
+    Header = TYPESTORE.types["std_msgs/msg/Header"]
+    Time = TYPESTORE.types["builtin_interfaces/msg/Time"]
+    import numpy as np
+    message = JointState(Header(Time(k // 1000, (k % 1000) * 1_000_000), ""), ["pendulum_joint"],
+                         np.array([float(k)]), np.array([k * 1e-3]), np.array([], dtype=float))
+    return bytes(TYPESTORE.serialize_cdr(message, "sensor_msgs/msg/JointState"))
+
+
+def string_bytes(text: str) -> bytes:
+    return bytes(TYPESTORE.serialize_cdr(TYPESTORE.types["std_msgs/msg/String"](text), "std_msgs/msg/String"))
+
+
+def write_run(folder: Path, samples: int = 3000, close: bool = True) -> RunWriter:
+    run = RunWriter(folder, ChunkPolicy(max_bytes=16 * 1024))
+    run.add_topic("/joint_states", "sensor_msgs/msg/JointState")
+    run.add_topic("/chatter", "std_msgs/msg/String")
+    for k in range(samples):
+        t = 1_000_000_000 + k * 1_000_000
+        run.write("/joint_states", joint_state_bytes(k), t, t)
+        if k % 100 == 0:
+            run.write("/chatter", string_bytes(f"sample {k}"), t, t)
+    if close:
+        run.close()
+    else:
+        run.writer.flush_chunk()
+    return run
+
+
+def test_schema_text_is_what_rosbag2_writes_for_joint_state():
+    definition = message_definition("sensor_msgs/msg/JointState")
+    assert definition.name == "sensor_msgs/msg/JointState" and definition.encoding == "ros2msg"
+    assert definition.type_hash.startswith("RIHS01_")
+    sections = definition.text.split(f"\n{DELIMITER}\n")
+    assert [s.splitlines()[0] for s in sections[1:]] == ["MSG: std_msgs/Header", "MSG: builtin_interfaces/Time"]
+    assert "std_msgs/Header header" in sections[0]
+
+
+def test_dependency_without_package_gets_the_enclosing_package():
+    text = message_definition("trajectory_msgs/msg/JointTrajectory").text
+    assert f"{DELIMITER}\nMSG: trajectory_msgs/JointTrajectoryPoint\n" in text
+    assert text.count("MSG: builtin_interfaces/Time") == 1  # each dependency once
+
+
+def test_a_closed_run_is_read_by_rosbags_and_by_the_mcap_library(tmp_path):
+    from mcap.reader import make_reader
+
+    write_run(tmp_path / "run")
+    with AnyReader([tmp_path / "run"]) as reader:  # metadata.yaml + embedded schemas, rosbags' own parser
+        decoded = [(c.topic, reader.deserialize(raw, c.msgtype)) for c, _, raw in reader.messages()]
+    assert len(decoded) == 3030
+    positions = [m.position[0] for topic, m in decoded if topic == "/joint_states"]
+    assert positions == [float(k) for k in range(3000)]
+    with open(tmp_path / "run" / "run_0.mcap", "rb") as stream:
+        reader = make_reader(stream)
+        summary = reader.get_summary()
+        assert reader.get_header().profile == "ros2"
+        assert summary.statistics.message_count == 3030
+        assert sorted(summary.statistics.channel_message_counts.values()) == [30, 3000]
+        assert len(summary.chunk_indexes) == summary.statistics.chunk_count > 1
+        assert {c.compression for c in summary.chunk_indexes} == {"zstd"}
+        assert {s.encoding for s in summary.schemas.values()} == {"ros2msg"}
+        assert {c.message_encoding for c in summary.channels.values()} == {"cdr"}
+        assert sum(1 for _ in reader.iter_messages()) == 3030
+
+
+def test_own_decoder_agrees_with_rosbags(tmp_path):
+    write_run(tmp_path / "run", samples=50)
+    run = open_run(tmp_path / "run")
+    schema = run.schemas[run.topics()["/joint_states"].schema_id]
+    decode = decoder_for(schema.name, schema.data.decode())
+    for message in run.messages_on("/joint_states"):
+        ours = decode(message.data)
+        theirs = TYPESTORE.deserialize_cdr(message.data, "sensor_msgs/msg/JointState")
+        assert ours["position"][0] == theirs.position[0] and ours["header"]["stamp"]["sec"] == theirs.header.stamp.sec
+
+
+def test_unfinished_file_recovers_every_finished_chunk(tmp_path):
+    run = write_run(tmp_path / "run", close=False)  # as a SIGKILL leaves it: no summary, no footer
+    path = run.mcap_path
+    recovered = open_run(path)
+    assert not recovered.recovery.complete
+    assert recovered.recovery.messages == 3030 and "recovered 3030 messages" in recovered.recovery.describe()
+    cut = path.read_bytes()[: path.stat().st_size - 5000]  # and cut inside the last chunk
+    path.write_bytes(cut)
+    partial = open_run(path)
+    assert 0 < partial.recovery.messages < 3030
+    assert partial.recovery.read_bytes < len(cut)
+
+
+@pytest.mark.parametrize("damage, expected", [
+    ("empty", "empty file"),
+    ("magic", "not an MCAP file"),
+    ("inside magic", "truncated inside the MCAP magic"),
+    ("chunk bytes", "corrupt"),
+])
+def test_damaged_files_give_one_line_and_exit_2(tmp_path, capsys, damage, expected):
+    write_run(tmp_path / "run", samples=500)
+    path = tmp_path / "run" / "run_0.mcap"
+    data = bytearray(path.read_bytes())
+    if damage == "empty":
+        data = bytearray()
+    elif damage == "magic":
+        data[0:4] = b"PK\x03\x04"
+    elif damage == "inside magic":
+        data = data[:5]
+    else:
+        first_chunk = data.index(b"\x06", 8 + 9)  # first chunk record after the header, schemas, channels
+        data[first_chunk + 100:first_chunk + 140] = b"\xff" * 40
+    path.write_bytes(bytes(data))
+    assert main(["inspect", str(path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and expected in err[0] and "Traceback" not in err[0]
+
+
+def test_truncated_file_inspects_what_was_recovered_and_exits_2(tmp_path, capsys):
+    run = write_run(tmp_path / "run", close=False)
+    assert main(["inspect", str(run.mcap_path)]) == 2
+    out, err = capsys.readouterr()
+    assert "/joint_states" in out and "3000 msgs" in out
+    assert "recovered 3030 messages" in err and len(err.strip().splitlines()) == 1
+
+
+def test_metadata_yaml_counts_match(tmp_path):
+    import yaml
+
+    write_run(tmp_path / "run")
+    info = yaml.safe_load((tmp_path / "run" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert info["version"] == 9 and info["storage_identifier"] == "mcap" and info["message_count"] == 3030
+    assert {t["topic_metadata"]["name"]: t["message_count"] for t in info["topics_with_message_count"]} == {
+        "/joint_states": 3000, "/chatter": 30}
+    assert info["relative_file_paths"] == ["run_0.mcap"]
