@@ -81,13 +81,13 @@ class RecorderNode(Node):
         self.has_header: dict[str, bool] = {}
         self.received = 0
         wall = Clock(clock_type=ClockType.STEADY_TIME)
+        print(f"recorder: recording to {self.run.folder} ({'lockstep /clock' if self.sim_time else 'realtime'} timestamps)",
+              flush=True)
         for name, type_name in self.wanted.items():
             if type_name:
                 self.subscribe(name, type_name, [])
         self.create_timer(float(self.get_parameter("discovery_period").value), self.scan_graph, clock=wall)
         self.create_timer(0.1, self.run.flush_if_old, clock=wall)
-        print(f"recorder: recording to {self.run.folder} ({'lockstep /clock' if self.sim_time else 'realtime'} timestamps)",
-              flush=True)
         self.scan_graph()
 
     # -- discovery ---------------------------------------------------------------
