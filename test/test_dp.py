@@ -36,7 +36,7 @@ def test_policy_is_odd_under_the_mirror_symmetry(dp):
 def test_policy_pumps_at_low_energy_and_bleeds_at_high_energy(dp):
     theta, omega = np.meshgrid(dp.theta, dp.omega, indexing="ij")
     e = energy_error(theta, omega, PARAMS)
-    near_bottom = np.cos(theta) > 0.9
+    near_bottom = (np.cos(theta) > 0.9) & (omega != 0)  # at rest the push has no sign to check
     power = dp.policy * omega
     assert np.all(power[near_bottom & (e < -5) & (dp.policy != 0)] > 0)
     assert np.all(power[near_bottom & (e > 5) & (dp.policy != 0)] < 0)

@@ -46,10 +46,13 @@ def test_greedy_takes_the_candidate_reaching_furthest_and_keeps_margins():
     caught[0, :8] = True  # covers up to 0.8
     caught[1, 5:15] = True  # 0.6..1.5
     caught[2, 6:20] = True  # 0.7..2.0, reaches furthest but does not catch 0.6
-    rows, reached = greedy_cover(grid, caught, margin_cells=1)
+    rows, reached = greedy_cover(grid, caught, margin_cells=1, v_max=1.9)
     assert reached
     assert [r[0] for r in rows] == [0, 2]
-    assert rows[0][2] == pytest.approx(0.7)  # row 0 stops one margin cell before its last catch
+    # Row 0 ends (exclusive) at 0.8, its last caught speed, so the next
+    # protocol takes over where both still catch; it stops one cell short of 2.0.
+    assert rows[0][2] == pytest.approx(0.8)
+    assert rows[1][2] == pytest.approx(1.9)  # clipped at the requested v_max
 
 
 def test_shipped_table_is_a_verified_minimal_set():
