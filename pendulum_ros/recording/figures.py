@@ -97,7 +97,8 @@ def figure_run(run: RecordedRun, params: PendulumParams, table: ProtocolTable, f
     ax.plot(th_line, om_line, color="tab:blue", lw=1.2, label=f"trajectory ({source})")
     if chosen is not None:
         burn = (tt >= chosen["on"]) & (tt < chosen["off"])
-        ax.plot(np.where(burn, th, np.nan), np.where(burn, om, np.nan), color="red", lw=2.5, label="burn")
+        ax.plot(np.insert(np.where(burn, th, np.nan), jumps + 1, np.nan),
+                np.insert(np.where(burn, om, np.nan).astype(float), jumps + 1, np.nan), color="red", lw=2.5, label="burn")
     ax.set_xlim(0, 2 * np.pi)
     finite = om[np.isfinite(om)]
     span = max(2.0, float(np.abs(finite).max()) * 1.1) if len(finite) else 6.0
