@@ -1,0 +1,115 @@
+"""A recorded lockstep run of the real node graph (plant, feedback, feedforward) and what the tools make of it."""
+
+import json
+import math
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pendulum_ros.cli import main
+from pendulum_ros.core.params import load_params
+from pendulum_ros.core.protocols import load_table, save_table
+from pendulum_ros.core.simulator import Kick, simulate
+from pendulum_ros.paths import default_params_file, default_table_file
+from pendulum_ros.recording.run import load_run
+
+pytest.importorskip("pendulum_ros.nodes.plant")
+
+TOPICS = ("['/joint_states:sensor_msgs/msg/JointState','/pendulum/ground_truth:sensor_msgs/msg/JointState',"
+          "'/pendulum/command/feedback:trajectory_msgs/msg/JointTrajectory',"
+          "'/pendulum/command/feedforward:trajectory_msgs/msg/JointTrajectory',"
+          "'/pendulum/feedforward/events:diagnostic_msgs/msg/DiagnosticArray:transient_local',"
+          "'/pendulum/disturbance:sensor_msgs/msg/JointState']")
+KICK, DURATION = 3.0, 4.0  # rad/s at 0.5 s, s simulated: the Fig. 4 scenario (U2)
+
+
+def node(module: str, ros_env, *params: str, **kwargs) -> subprocess.Popen:
+    command = [sys.executable, "-m", f"pendulum_ros.nodes.{module}", "--ros-args"]
+    for p in params:
+        command += ["-p", p]
+    return subprocess.Popen(command, env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, **kwargs)
+
+
+@pytest.fixture(scope="module")
+def lockstep_run(tmp_path_factory, isolated_ros_world):
+    import os
+    ros_env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    folder = tmp_path_factory.mktemp("graph") / "run"
+    recorder = node("recorder", ros_env, f"output:={folder}", f"topics:={TOPICS}", "use_sim_time:=true")
+    controllers = [node(name, ros_env, "use_sim_time:=true") for name in ("feedback", "feedforward")]
+    try:
+        plant = subprocess.run(
+            [sys.executable, "-m", "pendulum_ros.nodes.plant", "--ros-args", "-p", "clock_mode:=lockstep",
+             "-p", "kick_times:=[0.5]", "-p", f"kick_sizes:=[{KICK}]", "-p", f"duration:={DURATION}",
+             "-p", "min_ground_truth_subscribers:=1"],
+            env=ros_env, capture_output=True, text=True, timeout=90)
+        assert plant.returncode == 0, plant.stderr[-2000:]
+        summary = json.loads(next(l for l in plant.stdout.splitlines() if l.startswith("PLANT_SUMMARY"))[14:])
+        time.sleep(0.5)
+    finally:
+        for process in controllers + [recorder]:
+            process.send_signal(signal.SIGINT)
+        outputs = [p.communicate(timeout=20)[0] for p in controllers + [recorder]]
+    assert recorder.returncode == 0, outputs[-1]
+    return folder, summary, outputs[-1]
+
+
+def test_recorded_lockstep_run_has_exactly_what_the_plant_published(lockstep_run):
+    folder, summary, _ = lockstep_run
+    run = load_run(folder)
+    assert run.mcap.recovery.complete
+    assert len(run.sample_ns) == summary["samples"]
+    assert len(run.truth_ns) == summary["ticks"]
+    # the plant waits for an answer to every sample from each controller: all of them are in the file
+    for source in ("feedback", "feedforward"):
+        assert set(run.sample_ns.tolist()) <= set(run.commands[source].stamp_ns.tolist())
+    assert len(run.kicks) == 1
+
+
+def test_recorded_samples_equal_the_reference_simulator(lockstep_run):
+    folder, _, _ = lockstep_run
+    run = load_run(folder)
+    params = load_params(default_params_file())
+    reference = simulate(params, load_table(default_table_file()), (math.pi, 0.0), DURATION, [Kick(0.5, KICK)])
+    trajectory = reference.trajectory
+    visible = trajectory.visible
+    expected_ns = np.round(trajectory.t[visible] * 1e9).astype(np.int64)
+    assert np.array_equal(run.sample_ns - run.origin_ns, expected_ns)
+    from pendulum_ros.core.dynamics import wrap_angle
+    assert np.max(np.abs(run.theta - wrap_angle(trajectory.theta[visible]))) <= 1e-9
+    assert np.max(np.abs(run.omega - trajectory.omega[visible])) <= 1e-9
+
+
+def test_check_mode_finds_no_difference_and_a_changed_table_is_caught(lockstep_run, tmp_path, capsys):
+    folder, _, _ = lockstep_run
+    assert main(["replay", str(folder), "--check"]) == 0
+    assert "0 difference(s)" in capsys.readouterr().out
+    table = load_table(default_table_file())
+    from dataclasses import replace
+    changed = replace(table, protocols=tuple(replace(r, t1=r.t1 + 0.01) for r in table.protocols))
+    save_table(changed, tmp_path / "changed.yaml")
+    assert main(["replay", str(folder), "--check", "--table", str(tmp_path / "changed.yaml")]) == 1
+    out = capsys.readouterr().out
+    assert "0 difference(s)" not in out and "feedforward at t =" in out
+
+
+def test_inspect_reports_the_firing_and_the_catch(lockstep_run, capsys):
+    folder, _, _ = lockstep_run
+    assert main(["inspect", str(folder), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["firings_source"] == "recorded events" and len(info["firings"]) == 1
+    assert info["firings"][0]["protocol"] == "U2" or info["firings"][0]["protocol"].startswith("U")
+    assert len(info["catches"]) == 1
+
+
+@pytest.mark.parametrize("suffix", [".png", ".svg"])
+def test_plot_writes_a_non_empty_image(lockstep_run, tmp_path, suffix):
+    folder, _, _ = lockstep_run
+    out = tmp_path / f"fig4{suffix}"
+    assert main(["plot", str(folder), "--out", str(out)]) == 0
+    assert out.stat().st_size > 10_000
