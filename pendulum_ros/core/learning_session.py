@@ -1,0 +1,97 @@
+"""A whole online learning session in one process: plant, feedback, trigger, learner.
+
+The in-process reference for the learner node, as :mod:`simulator` is for the
+control graph: per control step the plant is observed, the feedback and the
+feedforward trigger act on the sample exactly as in the simulator, the
+learner acts on it, a table the learner changed is handed to the trigger
+(effective from the next sample), and the plant integrates the saturated sum
+of the held commands.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from .controller import FeedforwardTrigger
+from .dynamics import rk4_step, saturate
+from .feedback import FeedbackController
+from .learning import LearnerConfig, OnlineLearner, Trial
+from .params import PendulumParams
+from .sensing import observe
+
+
+@dataclass
+class LearningSessionResult:
+    learner: OnlineLearner
+    sim_time: float  # s of simulated time
+    trajectory: dict[str, np.ndarray] | None  # t, theta, omega, torque, learner_torque (decimated)
+
+    def summary(self) -> dict:
+        return {**self.learner.summary(), "sim_time": self.sim_time}
+
+
+def run_learning_session(
+    params: PendulumParams,
+    config: LearnerConfig,
+    max_sim_time: float = 3600.0,
+    learner: OnlineLearner | None = None,
+    state_path: str | Path | None = None,
+    stop: Callable[[OnlineLearner], bool] | None = None,
+    record_every: int = 0,
+    initial_state: tuple[float, float] = (math.pi, 0.0),
+) -> LearningSessionResult:
+    """Learn from rest upright until every bin is done (or ``max_sim_time`` s).
+
+    ``learner`` continues an existing (e.g. resumed) learner; ``state_path``
+    saves the learner after every trial; ``stop(learner)`` ends the session
+    early when it returns True (checked after each trial); ``record_every`` > 0
+    keeps every n-th step of the trajectory.
+    """
+    learner = learner or OnlineLearner(params, config)
+    feedback = FeedbackController(params, learner.region)
+    trigger = FeedforwardTrigger(params, learner.table)
+    table_version = learner.table_version
+    theta, omega = initial_state
+    feedback_command = 0.0
+    learner_command = 0.0
+    dt_ns = params.control_period_ns
+    steps = int(max_sim_time / params.control_period)
+    trials_seen = len(learner.trials)
+    recorded: dict[str, list] = {k: [] for k in ("t", "theta", "omega", "torque", "learner_torque")}
+    k = 0
+    for k in range(steps):
+        t_ns = k * dt_ns
+        m = observe(t_ns, theta, omega, params)
+        if m is not None:
+            feedback_command = feedback.command(m.theta, m.omega)
+            trigger.on_sample(m)
+            learner_command = learner.on_sample(m)
+        else:
+            learner_command = learner.on_time(t_ns)
+        if learner.table_version != table_version:
+            trigger.set_table(learner.table)
+            table_version = learner.table_version
+        torque = float(saturate(feedback_command + trigger.torque_at(t_ns) + learner_command, params))
+        if record_every and k % record_every == 0:
+            for key, value in zip(recorded, (t_ns * 1e-9, theta, omega, torque, learner_command)):
+                recorded[key].append(value)
+        theta, omega = rk4_step(theta, omega, torque, params)
+        theta, omega = float(theta), float(omega)
+        if len(learner.trials) != trials_seen:
+            trials_seen = len(learner.trials)
+            if state_path is not None:
+                learner.save(state_path)
+            if stop is not None and stop(learner):
+                break
+        if learner.finished and m is not None and feedback.in_region(m.theta, m.omega):
+            break
+    trajectory = {key: np.asarray(v) for key, v in recorded.items()} if record_every else None
+    return LearningSessionResult(learner, (k + 1) * params.control_period, trajectory)
+
+
+__all__ = ["LearningSessionResult", "Trial", "run_learning_session"]
