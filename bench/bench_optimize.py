@@ -43,8 +43,8 @@ def main():
         base_cost = float(exact.cost) + (0.0 if exact.caught else 1e4)
         row = ours.rows[i]
         worse += row.cost > base_cost + 1e-9
-        print(f"  theta'0 = {speed:.2f}: baseline {elapsed:6.1f} s ({calls} odeint evaluations) J = {base_cost:9.2f}"
-              f" {'caught' if exact.caught else 'missed'} | ours J = {row.cost:9.2f} {'caught' if row.caught else 'missed'}")
+        print(f"  theta'0 = {speed:.2f}: baseline {elapsed:6.1f} s ({calls} odeint evaluations) J = {base_cost:11.5f} (t1 {t1:.4f}, tau {tau:.4f})"
+              f" {'caught' if exact.caught else 'missed'} | ours J = {row.cost:11.5f} (t1 {row.t1:.4f}, tau {row.tau:.4f}) {'caught' if row.caught else 'missed'}")
     per_speed = base_time / len(picks)
     print(f"baseline: {per_speed:.1f} s per speed -> about {31 * per_speed:.0f} s for 31 speeds "
           f"(ratio {31 * per_speed / wall:.0f}x); ours costlier than the baseline at {worse}/{len(picks)} speeds")

@@ -492,6 +492,10 @@ def optimize_speeds(
                 for dn in range(-r, r + 1):
                     if n + dn >= 0 and k_on + dk >= cost_map.first_start:
                         cells.add((k_on + dk, n + dn) if n + dn > 0 else (cost_map.first_start, 0))
+        # The valley is flat along t1 (the paper's appendix): cells within a
+        # small fraction of the map's minimum are too close for the surrogate's
+        # coast estimate to rank, so the exact evaluator ranks them.
+        cells |= valley_cells(cost_map)
         candidates.append(sorted(cells))
         if (index + 1) % 8 == 0 or index + 1 == len(maps):
             report(f"optimize: basin hopping {index + 1}/{len(maps)} speeds")
@@ -522,6 +526,25 @@ def optimize_speeds(
             )
         )
     return SweepResult(rows, settings, seed)
+
+
+def valley_cells(cost_map: CostMap, tolerance: float = 0.5, relative: float = 2e-3, at_most: int = 40) -> set[tuple[int, int]]:
+    """Near-optimal cells of the map: per burn start the best duration (and +-1 step),
+    for the starts whose best lies within tolerance (J) or relative of the minimum."""
+    values = cost_map.values[:, 1:]
+    if values.size == 0:
+        return set()
+    best_n = np.argmin(values, axis=1)
+    best = values[np.arange(values.shape[0]), best_n]
+    floor = float(best.min())
+    near = np.flatnonzero(best <= floor + max(tolerance, relative * abs(floor)))
+    if near.size > at_most:
+        near = near[np.linspace(0, near.size - 1, at_most).round().astype(int)]
+    cells = set()
+    for i in near:
+        for dn in (0, 1, 2):  # columns of values[:, 1:] are n - 1
+            cells.add((cost_map.first_start + int(i), int(best_n[i]) + dn))
+    return {c for c in cells if c[1] > 0}
 
 
 def stderr_progress(message: str) -> None:
