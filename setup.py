@@ -14,6 +14,10 @@ CLI_EXECUTABLES = [
 # Each one becomes `ros2 run pendulum_ros <name>` (see setup.cfg for where).
 NODE_EXECUTABLES = [
     'recorder = pendulum_ros.nodes.recorder:main',
+    'plant = pendulum_ros.nodes.plant:main',
+    'feedback = pendulum_ros.nodes.feedback:main',
+    'feedforward = pendulum_ros.nodes.feedforward:main',
+    'monitor = pendulum_ros.nodes.monitor:main',
 ]
 
 setup(

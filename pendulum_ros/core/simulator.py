@@ -22,24 +22,14 @@ import numpy as np
 
 from .controller import Firing, HybridController, Mode, boundary_state
 from .dynamics import TWO_PI, angle_from_upright, running_cost, rk4_step, wrap_angle
-from .errors import PendulumError
 from .feedback import FeedbackRegion
 from .params import PendulumParams
+from .plant import Kick, Plant, steps_for
 from .protocols import ProtocolTable
-from .sensing import check_state, observe
 
 #: A run counts as caught when it ends under feedback this close to upright.
 CATCH_ANGLE_TOLERANCE = 0.01  # rad
 CATCH_RATE_TOLERANCE = 0.05  # rad/s
-
-
-@dataclass(frozen=True)
-class Kick:
-    """A disturbance: at time ``t`` (s, rounded up to a control step) add
-    ``delta_omega`` (rad/s) to the angular velocity."""
-
-    t: float
-    delta_omega: float
 
 
 @dataclass
@@ -122,20 +112,8 @@ def simulate(
     region: FeedbackRegion | None = None,
 ) -> SimulationResult:
     """Run plant + hybrid controller from ``initial_state`` (rad, rad/s) for ``duration`` s."""
-    theta, omega = (float(v) if isinstance(v, (int, float)) else v for v in initial_state)
-    check_state(theta, omega)
-    if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
-        raise PendulumError(f"duration must be a positive number of seconds, got {duration!r}")
-    for kick in kicks:
-        if not (math.isfinite(kick.t) and kick.t >= 0 and math.isfinite(kick.delta_omega)):
-            raise PendulumError(f"kick {kick} must have a finite time >= 0 s and a finite rad/s change")
-    dt_ns = params.control_period_ns
-    steps = int(math.ceil(duration / params.control_period - 1e-9))
-    kick_steps: dict[int, float] = {}
-    for kick in kicks:
-        step = int(math.ceil(kick.t * 1e9 / dt_ns - 1e-9))
-        kick_steps[step] = kick_steps.get(step, 0.0) + kick.delta_omega
-
+    plant = Plant(params, initial_state, kicks)
+    steps = steps_for(duration, params)
     controller = HybridController(params, table, region)
     ts = np.empty(steps)
     thetas = np.empty(steps)
@@ -145,17 +123,15 @@ def simulate(
     visible = np.empty(steps, dtype=bool)
     firings: list[Firing] = []
     for k in range(steps):
-        t_ns = k * dt_ns
-        if k in kick_steps:
-            omega += kick_steps[k]
-        measurement = observe(t_ns, theta, omega, params)
+        t_ns = plant.t_ns
+        _, measurement = plant.begin_tick()
         output = controller.update(t_ns, measurement)
         if output.sample is not None and output.sample.fired is not None:
             firings.append(output.sample.fired)
-        ts[k], thetas[k], omegas[k] = t_ns * 1e-9, theta, omega
+        ts[k], thetas[k], omegas[k] = t_ns * 1e-9, plant.theta, plant.omega
         torques[k], modes[k], visible[k] = output.torque, output.mode, measurement is not None
-        theta, omega = rk4_step(theta, omega, output.torque, params)
-        theta, omega = float(theta), float(omega)
+        plant.advance(output.torque)
+    theta, omega = plant.theta, plant.omega
 
     trajectory = Trajectory(ts, thetas, omegas, torques, modes, visible)
     return _summarise(trajectory, firings, (theta, omega), steps * params.control_period, params, controller.feedback.region)

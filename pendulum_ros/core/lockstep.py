@@ -1,0 +1,118 @@
+"""Lockstep bookkeeping of the plant: who must answer at a tick, what torque it holds.
+
+The plant node runs the control loop over ROS; this class is its ROS-free
+ledger, one entry per command source (a controller node), so that the rules
+are unit-testable:
+
+* Each source's answer carries the time it answers (``stamp_ns``), its effort
+  command from then on, and the earliest time it may act next without a
+  sample (``next_wake_ns``, the conservative lookahead; ``None``: only on a
+  sample). Command and announcement travel in one message, so their order
+  needs no cross-topic guarantee.
+* At tick t a source is *due* if it announced a wake-up falling on t (rounded
+  up to a tick: the reference applies a switch at the first tick at or after
+  it), and every live source is due when the plant publishes a sample at t.
+* A due source is done with t once an answer stamped >= t has arrived after
+  the plant started waiting (:meth:`mark` / :meth:`answered_since`).
+* A source that does not answer within the plant's wall-clock timeout is
+  declared stale: its command is zeroed and nobody waits for it, until it
+  speaks again.
+* The plant applies ``saturate(sum of held commands)`` in source order.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .dynamics import saturate
+from .params import PendulumParams
+
+
+@dataclass
+class SourceState:
+    name: str
+    command: float = 0.0  # N m, held until the next answer
+    stamp_ns: int | None = None  # time of the latest answer
+    next_wake_ns: int | None = None  # announced earliest next action (ns), None: only on samples
+    received: int = 0  # answers received so far
+    ready: bool = False  # has answered at least once (start-up handshake)
+    stale: bool = False
+
+
+def tick_at_or_after(t_ns: int, dt_ns: int) -> int:
+    """The first tick time (integer ns, multiple of dt) at or after ``t_ns``."""
+    return -(-t_ns // dt_ns) * dt_ns
+
+
+class CommandBook:
+    """The plant's ledger of command sources (see the module docstring)."""
+
+    def __init__(self, sources: list[str], params: PendulumParams):
+        if len(set(sources)) != len(sources) or not sources:
+            raise ValueError(f"command sources must be distinct and non-empty, got {sources!r}")
+        self.params = params
+        self.dt_ns = params.control_period_ns
+        self.sources = {name: SourceState(name) for name in sources}
+
+    def receive(self, source: str, stamp_ns: int, command: float, next_wake_ns: int | None) -> str | None:
+        """Record an answer. Returns 'ready' on a first answer, 'revived' for a stale
+        source speaking again, else None. An answer older than the held one is ignored."""
+        state = self.sources[source]
+        event = None
+        if not state.ready:
+            state.ready, event = True, "ready"
+        elif state.stale:
+            event = "revived"
+        state.stale = False
+        state.received += 1
+        if state.stamp_ns is not None and stamp_ns < state.stamp_ns:
+            return event
+        state.stamp_ns = stamp_ns
+        state.command = float(command)
+        state.next_wake_ns = next_wake_ns
+        return event
+
+    def live(self) -> list[str]:
+        return [name for name, state in self.sources.items() if not state.stale]
+
+    def not_ready(self) -> list[str]:
+        return [name for name, state in self.sources.items() if not state.ready]
+
+    def wake_tick_ns(self, source: str) -> int | None:
+        wake = self.sources[source].next_wake_ns
+        return None if wake is None else tick_at_or_after(wake, self.dt_ns)
+
+    def due_wakeups(self, t_ns: int) -> list[str]:
+        """Live sources whose announced wake-up falls on tick ``t_ns``."""
+        return [name for name in self.live() if self.wake_tick_ns(name) == t_ns]
+
+    def next_wake_tick_ns(self) -> int | None:
+        """Earliest announced wake-up tick of any live source: how far the plant may
+        integrate without waiting while nothing is visible."""
+        ticks = [tick for tick in (self.wake_tick_ns(name) for name in self.live()) if tick is not None]
+        return min(ticks) if ticks else None
+
+    def mark(self) -> dict[str, int]:
+        """Answer counters now; pass to :meth:`answered_since` while waiting."""
+        return {name: state.received for name, state in self.sources.items()}
+
+    def answered_since(self, source: str, mark: dict[str, int], t_ns: int) -> bool:
+        state = self.sources[source]
+        return state.received > mark[source] and state.stamp_ns is not None and state.stamp_ns >= t_ns
+
+    def waiting_for(self, sources: list[str], mark: dict[str, int], t_ns: int) -> list[str]:
+        """Of ``sources``, the live ones that have not answered tick ``t_ns`` yet."""
+        return [name for name in sources if not self.sources[name].stale and not self.answered_since(name, mark, t_ns)]
+
+    def mark_stale(self, source: str) -> None:
+        state = self.sources[source]
+        state.stale = True
+        state.command = 0.0
+        state.next_wake_ns = None
+
+    def torque(self) -> float:
+        """The saturated sum of the held commands (N m), summed in source order."""
+        total = 0.0
+        for state in self.sources.values():
+            total = total + state.command
+        return float(saturate(total, self.params))

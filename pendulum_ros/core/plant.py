@@ -1,0 +1,96 @@
+"""The plant's stepping, shared by the reference simulator and the plant node.
+
+One control tick k (time t_k = k dt, integer ns) is, in this order:
+
+1. :meth:`Plant.begin_tick` -- apply the velocity kicks due at t_k, let the
+   sensor observe the state (a :class:`~pendulum_ros.core.sensing.Measurement`
+   inside the visible window, ``None`` outside);
+2. the controllers answer (in process, or over ROS);
+3. :meth:`Plant.advance` -- one RK4 step with the saturated torque held over
+   [t_k, t_k+1).
+
+Because the simulator and the node call exactly this, a lockstep run of the
+graph integrates the same floating-point operations as the reference.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+from .dynamics import rk4_step
+from .errors import PendulumError
+from .params import PendulumParams
+from .sensing import Measurement, check_state, observe
+
+
+@dataclass(frozen=True)
+class Kick:
+    """A disturbance: at time ``t`` (s, rounded up to a control step) add
+    ``delta_omega`` (rad/s) to the angular velocity."""
+
+    t: float
+    delta_omega: float
+
+
+def kick_tick(t: float, dt_ns: int) -> int:
+    """The control tick at which a kick scheduled for ``t`` s is applied (rounded up)."""
+    return int(math.ceil(t * 1e9 / dt_ns - 1e-9))
+
+
+def kick_schedule(kicks: Sequence[Kick], dt_ns: int) -> dict[int, float]:
+    """{tick: summed delta_omega (rad/s)}; kicks landing on one tick add up."""
+    schedule: dict[int, float] = {}
+    for kick in kicks:
+        if not (math.isfinite(kick.t) and kick.t >= 0 and math.isfinite(kick.delta_omega)):
+            raise PendulumError(f"kick {kick} must have a finite time >= 0 s and a finite rad/s change")
+        tick = kick_tick(kick.t, dt_ns)
+        schedule[tick] = schedule.get(tick, 0.0) + kick.delta_omega
+    return schedule
+
+
+def steps_for(duration: float, params: PendulumParams) -> int:
+    """Number of control ticks in ``duration`` s (the last partial one included)."""
+    if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
+        raise PendulumError(f"duration must be a positive number of seconds, got {duration!r}")
+    return int(math.ceil(duration / params.control_period - 1e-9))
+
+
+class Plant:
+    """The pendulum as the plant integrates it: state (theta unwrapped rad, rad/s) at tick k."""
+
+    def __init__(self, params: PendulumParams, initial_state: tuple[float, float], kicks: Sequence[Kick] = ()):
+        theta, omega = (float(v) if isinstance(v, (int, float)) else v for v in initial_state)
+        check_state(theta, omega)
+        self.params = params
+        self.dt_ns = params.control_period_ns
+        self.theta = theta
+        self.omega = omega
+        self.tick = 0
+        self.kicks = kick_schedule(kicks, self.dt_ns)
+        self.pending_kick = 0.0  # rad/s, run-time kicks waiting for the next tick
+
+    @property
+    def t_ns(self) -> int:
+        return self.tick * self.dt_ns
+
+    def kick_now(self, delta_omega: float) -> None:
+        """A run-time kick (rad/s), applied at the start of the next tick."""
+        if not math.isfinite(delta_omega):
+            raise PendulumError(f"kick must be a finite rad/s change, got {delta_omega!r}")
+        self.pending_kick += delta_omega
+
+    def begin_tick(self) -> tuple[float, Measurement | None]:
+        """Apply the kicks due now; return (kick applied rad/s, the sensor's measurement)."""
+        kick = self.kicks.pop(self.tick, 0.0) + self.pending_kick
+        self.pending_kick = 0.0
+        if kick:
+            self.omega += kick
+        return kick, observe(self.t_ns, self.theta, self.omega, self.params)
+
+    def advance(self, torque: float) -> None:
+        """Integrate one control period with ``torque`` (N m, already saturated) held."""
+        theta, omega = rk4_step(self.theta, self.omega, torque, self.params)
+        self.theta, self.omega = float(theta), float(omega)
+        self.tick += 1

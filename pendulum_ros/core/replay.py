@@ -1,0 +1,102 @@
+"""Rebuild a run's result from what the node graph published (ROS-free).
+
+The graph's record is the plant's ground truth per tick (t, theta unwrapped,
+theta', applied torque), its sensor samples and the feedforward events. From
+them this module derives each tick's :class:`~pendulum_ros.core.controller.Mode`
+as the graph's controllers had it, and a
+:class:`~pendulum_ros.core.simulator.SimulationResult` comparable field by field
+with the reference simulator's (the tests do exactly that; the monitor node
+prints it with the same words as ``pendulum-ros simulate``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .controller import Firing, Mode
+from .feedback import FeedbackRegion
+from .params import PendulumParams
+from .simulator import SimulationResult, Trajectory, _summarise
+
+
+@dataclass(frozen=True)
+class FiredEvent:
+    """A firing as the feedforward node announced it, with the sample that caused it."""
+
+    sample_ns: int
+    firing: Firing
+
+
+def graph_modes(
+    t_ns: np.ndarray, samples: dict[int, tuple[float, float]], fired: list[FiredEvent], region: FeedbackRegion
+) -> np.ndarray:
+    """Per tick: FEEDBACK / COAST_IN_VIEW from the sample, else the announced burn's phase.
+
+    A firing is in force out of view only if it came from the last visible sample
+    (any later sample cancels or replaces it, as the trigger does).
+    """
+    by_sample = {event.sample_ns: event.firing for event in fired}
+    modes = np.empty(len(t_ns), dtype=np.int8)
+    last_visible = None
+    for k, t in enumerate(int(v) for v in t_ns):
+        if t in samples:
+            theta, omega = samples[t]
+            modes[k] = Mode.FEEDBACK if region.contains(theta, omega) else Mode.COAST_IN_VIEW
+            last_visible = t
+            continue
+        firing = by_sample.get(last_visible)
+        if firing is not None and firing.burns and firing.burn_start_ns <= t < firing.burn_end_ns:
+            modes[k] = Mode.FEEDFORWARD_BURN
+        elif firing is not None and firing.burns and t < firing.burn_start_ns:
+            modes[k] = Mode.FEEDFORWARD_WAIT
+        else:
+            modes[k] = Mode.COAST_OUT_OF_VIEW
+    return modes
+
+
+def graph_result(
+    params: PendulumParams,
+    truth: list[tuple[int, float, float, float]],
+    samples: dict[int, tuple[float, float]],
+    fired: list[FiredEvent],
+    final_state: tuple[float, float],
+    origin_ns: int = 0,
+    region: FeedbackRegion | None = None,
+) -> SimulationResult:
+    """The graph's run as a :class:`SimulationResult`.
+
+    ``truth``: (stamp ns, theta rad unwrapped, theta' rad/s, torque N m) per tick,
+    in tick order; ``samples``: {stamp ns: (theta, theta')}; ``final_state``: the
+    plant's state after its last step (theta unwrapped); ``origin_ns``: ROS time of
+    tick 0 (0 in lockstep), subtracted from every time.
+    """
+    region = region or FeedbackRegion.for_params(params)
+    t_ns = np.array([row[0] - origin_ns for row in truth], dtype=np.int64)
+    shifted = {t - origin_ns: state for t, state in samples.items()}
+    shifted_fired = [
+        FiredEvent(e.sample_ns - origin_ns, _shift(e.firing, origin_ns)) for e in fired
+    ]
+    trajectory = Trajectory(
+        t=t_ns * 1e-9,
+        theta=np.array([row[1] for row in truth], dtype=float),
+        omega=np.array([row[2] for row in truth], dtype=float),
+        torque=np.array([row[3] for row in truth], dtype=float),
+        mode=graph_modes(t_ns, shifted, shifted_fired, region),
+        visible=np.array([int(t) in shifted for t in t_ns], dtype=bool),
+    )
+    duration = len(truth) * params.control_period
+    return _summarise(trajectory, [e.firing for e in shifted_fired], final_state, duration, params, region)
+
+
+def _shift(firing: Firing, origin_ns: int) -> Firing:
+    if not origin_ns:
+        return firing
+    return Firing(
+        protocol_index=firing.protocol_index, protocol_name=firing.protocol_name,
+        boundary_speed=firing.boundary_speed, direction=firing.direction,
+        crossing_time_ns=firing.crossing_time_ns - origin_ns, t1=firing.t1, tau=firing.tau,
+        burn_start_ns=firing.burn_start_ns - origin_ns, burn_end_ns=firing.burn_end_ns - origin_ns,
+        torque=firing.torque,
+    )

@@ -1,0 +1,189 @@
+"""What every node shares: topic names and QoS, parameters, the command message, main().
+
+The command message (one topic per controller, ``/pendulum/command/<source>``)
+is a ``trajectory_msgs/JointTrajectory``, the standard "effort plan" type:
+
+* ``header.stamp``: the time the controller answers (the sample's stamp, or the
+  timer deadline it acted on);
+* ``points[0]``: ``effort = [u]`` (N m) held from then on, time_from_start 0;
+* ``points[1]`` (only if the controller knows it will act without a sample):
+  time_from_start = its next switch time minus the stamp, ``effort = [u_next]``.
+
+The second point is the conservative lookahead of the lockstep protocol; it
+travels in the same message as the command it qualifies, so no ordering across
+topics is ever assumed (DDS gives none).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from typing import Callable
+
+import rclpy
+from builtin_interfaces.msg import Duration, Time
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from ..core.errors import PendulumError
+from ..core.params import PARAMETER_SPECS, PendulumParams, load_params
+from ..paths import default_params_file
+
+JOINT_NAME = "pendulum_joint"
+
+JOINT_STATES_TOPIC = "/joint_states"
+GROUND_TRUTH_TOPIC = "/pendulum/ground_truth"
+KICK_TOPIC = "/pendulum/kick"
+EVENTS_TOPIC = "/pendulum/feedforward/events"
+TABLE_TOPIC = "/pendulum/protocol_table"
+
+
+def command_topic(source: str) -> str:
+    return f"/pendulum/command/{source}"
+
+
+def reliable(depth: int, transient_local: bool = False) -> QoSProfile:
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if transient_local else DurabilityPolicy.VOLATILE,
+    )
+
+
+# Lockstep must lose nothing: reliable everywhere, histories deep enough that a
+# burst (free integration publishes ground truth every tick) never overwrites.
+SENSOR_QOS = reliable(100)
+GROUND_TRUTH_QOS = reliable(1000)
+COMMAND_QOS = reliable(100)
+CLOCK_QOS = reliable(1)  # rclpy's TimeSource subscribes best-effort depth 1: the plant republishes while it waits
+EVENTS_QOS = reliable(100, transient_local=True)  # a late monitor still sees the recent firings
+TABLE_QOS = reliable(1, transient_local=True)  # the latest table, also for a late-starting feedforward node
+KICK_QOS = reliable(10)
+
+
+def ns_to_time(t_ns: int) -> Time:
+    return Time(sec=t_ns // 1_000_000_000, nanosec=t_ns % 1_000_000_000)
+
+
+def time_to_ns(stamp: Time) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def ns_to_duration(d_ns: int) -> Duration:
+    return Duration(sec=d_ns // 1_000_000_000, nanosec=d_ns % 1_000_000_000)
+
+
+def make_command(stamp_ns: int, effort: float, next_switch_ns: int | None = None, next_effort: float = 0.0) -> JointTrajectory:
+    """A controller's answer (see the module docstring)."""
+    message = JointTrajectory()
+    message.header.stamp = ns_to_time(stamp_ns)
+    message.joint_names = [JOINT_NAME]
+    message.points.append(JointTrajectoryPoint(effort=[float(effort)]))  # N m
+    if next_switch_ns is not None:
+        message.points.append(
+            JointTrajectoryPoint(effort=[float(next_effort)], time_from_start=ns_to_duration(next_switch_ns - stamp_ns))
+        )
+    return message
+
+
+def read_command(message: JointTrajectory) -> tuple[int, float, int | None]:
+    """(stamp ns, effort N m, next switch ns or None); ValueError if malformed or non-finite."""
+    if len(message.points) not in (1, 2) or len(message.points[0].effort) != 1:
+        raise ValueError("expected 1 or 2 points with one effort each")
+    effort = float(message.points[0].effort[0])
+    if not math.isfinite(effort):
+        raise ValueError(f"non-finite effort {effort!r}")
+    stamp_ns = time_to_ns(message.header.stamp)
+    next_ns = None
+    if len(message.points) == 2:
+        offset = message.points[1].time_from_start
+        next_ns = stamp_ns + offset.sec * 1_000_000_000 + offset.nanosec
+    return stamp_ns, effort, next_ns
+
+
+# --- parameters ----------------------------------------------------------------------
+
+
+def float_descriptor(description: str, unit: str, low: float, high: float, read_only: bool = False) -> ParameterDescriptor:
+    return ParameterDescriptor(
+        type=ParameterType.PARAMETER_DOUBLE,
+        description=f"{description} [{unit}]",
+        floating_point_range=[FloatingPointRange(from_value=float(low), to_value=float(high), step=0.0)],
+        read_only=read_only,
+    )
+
+
+def int_descriptor(description: str, low: int, high: int) -> ParameterDescriptor:
+    return ParameterDescriptor(
+        type=ParameterType.PARAMETER_INTEGER,
+        description=description,
+        integer_range=[IntegerRange(from_value=low, to_value=high, step=1)],
+    )
+
+
+def plain_descriptor(kind: int, description: str, read_only: bool = False) -> ParameterDescriptor:
+    return ParameterDescriptor(type=kind, description=description, read_only=read_only)
+
+
+def declare_physical_parameters(node: Node) -> PendulumParams:
+    """Declare the shared physical parameters (config/pendulum.yaml) and build them.
+
+    Defaults are the file's values, so a node started without --params-file uses
+    the shipped file; values given on the command line or in another file win.
+    Read-only: the physics of a running graph does not change under it.
+    """
+    defaults = load_params(default_params_file())
+    for name, spec in PARAMETER_SPECS.items():
+        node.declare_parameter(
+            name, getattr(defaults, name), float_descriptor(spec.description, spec.unit, spec.minimum, spec.maximum, read_only=True)
+        )
+    values = {name: node.get_parameter(name).value for name in PARAMETER_SPECS}
+    return PendulumParams(**values)
+
+
+def add_validator(node: Node, validators: dict[str, Callable[[object], str | None]]) -> None:
+    """On-set callback: each validator returns None or the reason the value is refused.
+
+    Ranges in the descriptors are checked by rclpy itself before this runs; this
+    catches what a range cannot say (a file that does not parse, a list that does
+    not match another). A refusal names the parameter; the node keeps running.
+    """
+
+    def on_set(parameters) -> SetParametersResult:
+        for parameter in parameters:
+            check = validators.get(parameter.name)
+            reason = check(parameter.value) if check else None
+            if reason:
+                node.get_logger().warning(f"refused parameter '{parameter.name}' = {parameter.value!r}: {reason}")
+                return SetParametersResult(successful=False, reason=f"{parameter.name}: {reason}")
+        return SetParametersResult(successful=True)
+
+    node.add_on_set_parameters_callback(on_set)
+
+
+# --- main ----------------------------------------------------------------------------
+
+
+def run_node(factory: Callable[[], Node], spin: Callable[[Node], None] | None = None) -> int:
+    """Init rclpy (its handlers turn SIGINT/SIGTERM into a clean shutdown), make the
+    node, spin it (or run ``spin(node)``), always destroy it; no traceback on Ctrl-C."""
+    rclpy.init(args=sys.argv)
+    node = None
+    try:
+        node = factory()
+        (spin or rclpy.spin)(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except PendulumError as error:
+        print(f"{sys.argv[0]}: error: {error}", file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+

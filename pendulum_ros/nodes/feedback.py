@@ -1,0 +1,61 @@
+"""feedback node: saturated -Kx on every sample inside the feedback region, zero outside.
+
+Subscribes ``/joint_states``; answers every sample on ``/pendulum/command/feedback``
+(stamped with the sample's time, no wake-up: it only ever acts on a sample).
+"""
+
+from __future__ import annotations
+
+import math
+
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from ..core.feedback import FeedbackController
+from .common import (
+    COMMAND_QOS,
+    JOINT_STATES_TOPIC,
+    SENSOR_QOS,
+    command_topic,
+    declare_physical_parameters,
+    make_command,
+    run_node,
+    time_to_ns,
+)
+from .participant import ReadyAnnouncer
+
+SOURCE = "feedback"
+
+
+class FeedbackNode(Node):
+    def __init__(self):
+        super().__init__("feedback")
+        self.params = declare_physical_parameters(self)
+        self.controller = FeedbackController(self.params)
+        self.dropped = 0  # non-finite or malformed samples, never acted on
+        self.command_publisher = self.create_publisher(type(make_command(0, 0.0)), command_topic(SOURCE), COMMAND_QOS)
+        self.create_subscription(JointState, JOINT_STATES_TOPIC, self.on_sample, SENSOR_QOS)
+        self.ready = ReadyAnnouncer(self, self.command_publisher)
+        self.get_logger().info(
+            f"feedback K = [{self.params.feedback_gain_angle:g}, {self.params.feedback_gain_rate:g}], "
+            f"|u| <= {self.params.max_torque:g} N m, on {JOINT_STATES_TOPIC} -> {command_topic(SOURCE)}"
+        )
+
+    def on_sample(self, message: JointState) -> None:
+        if len(message.position) != 1 or len(message.velocity) != 1:
+            self.dropped += 1
+            return
+        theta, omega = message.position[0], message.velocity[0]
+        if not (math.isfinite(theta) and math.isfinite(omega)):
+            self.dropped += 1
+            return
+        torque = self.controller.command(theta, omega)
+        self.command_publisher.publish(make_command(time_to_ns(message.header.stamp), torque))
+
+
+def main() -> int:
+    return run_node(FeedbackNode)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

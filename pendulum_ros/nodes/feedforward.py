@@ -1,0 +1,235 @@
+"""feedforward node: the decision-boundary trigger, its burn realised with rclpy timers.
+
+On every sample it asks the core :class:`FeedforwardTrigger` (fire / cancel). At a
+firing it publishes an event and creates two timers on ROS time, one for the
+burn's start and one for its end, each with period = deadline - clock.now(), so
+the deadline is exact whatever the lag of the node's clock (in lockstep the clock
+may still be a tick behind the sample). A timer callback answers with the
+trigger's torque at its time and the next switch. The table comes from
+``table_file`` (parameter, re-settable) and from ``/pendulum/protocol_table``
+(std_msgs/String, YAML); a bad table is refused with a logged reason, the old kept.
+"""
+
+from __future__ import annotations
+
+import math
+
+import yaml
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import ParameterType
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+
+from ..core.controller import Firing, FeedforwardTrigger
+from ..core.errors import TableError
+from ..core.protocols import ProtocolTable, load_table, table_from_dict
+from ..core.sensing import Measurement
+from ..paths import default_table_file
+from .common import (
+    COMMAND_QOS,
+    EVENTS_QOS,
+    EVENTS_TOPIC,
+    JOINT_STATES_TOPIC,
+    SENSOR_QOS,
+    TABLE_QOS,
+    TABLE_TOPIC,
+    add_validator,
+    command_topic,
+    declare_physical_parameters,
+    make_command,
+    ns_to_time,
+    plain_descriptor,
+    run_node,
+    time_to_ns,
+)
+from .participant import ReadyAnnouncer
+
+SOURCE = "feedforward"
+TIMER_SLACK_NS = 0.5  # rclpy truncates period * 1e9 to int: +0.5 ns keeps it from landing 1 ns early
+
+
+def firing_event(firing: Firing, event: str, sample_ns: int) -> DiagnosticArray:
+    """A firing as diagnostic_msgs (Foxglove's Diagnostics panels and ros2 topic echo read it)."""
+    values = {
+        "event": event,
+        "protocol": firing.protocol_name,
+        "protocol_index": "" if firing.protocol_index is None else str(firing.protocol_index),
+        "boundary_speed_rad_s": repr(firing.boundary_speed),
+        "direction": str(firing.direction),
+        "sample_time_ns": str(sample_ns),
+        "crossing_time_ns": str(firing.crossing_time_ns),
+        "t1_s": repr(firing.t1),
+        "tau_s": repr(firing.tau),
+        "burn_start_ns": str(firing.burn_start_ns),
+        "burn_end_ns": str(firing.burn_end_ns),
+        "torque_Nm": repr(firing.torque),
+    }
+    if firing.protocol_index is None:
+        line = f"|theta'0| = {firing.boundary_speed:.3f} rad/s: no protocol covers it, nothing fired"
+    elif not firing.burns:
+        line = f"{firing.protocol_name} (no burn) at |theta'0| = {firing.boundary_speed:.3f} rad/s"
+    else:
+        line = (
+            f"{firing.protocol_name} at |theta'0| = {firing.boundary_speed:.3f} rad/s: burn {firing.torque:+g} N m "
+            f"for t1 = {firing.t1:.3f} s <= t - t_c < t1 + tau = {firing.t1 + firing.tau:.3f} s"
+        )
+    return status_array(sample_ns, DiagnosticStatus.OK, f"{event}: {line}", values)
+
+
+def status_array(stamp_ns: int, level, message: str, values: dict[str, str]) -> DiagnosticArray:
+    array = DiagnosticArray()
+    array.header.stamp = ns_to_time(stamp_ns)
+    array.status.append(
+        DiagnosticStatus(
+            level=level, name="pendulum/feedforward", hardware_id="pendulum_joint", message=message,
+            values=[KeyValue(key=k, value=v) for k, v in values.items()],
+        )
+    )
+    return array
+
+
+class FeedforwardNode(Node):
+    def __init__(self):
+        super().__init__("feedforward")
+        self.params = declare_physical_parameters(self)
+        self.declare_parameter(
+            "table_file", "",
+            plain_descriptor(ParameterType.PARAMETER_STRING, "protocol table YAML; empty: the shipped config/protocols.yaml"),
+        )
+        table_file = self.get_parameter("table_file").value or str(default_table_file())
+        self.trigger = FeedforwardTrigger(self.params, load_table(table_file))
+        self.timers_in_force: list = []
+        self.dropped = 0
+        self.command_publisher = self.create_publisher(type(make_command(0, 0.0)), command_topic(SOURCE), COMMAND_QOS)
+        self.event_publisher = self.create_publisher(DiagnosticArray, EVENTS_TOPIC, EVENTS_QOS)
+        add_validator(self, {"table_file": self.on_table_file})
+        self.create_subscription(JointState, JOINT_STATES_TOPIC, self.on_sample, SENSOR_QOS)
+        self.create_subscription(String, TABLE_TOPIC, self.on_table_message, TABLE_QOS)
+        self.ready = ReadyAnnouncer(self, self.command_publisher)
+        self.get_logger().info(f"protocol table {table_file}: {self.describe_table(self.trigger.table)}")
+
+    # --- tables ---------------------------------------------------------------------
+
+    @staticmethod
+    def describe_table(table: ProtocolTable) -> str:
+        low, high = table.coverage
+        return f"{len(table)} protocols covering {low:g}-{high:g} rad/s ({table.source or 'no source'})"
+
+    def use_table(self, table: ProtocolTable, origin: str) -> None:
+        self.trigger.set_table(table)
+        message = f"table accepted from {origin}: {self.describe_table(table)} (used from the next crossing)"
+        self.get_logger().info(message)
+        self.event_publisher.publish(status_array(self.now_ns(), DiagnosticStatus.OK, message, {"event": "table_accepted"}))
+
+    def refuse_table(self, reason: str, origin: str) -> None:
+        message = f"table refused from {origin}, keeping the old one: {reason}"
+        self.get_logger().error(message)
+        self.event_publisher.publish(
+            status_array(self.now_ns(), DiagnosticStatus.ERROR, message, {"event": "table_refused", "reason": reason})
+        )
+
+    def on_table_file(self, value) -> str | None:
+        path = value or str(default_table_file())
+        try:
+            table = load_table(path)
+        except TableError as error:
+            self.refuse_table(str(error), f"parameter table_file = {path!r}")
+            return str(error)
+        self.use_table(table, f"file {path}")
+        return None
+
+    def on_table_message(self, message: String) -> None:
+        try:
+            table = table_from_dict(yaml.safe_load(message.data), source_name=TABLE_TOPIC)
+        except yaml.YAMLError as error:
+            self.refuse_table(f"not valid YAML ({error})", TABLE_TOPIC)
+            return
+        except TableError as error:
+            self.refuse_table(str(error), TABLE_TOPIC)
+            return
+        self.use_table(table, TABLE_TOPIC)
+
+    # --- samples and timers --------------------------------------------------------------
+
+    def now_ns(self) -> int:
+        return self.get_clock().now().nanoseconds
+
+    def on_sample(self, message: JointState) -> None:
+        if len(message.position) != 1 or len(message.velocity) != 1:
+            self.dropped += 1
+            return
+        theta, omega = message.position[0], message.velocity[0]
+        if not (math.isfinite(theta) and math.isfinite(omega)):
+            self.dropped += 1
+            return
+        sample_ns = time_to_ns(message.header.stamp)
+        outcome = self.trigger.on_sample(Measurement(sample_ns, theta, omega))
+        if outcome.cancelled is not None:
+            self.cancel_timers()
+        if outcome.fired is not None:
+            self.event_publisher.publish(firing_event(outcome.fired, "fired", sample_ns))
+            if outcome.fired.burns:
+                now = self.now_ns()
+                for deadline in (outcome.fired.burn_start_ns, outcome.fired.burn_end_ns):
+                    if deadline > sample_ns:
+                        self.start_timer(deadline, now)
+        self.answer(sample_ns)
+
+    def start_timer(self, deadline_ns: int, now_ns: int) -> None:
+        holder = {}
+
+        def fire():
+            timer = holder["timer"]
+            self.destroy_timer(timer)
+            self.timers_in_force.remove(timer)
+            now = self.now_ns()
+            if now < deadline_ns:  # never seen; kept so a clock oddity cannot fire a burn early
+                self.start_timer(deadline_ns, now)
+                return
+            self.answer(now)
+
+        period = (deadline_ns - now_ns + TIMER_SLACK_NS) * 1e-9  # s
+        holder["timer"] = self.create_timer(max(period, 0.0), fire)
+        self.timers_in_force.append(holder["timer"])
+
+    def cancel_timers(self) -> None:
+        for timer in self.timers_in_force:
+            self.destroy_timer(timer)
+        self.timers_in_force = []
+
+    def answer(self, t_ns: int) -> None:
+        """Publish the torque in force at ``t_ns`` and the next switch the node knows of."""
+        next_switch = self.trigger.next_switch_ns(t_ns)
+        next_effort = self.trigger.torque_at(next_switch) if next_switch is not None else 0.0
+        self.command_publisher.publish(make_command(t_ns, self.trigger.torque_at(t_ns), next_switch, next_effort))
+
+
+def read_firing_event(array: DiagnosticArray):
+    """(sample ns, Firing) from a 'fired' event, None for any other event (tables)."""
+    if not array.status:
+        return None
+    values = {kv.key: kv.value for kv in array.status[0].values}
+    if values.get("event") != "fired":
+        return None
+    firing = Firing(
+        protocol_index=int(values["protocol_index"]) if values["protocol_index"] else None,
+        protocol_name=values["protocol"],
+        boundary_speed=float(values["boundary_speed_rad_s"]),
+        direction=int(values["direction"]),
+        crossing_time_ns=int(values["crossing_time_ns"]),
+        t1=float(values["t1_s"]),
+        tau=float(values["tau_s"]),
+        burn_start_ns=int(values["burn_start_ns"]),
+        burn_end_ns=int(values["burn_end_ns"]),
+        torque=float(values["torque_Nm"]),
+    )
+    return int(values["sample_time_ns"]), firing
+
+
+def main() -> int:
+    return run_node(FeedforwardNode)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,335 @@
+"""plant node: integrates the pendulum, senses it, sums and applies the commands.
+
+Per tick it runs :class:`pendulum_ros.core.plant.Plant` exactly like the reference
+simulator: kicks due, observe, (controllers answer), RK4 with the saturated sum
+of the held commands. Two clock modes (parameter ``clock_mode``):
+
+* ``lockstep`` -- the plant owns sim time and publishes ``/clock``; it waits, per
+  tick, for every source that is due (:class:`pendulum_ros.core.lockstep.CommandBook`)
+  and integrates freely while nothing is visible and no wake-up is due.
+* ``realtime`` -- a 1 kHz steady wall-clock timer; ticks are stamped on ROS
+  (system) time; the held commands are applied as they are, never waited for.
+
+Publishes ``/joint_states`` only while visible, ground truth every tick on
+``/pendulum/ground_truth`` (recording only) and the applied kicks on
+``/pendulum/disturbance``; a final one-line ``PLANT_SUMMARY {json}`` on stdout.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+
+import numpy as np
+import rclpy
+from rcl_interfaces.msg import ParameterType
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock as ClockMessage
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64, Header
+from trajectory_msgs.msg import JointTrajectory
+
+from ..core.errors import ParameterError
+from ..core.lockstep import CommandBook, tick_at_or_after
+from ..core.plant import Kick, Plant, steps_for
+from .common import (
+    CLOCK_QOS,
+    COMMAND_QOS,
+    GROUND_TRUTH_QOS,
+    GROUND_TRUTH_TOPIC,
+    JOINT_NAME,
+    JOINT_STATES_TOPIC,
+    KICK_QOS,
+    KICK_TOPIC,
+    SENSOR_QOS,
+    add_validator,
+    command_topic,
+    declare_physical_parameters,
+    float_descriptor,
+    int_descriptor,
+    ns_to_time,
+    plain_descriptor,
+    read_command,
+    run_node,
+)
+
+DISTURBANCE_TOPIC = "/pendulum/disturbance"
+CLOCK_PERIOD_NS = 10_000_000  # ns of sim time between /clock messages while integrating freely
+REPUBLISH_PERIOD = 0.1  # s wall: /clock is re-sent while waiting (rclpy subscribes it best-effort)
+SPIN_EVERY_FREE_TICKS = 20  # ticks: kicks and parameter services are served this often out of view
+
+
+class PlantNode(Node):
+    def __init__(self):
+        super().__init__("plant")
+        self.params = declare_physical_parameters(self)
+        p = self.declare_parameter
+        p("clock_mode", "lockstep", plain_descriptor(ParameterType.PARAMETER_STRING, "lockstep (sim time, /clock) or realtime (1 kHz wall timer)", read_only=True))
+        p("initial_theta", math.pi, float_descriptor("initial angle, pi = upright", "rad", -100.0, 100.0, read_only=True))
+        p("initial_omega", 0.0, float_descriptor("initial angular velocity", "rad/s", -50.0, 50.0, read_only=True))
+        p("kick_times", [0.0], plain_descriptor(ParameterType.PARAMETER_DOUBLE_ARRAY, "times of scenario kicks [s], rounded up to a tick", read_only=True))
+        p("kick_sizes", [0.0], plain_descriptor(ParameterType.PARAMETER_DOUBLE_ARRAY, "angular velocity added by each kick [rad/s]", read_only=True))
+        p("duration", 0.0, float_descriptor("simulated time to run, then exit; 0 = until stopped", "s", 0.0, 1e6, read_only=True))
+        p("command_sources", ["feedback", "feedforward"], plain_descriptor(ParameterType.PARAMETER_STRING_ARRAY, "controllers whose /pendulum/command/<name> is summed (and waited for in lockstep)", read_only=True))
+        p("stale_timeout", 2.0, float_descriptor("wall time a due source may take to answer before it is declared stale", "s", 0.05, 3600.0))
+        p("wait_for_recorders", 0, int_descriptor("start only once this many recorders (subscribers of ground truth and /joint_states beyond the sources) are matched", 0, 100))
+        add_validator(self, {})
+        value = lambda name: self.get_parameter(name).value  # noqa: E731
+        self.mode = value("clock_mode")
+        if self.mode not in ("lockstep", "realtime"):
+            raise ParameterError(f"parameter 'clock_mode' = {self.mode!r} must be 'lockstep' or 'realtime'")
+        times, sizes = list(value("kick_times")), list(value("kick_sizes"))
+        if len(times) != len(sizes):
+            raise ParameterError(f"parameters 'kick_times' ({len(times)}) and 'kick_sizes' ({len(sizes)}) must have equal lengths")
+        kicks = [Kick(t, dv) for t, dv in zip(times, sizes) if dv != 0.0]
+        self.plant = Plant(self.params, (value("initial_theta"), value("initial_omega")), kicks)
+        duration = value("duration")
+        self.steps = steps_for(duration, self.params) if duration > 0 else None
+        self.book = CommandBook(list(value("command_sources")), self.params)
+
+        self.sample_publisher = self.create_publisher(JointState, JOINT_STATES_TOPIC, SENSOR_QOS)
+        self.truth_publisher = self.create_publisher(JointState, GROUND_TRUTH_TOPIC, GROUND_TRUTH_QOS)
+        self.disturbance_publisher = self.create_publisher(JointState, DISTURBANCE_TOPIC, KICK_QOS)
+        self.clock_publisher = self.create_publisher(ClockMessage, "/clock", CLOCK_QOS) if self.mode == "lockstep" else None
+        for source in self.book.sources:
+            self.create_subscription(JointTrajectory, command_topic(source), lambda m, s=source: self.on_command(s, m), COMMAND_QOS)
+        self.create_subscription(Float64, KICK_TOPIC, self.on_kick, KICK_QOS)
+        self.wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self.truth = JointState(name=[JOINT_NAME], position=[0.0], velocity=[0.0], effort=[0.0])
+        self.origin_ns = 0  # ROS time of tick 0 (0 in lockstep, system time in realtime)
+        self.stats = {"samples": 0, "stale": [], "kicks": [], "switches": []}
+        self.pending_switch: dict[str, tuple[int, int, float]] = {}  # intended ns, arrival ns, effort
+        self.started_wall = None
+        self.last_clock_ns = -CLOCK_PERIOD_NS
+        sources = ", ".join(self.book.sources)
+        self.get_logger().info(
+            f"{self.mode} plant, dt = {self.params.control_period * 1e3:g} ms, start (theta, omega) = "
+            f"({self.plant.theta:.4f} rad, {self.plant.omega:+.4f} rad/s), {len(kicks)} kick(s), "
+            f"duration {'unbounded' if self.steps is None else f'{duration:g} s'}, sources: {sources}"
+        )
+
+    # --- inputs -------------------------------------------------------------------------
+
+    def on_command(self, source: str, message: JointTrajectory) -> None:
+        try:
+            stamp_ns, effort, next_ns = read_command(message)
+        except ValueError as error:
+            self.get_logger().warning(f"dropped a malformed command from {source}: {error}")
+            return
+        state = self.book.sources[source]
+        if self.mode == "realtime" and state.next_wake_ns is not None and stamp_ns >= state.next_wake_ns:
+            arrival = self.get_clock().now().nanoseconds
+            self.pending_switch[source] = (state.next_wake_ns, arrival, effort)
+        event = self.book.receive(source, stamp_ns, effort, next_ns)
+        if event == "revived":
+            self.get_logger().warning(f"command source '{source}' answers again: no longer stale")
+
+    def on_kick(self, message: Float64) -> None:
+        if not math.isfinite(message.data):
+            self.get_logger().warning(f"refused kick {message.data!r}: not a finite rad/s value")
+            return
+        self.plant.kick_now(message.data)
+        self.get_logger().info(f"run-time kick {message.data:+.3f} rad/s queued for the next tick")
+
+    # --- one tick ---------------------------------------------------------------------
+
+    def publish_clock(self, t_ns: int) -> None:
+        self.clock_publisher.publish(ClockMessage(clock=ns_to_time(t_ns)))
+        self.last_clock_ns = t_ns
+
+    def begin(self):
+        kick, measurement = self.plant.begin_tick()
+        stamp = ns_to_time(self.origin_ns + self.plant.t_ns)
+        if kick:
+            self.stats["kicks"].append({"t": self.plant.t_ns * 1e-9, "delta_omega": kick})
+            self.disturbance_publisher.publish(JointState(header=_header(stamp), name=[JOINT_NAME], velocity=[kick]))
+        return measurement, stamp
+
+    def publish_sample(self, measurement, stamp) -> None:
+        self.stats["samples"] += 1
+        self.sample_publisher.publish(
+            JointState(header=_header(stamp), name=[JOINT_NAME], position=[measurement.theta], velocity=[measurement.omega])
+        )
+
+    def finish(self, stamp) -> None:
+        torque = self.book.torque()
+        truth = self.truth
+        truth.header.stamp = stamp
+        truth.position[0], truth.velocity[0], truth.effort[0] = self.plant.theta, self.plant.omega, torque
+        self.truth_publisher.publish(truth)
+        self.plant.advance(torque)
+
+    def done(self) -> bool:
+        return self.steps is not None and self.plant.tick >= self.steps
+
+    # --- lockstep -------------------------------------------------------------------------
+
+    def handshake(self, executor) -> None:
+        """Wait (wall clock) until every source has seen /clock and answered, and the
+        sensor and ground-truth topics are matched: nobody may run on system time."""
+        wanted_truth = self.get_parameter("wait_for_recorders").value
+        last_send = last_log = -math.inf
+        start = time.monotonic()
+        while True:
+            now = time.monotonic()
+            if self.clock_publisher is not None and now - last_send >= REPUBLISH_PERIOD:
+                self.publish_clock(0)
+                last_send = now
+            missing = self.book.not_ready()
+            sensors = self.sample_publisher.get_subscription_count()
+            truth = self.truth_publisher.get_subscription_count()
+            if not missing and sensors >= len(self.book.sources) + wanted_truth and truth >= wanted_truth:
+                break
+            if now - last_log >= 5.0:
+                self.get_logger().info(
+                    f"waiting for {', '.join(missing) or 'matching'} ({sensors} sensor, {truth}/{wanted_truth} "
+                    f"ground-truth subscribers, {now - start:.0f} s)"
+                )
+                last_log = now
+            executor.spin_once(timeout_sec=0.02)
+        self.get_logger().info(f"all sources ready after {time.monotonic() - start:.2f} s: starting")
+
+    def wait_for(self, executor, sources: list[str], mark: dict, t_ns: int) -> None:
+        """Spin until each of ``sources`` answered tick t_ns, or declare it stale."""
+        timeout = self.get_parameter("stale_timeout").value
+        start = last_send = time.monotonic()
+        while True:
+            missing = self.book.waiting_for(sources, mark, t_ns)
+            if not missing:
+                return
+            now = time.monotonic()
+            if now - start >= timeout:
+                for source in missing:
+                    self.book.mark_stale(source)
+                    self.stats["stale"].append({"source": source, "t": t_ns * 1e-9})
+                    self.get_logger().error(
+                        f"command source '{source}' is stale: no answer for t = {t_ns * 1e-9:.3f} s within "
+                        f"{timeout:g} s (wall); its command is zeroed and the run goes on without it"
+                    )
+                return
+            if now - last_send >= REPUBLISH_PERIOD:
+                self.publish_clock(t_ns)
+                last_send = now
+            executor.spin_once(timeout_sec=REPUBLISH_PERIOD)
+
+    def run_lockstep(self, executor) -> None:
+        self.handshake(executor)
+        self.started_wall = time.monotonic()
+        free_ticks = 0
+        while rclpy.ok() and not self.done():
+            t_ns = self.plant.t_ns
+            measurement, stamp = self.begin()
+            wakers = self.book.due_wakeups(t_ns)
+            # /clock only where a timer may be due, and every 10 ms for everybody's logs:
+            # answers to samples are stamped with the sample's time, not the clock's.
+            if wakers or t_ns - self.last_clock_ns >= CLOCK_PERIOD_NS:
+                self.publish_clock(t_ns)
+            if wakers:  # phase 1: timers due at this tick fire on this /clock
+                self.wait_for(executor, wakers, self.book.mark(), t_ns)
+            if measurement is not None:  # phase 2: every live source answers the sample
+                mark = self.book.mark()
+                self.publish_sample(measurement, stamp)
+                self.wait_for(executor, self.book.live(), mark, t_ns)
+            elif not wakers:
+                free_ticks += 1
+                if free_ticks % SPIN_EVERY_FREE_TICKS == 0:
+                    executor.spin_once(timeout_sec=0.0)
+            self.finish(stamp)
+        if self.done():
+            self.publish_clock(self.plant.t_ns)
+
+    # --- realtime ---------------------------------------------------------------------------
+
+    def run_realtime(self, executor) -> None:
+        self.handshake(executor)
+        dt_ns = self.params.control_period_ns
+        now = self.get_clock().now().nanoseconds
+        self.origin_ns = tick_at_or_after(now, dt_ns) + dt_ns
+        self.started_wall = time.monotonic()
+        wall_origin = self.wall.now().nanoseconds + (self.origin_ns - now)
+        self.tick_wall = []
+
+        def on_timer():
+            due = (self.wall.now().nanoseconds - wall_origin) // dt_ns
+            while self.plant.tick <= due and not self.done():
+                self.tick_wall.append(self.wall.now().nanoseconds - wall_origin)
+                self.apply_switch_stats()
+                measurement, stamp = self.begin()
+                if measurement is not None:
+                    self.publish_sample(measurement, stamp)
+                self.finish(stamp)
+
+        self.create_timer(self.params.control_period, on_timer, clock=self.wall)
+        while rclpy.ok() and not self.done():
+            executor.spin_once(timeout_sec=0.1)
+
+    def apply_switch_stats(self) -> None:
+        """A switch command applied at this tick: how late, as the plant saw it."""
+        for source, (intended, arrival, effort) in self.pending_switch.items():
+            applied = self.origin_ns + self.plant.t_ns
+            ideal = self.origin_ns + tick_at_or_after(intended - self.origin_ns, self.params.control_period_ns)
+            self.stats["switches"].append({
+                "source": source, "kind": "onset" if effort != 0.0 else "end",
+                "arrival_error_us": (arrival - intended) * 1e-3,
+                "applied_tick_delay": (applied - ideal) // self.params.control_period_ns,
+            })
+        self.pending_switch.clear()
+
+    # --- summary ------------------------------------------------------------------------------
+
+    def summary(self) -> dict:
+        wall = time.monotonic() - self.started_wall if self.started_wall else 0.0
+        simulated = self.plant.t_ns * 1e-9
+        result = {
+            "mode": self.mode, "ticks": self.plant.tick, "simulated_s": simulated, "wall_s": wall,
+            "speed_ratio": simulated / wall if wall > 0 else None, "samples": self.stats["samples"],
+            "kicks": self.stats["kicks"], "stale": self.stats["stale"],
+            "final_state": {"theta": self.plant.theta % (2 * math.pi), "omega": self.plant.omega},
+            "final_theta_unwrapped": self.plant.theta, "origin_ns": self.origin_ns,
+        }
+        if self.mode == "realtime":
+            result["switches"] = self.stats["switches"]
+            if len(self.tick_wall) > 2:
+                periods = np.diff(np.asarray(self.tick_wall)) * 1e-3  # us
+                lateness = (np.asarray(self.tick_wall) - np.arange(len(self.tick_wall)) * self.params.control_period_ns) * 1e-3
+                result["step_period_us"] = {
+                    "median": float(np.median(periods)), "p99": float(np.percentile(periods, 99)),
+                    "max": float(periods.max()), "std": float(periods.std()),
+                }
+                result["tick_lateness_us"] = {
+                    "median": float(np.median(lateness)), "p99": float(np.percentile(lateness, 99)), "max": float(lateness.max()),
+                }
+        return result
+
+
+def _header(stamp) -> Header:
+    return Header(stamp=stamp)
+
+
+def spin_plant(node: PlantNode) -> None:
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        if node.mode == "lockstep":
+            node.run_lockstep(executor)
+        else:
+            node.run_realtime(executor)
+    finally:
+        summary = node.summary()
+        node.get_logger().info(
+            f"stopped at t = {summary['simulated_s']:.3f} s after {summary['ticks']} ticks, "
+            f"{summary['samples']} samples, {len(summary['stale'])} stale source(s)"
+        )
+        print(f"PLANT_SUMMARY {json.dumps(summary)}", flush=True)
+        executor.remove_node(node)
+
+
+def main() -> int:
+    return run_node(PlantNode, spin_plant)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

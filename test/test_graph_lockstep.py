@@ -1,0 +1,62 @@
+"""Lockstep: the ROS graph equals the reference simulator, sample for sample, and repeats itself.
+
+Each case kicks the pendulum from rest upright (t = 0.5 s) so that it leaves the
+window at a speed covered by a different protocol of the test table, in both
+directions; the graph runs as real node processes over DDS.
+"""
+import numpy as np
+import pytest
+
+from graph_harness import CATCHING_TABLE, graph_result, run_graph
+from pendulum_ros.core.params import load_params
+from pendulum_ros.core.protocols import load_table
+from pendulum_ros.core.simulator import Kick, simulate
+from pendulum_ros.paths import default_params_file
+
+DURATION = 3.0  # s
+# kick (rad/s) -> protocol fired at the boundary (|theta'0| in its band)
+CASES = {3.0: 'U4', -2.2: 'U2', 3.8: 'U6', -4.4: 'U7', 1.9: 'U1'}
+
+
+def reference(kick: float):
+    params = load_params(default_params_file())
+    return simulate(params, load_table(CATCHING_TABLE), (np.pi, 0.0), DURATION, [Kick(0.5, kick)])
+
+
+def assert_equivalent(graph, ref):
+    g, r = graph.trajectory, ref.trajectory
+    assert len(g) == len(r), 'the graph recorded a different number of ticks'
+    np.testing.assert_array_equal(g.t, r.t)
+    assert np.max(np.abs(g.theta - r.theta)) <= 1e-9
+    assert np.max(np.abs(g.omega - r.omega)) <= 1e-9
+    np.testing.assert_array_equal(g.visible, r.visible)  # same samples...
+    np.testing.assert_array_equal(g.torque, r.torque)  # ...same torque every tick...
+    np.testing.assert_array_equal(g.mode, r.mode)  # ...same mode
+    assert graph.firings == ref.firings
+    assert (graph.caught, graph.catch_time, graph.returns) == (ref.caught, ref.catch_time, ref.returns)
+
+
+@pytest.mark.parametrize('kick', list(CASES), ids=[f'kick{k:+g}-{p}' for k, p in CASES.items()])
+def test_lockstep_graph_equals_the_reference_simulator(kick, ros_env, tmp_path):
+    run = run_graph(ros_env, tmp_path, kicks=[(0.5, kick)], duration=DURATION)
+    assert run.summary.get('ticks') == 3000, run.logs['plant'][-2000:]
+    assert run.summary['stale'] == []
+    graph = graph_result(run)
+    ref = reference(kick)
+    assert [f.protocol_name for f in ref.firings] == [CASES[kick]]
+    # The samples the controllers got are exactly the reference's observations.
+    visible = ref.trajectory.visible
+    ref_samples = {int(round(t * 1e9)) for t in ref.trajectory.t[visible]}
+    assert set(run.record.samples) == ref_samples
+    assert_equivalent(graph, ref)
+    assert graph.returns and graph.returns[0]['in_feedback_region'], 'the protocol should bring it back into the region'
+    assert all(code == 0 for code in run.returncodes.values()), run.returncodes
+
+
+def test_two_lockstep_runs_are_identical(ros_env, tmp_path):
+    runs = [run_graph(ros_env, tmp_path / str(i), kicks=[(0.5, -3.6)], duration=2.5) for i in range(2)]
+    first, second = (r.record for r in runs)
+    assert len(first.truth) == 2500
+    assert first.truth == second.truth  # bit-identical states and torques
+    assert first.sample_list == second.sample_list
+    assert [e.firing for e in first.fired] == [e.firing for e in second.fired]
