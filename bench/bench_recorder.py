@@ -1,0 +1,142 @@
+"""Recorder figures: messages lost at 1 kHz over a realtime run, file size per minute, recorder CPU
+share; inspect and plot time on a 10-minute run. Prints figures, asserts nothing.
+
+    source scripts/env.sh && python bench/bench_recorder.py [--seconds 60] [--long-minutes 10]
+
+Part 1 runs the recorder node and a stand-in graph process (test/recording_publisher.py:
+sensor_msgs/JointState at 1 kHz + std_msgs/String at 10 Hz) over real DDS and counts
+published against written. Part 2 writes a 10-minute run with the graph's topics at
+their real rates (samples, ground truth, two command topics at 1 kHz) through the
+recorder's writer, then times `pendulum-ros inspect` and `pendulum-ros plot` on it,
+against a baseline of reading the file alone.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+TICKS_PER_SECOND = 1000  # the plant rate, Hz
+
+
+def cpu_seconds(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def realtime_bench(seconds: float, folder: Path) -> None:
+    from pendulum_ros.recording.reader import open_run
+
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    recorder = subprocess.Popen([sys.executable, "-m", "pendulum_ros.nodes.recorder", "--ros-args", "-p", f"output:={folder}"],
+                                env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    recorder.stdout.readline()
+    publisher = subprocess.Popen([sys.executable, str(ROOT / "test" / "recording_publisher.py"), "1000", str(seconds)],
+                                 env=env, stdout=subprocess.PIPE, text=True)
+    assert publisher.stdout.readline().strip() == "publisher: start"
+    cpu0, wall0 = cpu_seconds(recorder.pid), time.monotonic()
+    last = publisher.stdout.readline().split()
+    cpu1, wall1 = cpu_seconds(recorder.pid), time.monotonic()
+    publisher.wait()
+    published = {last[1]: int(last[2]), last[3]: int(last[4])}
+    time.sleep(0.3)
+    recorder.send_signal(signal.SIGINT)
+    recorder.communicate(timeout=30)
+    run = open_run(folder)
+    written = {topic: len(run.messages_on(topic)) for topic in run.topics()}
+    size = run.path.stat().st_size
+    duration = (run.messages[-1].log_time - run.messages[0].log_time) * 1e-9
+    for topic, count in published.items():
+        print(f"realtime {seconds:.0f} s at 1 kHz: {topic}: published {count}, written {written.get(topic, 0)}, "
+              f"lost {count - written.get(topic, 0)}")
+    print(f"file size: {size / 1e6:.2f} MB for {duration:.1f} s = {size / 1e6 * 60 / duration:.2f} MB per minute "
+          f"(JointState 1 kHz + String 10 Hz, zstd chunks)")
+    print(f"recorder CPU: {cpu1 - cpu0:.2f} s over {wall1 - wall0:.1f} s wall = {100 * (cpu1 - cpu0) / (wall1 - wall0):.1f} % of one core")
+
+
+def long_run_bench(minutes: float, folder: Path) -> None:
+    from rosbags.typesys import Stores, get_typestore
+    import numpy as np
+    from pendulum_ros.core.params import load_params
+    from pendulum_ros.core.protocols import load_table
+    from pendulum_ros.core.simulator import Kick, simulate
+    from pendulum_ros.paths import default_params_file, default_table_file
+    from pendulum_ros.recording.bag import RunWriter
+    from pendulum_ros.recording.reader import open_run
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    T = store.types
+    params = load_params(default_params_file())
+    seconds = minutes * 60
+    kicks = [Kick(t, 3.0 if (i % 2 == 0) else -3.0) for i, t in enumerate(np.arange(0.5, seconds, 6.0))]
+    t0 = time.monotonic()
+    result = simulate(params, load_table(default_table_file()), (np.pi, 0.0), seconds, kicks)
+    simulate_s = time.monotonic() - t0
+    traj = result.trajectory
+    writer = RunWriter(folder)
+    for topic, type_name in (("/joint_states", "sensor_msgs/msg/JointState"), ("/pendulum/ground_truth", "sensor_msgs/msg/JointState"),
+                             ("/pendulum/command/feedback", "trajectory_msgs/msg/JointTrajectory"),
+                             ("/pendulum/command/feedforward", "trajectory_msgs/msg/JointTrajectory")):
+        writer.add_topic(topic, type_name)
+
+    def joint(t_ns, theta, omega, effort):
+        stamp = T["builtin_interfaces/msg/Time"](t_ns // 1_000_000_000, t_ns % 1_000_000_000)
+        m = T["sensor_msgs/msg/JointState"](T["std_msgs/msg/Header"](stamp, ""), ["pendulum_joint"], np.array([theta]),
+                                            np.array([omega]), np.array(effort))
+        return bytes(store.serialize_cdr(m, "sensor_msgs/msg/JointState"))
+
+    def command(t_ns, u):
+        stamp = T["builtin_interfaces/msg/Time"](t_ns // 1_000_000_000, t_ns % 1_000_000_000)
+        point = T["trajectory_msgs/msg/JointTrajectoryPoint"](np.array([]), np.array([]), np.array([]), np.array([u]),
+                                                             T["builtin_interfaces/msg/Duration"](0, 0))
+        m = T["trajectory_msgs/msg/JointTrajectory"](T["std_msgs/msg/Header"](stamp, ""), ["pendulum_joint"], [point])
+        return bytes(store.serialize_cdr(m, "trajectory_msgs/msg/JointTrajectory"))
+
+    t0 = time.monotonic()
+    for k in range(len(traj)):
+        t_ns = k * 1_000_000
+        theta, omega, u = float(traj.theta[k]), float(traj.omega[k]), float(traj.torque[k])
+        if traj.visible[k]:
+            writer.write("/joint_states", joint(t_ns, theta % (2 * np.pi), omega, []), t_ns, t_ns)
+            writer.write("/pendulum/command/feedback", command(t_ns, 0.0), t_ns, t_ns)
+            writer.write("/pendulum/command/feedforward", command(t_ns, 0.0), t_ns, t_ns)
+        writer.write("/pendulum/ground_truth", joint(t_ns, theta, omega, [u]), t_ns, t_ns)
+    writer.close()
+    write_s = time.monotonic() - t0
+    size = writer.mcap_path.stat().st_size
+    print(f"{minutes:g}-minute run: {writer.message_count} messages, {size / 1e6:.1f} MB "
+          f"({size / 1e6 / minutes:.2f} MB per minute with ground truth and commands); written in {write_s:.1f} s "
+          f"(simulated in {simulate_s:.1f} s)")
+    t0 = time.monotonic()
+    open_run(folder)
+    read_s = time.monotonic() - t0
+    for name, command_line in (("inspect", ["inspect", str(folder)]), ("plot", ["plot", str(folder), "--out", str(folder.parent / "fig4.png")])):
+        t0 = time.monotonic()
+        done = subprocess.run([sys.executable, "-m", "pendulum_ros.cli", *command_line], capture_output=True, text=True)
+        elapsed = time.monotonic() - t0
+        print(f"{name}: {elapsed:.1f} s (exit {done.returncode}); baseline: reading the file alone {read_s:.1f} s "
+              f"-> ratio {elapsed / read_s:.1f}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--seconds", type=float, default=60.0)
+    parser.add_argument("--long-minutes", type=float, default=10.0)
+    parser.add_argument("--skip-realtime", action="store_true")
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        if not args.skip_realtime:
+            realtime_bench(args.seconds, Path(tmp) / "realtime")
+        if args.long_minutes > 0:
+            long_run_bench(args.long_minutes, Path(tmp) / "long")
+
+
+if __name__ == "__main__":
+    main()
