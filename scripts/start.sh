@@ -1,40 +1,102 @@
 #!/usr/bin/env bash
-# The main job: set up the checkout and run the benchmark.
-# For now: the in-process reference simulation (`pendulum-ros simulate`). Later this
-# starts the node graph (plant, feedback, feedforward, learner, recorder) from the
-# same colcon install tree that `ros2 run pendulum_ros <node>` would use.
+# The main job: the ROS 2 node graph (plant, feedback, feedforward, monitor) from the
+# colcon install tree, i.e. the executables `ros2 run pendulum_ros <node>` runs.
+# Default: lockstep (deterministic sim time) with the shipped table and a Fig. 4-like
+# kick of 3 rad/s from rest upright at 0.5 s; the monitor prints what happened.
+# Every process it starts is stopped on exit, Ctrl-C or SIGTERM.
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 
 usage() {
   cat <<USAGE
-Usage: scripts/start.sh [--help] [--] [SIMULATE-ARGS...]
+Usage: scripts/start.sh [--realtime] [--kick RAD_S] [--kick-time S] [--duration S]
+                        [--table FILE] [--help]
 
-Sets up the checkout (scripts/setup.sh) and runs the sensor-denied pendulum
-benchmark, currently the reference simulation:
-  pendulum-ros simulate SIMULATE-ARGS...
-Its own options: scripts/start.sh -- --help
-
-Environment: ROS_DOMAIN_ID (default: derived from the PID, 1..101),
-ROS_AUTOMATIC_DISCOVERY_RANGE (default LOCALHOST), ROS_LOG_DIR (default log/ros).
+Starts the sensor-denied pendulum as a ROS 2 graph and prints the story of the run
+(kick, boundary crossing, protocol fired with t1 and tau, return, caught or not).
+  --realtime     plant on a 1 kHz wall-clock timer (default: lockstep, sim time)
+  --kick RAD_S   velocity kick (default 3.0 rad/s); --kick-time S (default 0.5 s)
+  --duration S   simulated seconds to run (default 4.0)
+  --table FILE   protocol table (default: the shipped config/protocols.yaml)
+The in-process reference of the same scenario: pendulum-ros simulate.
+Environment: ROS_DOMAIN_ID (default: from the PID, 1..101), ROS_LOG_DIR (log/ros).
 USAGE
 }
 
-simulate_args=()
+mode=lockstep kick=3.0 kick_time=0.5 duration=4.0 table=""
 while [ "$#" -gt 0 ]; do
   case "$1" in
     -h|--help) usage; exit 0 ;;
-    --) shift; simulate_args+=("$@"); break ;;
-    *) simulate_args+=("$1"); shift ;;
+    --realtime) mode=realtime; shift ;;
+    --lockstep) mode=lockstep; shift ;;
+    --kick) kick="${2:?--kick needs a value}"; shift 2 ;;
+    --kick-time) kick_time="${2:?--kick-time needs a value}"; shift 2 ;;
+    --duration) duration="${2:?--duration needs a value}"; shift 2 ;;
+    --table) table="$(cd "$(dirname "${2:?--table needs a file}")" && pwd)/$(basename "$2")"; shift 2 ;;
+    *) echo "start: unknown option $1 (see --help)" >&2; exit 2 ;;
   esac
 done
+
+# ROS parameters are typed: "30" would be an integer and the plant wants a double.
+as_double() {
+  case "$1" in
+    ''|*[!0-9eE.+-]*) echo "start: not a number: '$1'" >&2; exit 2 ;;
+    *.*|*[eE]*) printf '%s' "$1" ;;
+    *) printf '%s.0' "$1" ;;
+  esac
+}
+kick="$(as_double "$kick")" kick_time="$(as_double "$kick_time")" duration="$(as_double "$duration")"
 
 "$root/scripts/setup.sh"
 # shellcheck source=scripts/env.sh
 source "$root/scripts/env.sh"
+bin="$PENDULUM_ROS_PREFIX/lib/pendulum_ros"
+table="${table:-$root/config/protocols.yaml}"
+sim=false
+[ "$mode" = lockstep ] && sim=true
 
-# exec: the simulator gets our PID and receives SIGINT/SIGTERM directly. (When this
-# starts several nodes in the background, it must trap and forward those signals:
-# background jobs of a non-interactive shell ignore SIGINT.)
-exec "$PENDULUM_ROS_PREFIX/lib/pendulum_ros/pendulum-ros" simulate "${simulate_args[@]}"
+pids=()
+cleanup() {
+  trap - INT TERM EXIT
+  # SIGTERM, not SIGINT: background jobs of a non-interactive shell start with
+  # SIGINT ignored (rclpy re-arms it, but nothing else here has to rely on that).
+  for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null || true; done
+  for _ in $(seq 50); do
+    alive=0
+    for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
+    [ "$alive" = 0 ] && break
+    sleep 0.1
+  done
+  for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null || true; done
+  wait 2>/dev/null || true
+}
+trap 'cleanup; exit 130' INT
+trap 'cleanup; exit 143' TERM
+trap cleanup EXIT
+
+echo "start: $mode graph, kick ${kick} rad/s at ${kick_time} s, ${duration} s, table $table (ROS_DOMAIN_ID=$ROS_DOMAIN_ID)"
+logs="$ROS_LOG_DIR/start-$$"
+mkdir -p "$logs"
+"$bin/monitor" --ros-args -p use_sim_time:=$sim -p table_file:="$table" 2>"$logs/monitor.err" &
+monitor=$!; pids+=("$monitor")
+"$bin/feedback" --ros-args -p use_sim_time:=$sim >"$logs/feedback.log" 2>&1 &
+pids+=($!)
+"$bin/feedforward" --ros-args -p use_sim_time:=$sim -p table_file:="$table" >"$logs/feedforward.log" 2>&1 &
+pids+=($!)
+"$bin/plant" --ros-args -p clock_mode:=$mode -p duration:="$duration" -p wait_for_recorders:=1 \
+    -p "kick_times:=[$kick_time]" -p "kick_sizes:=[$kick]" >"$logs/plant.log" 2>&1 &
+plant=$!; pids+=("$plant")
+
+status=0
+wait "$plant" || status=$?
+if [ "$status" -ne 0 ]; then
+  echo "start: the plant failed (exit $status); its log:" >&2
+  tail -n 20 "$logs/plant.log" >&2
+fi
+sleep 0.3  # the monitor's last messages
+kill -TERM "$monitor" 2>/dev/null || true
+wait "$monitor" 2>/dev/null || true
+grep '^PLANT_SUMMARY' "$logs/plant.log" | sed 's/^PLANT_SUMMARY /plant: /' || true
+echo "start: logs in $logs"
+exit "$status"

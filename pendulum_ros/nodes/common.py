@@ -23,6 +23,7 @@ from typing import Callable
 import rclpy
 from builtin_interfaces.msg import Duration, Time
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -178,7 +179,7 @@ def run_node(factory: Callable[[], Node], spin: Callable[[Node], None] | None = 
         (spin or rclpy.spin)(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except PendulumError as error:
+    except (PendulumError, ParameterException) as error:  # a bad start-up value: one line, no traceback
         print(f"{sys.argv[0]}: error: {error}", file=sys.stderr)
         return 2
     finally:

@@ -103,6 +103,7 @@ class PlantNode(Node):
         self.stats = {"samples": 0, "stale": [], "kicks": [], "switches": []}
         self.pending_switch: dict[str, tuple[int, int, float]] = {}  # intended ns, arrival ns, effort
         self.started_wall = None
+        self.tick_wall: list[int] = []  # realtime: wall ns (from tick 0's due time) at which each tick ran
         self.last_clock_ns = -CLOCK_PERIOD_NS
         sources = ", ".join(self.book.sources)
         self.get_logger().info(
@@ -250,7 +251,6 @@ class PlantNode(Node):
         self.origin_ns = tick_at_or_after(now, dt_ns) + dt_ns
         self.started_wall = time.monotonic()
         wall_origin = self.wall.now().nanoseconds + (self.origin_ns - now)
-        self.tick_wall = []
 
         def on_timer():
             due = (self.wall.now().nanoseconds - wall_origin) // dt_ns

@@ -1,0 +1,147 @@
+"""Realtime, sensor denial and faults of the node graph (real processes over DDS)."""
+import math
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+
+from graph_harness import CATCHING_TABLE, Recorder, graph_result, run_graph, start, stop
+
+ROOT = Path(__file__).resolve().parent.parent
+CONTROL_LOOP_NODES = {'plant', 'feedback', 'feedforward'}
+
+
+def test_realtime_graph_catches_the_kick_lockstep_catches(ros_env, tmp_path):
+    run = run_graph(ros_env, tmp_path, mode='realtime', kicks=[(0.5, 3.0)], duration=3.0)
+    assert run.summary.get('ticks') == 3000, run.logs['plant'][-2000:]
+    result = graph_result(run)
+    assert [f.protocol_name for f in result.firings] == ['U4']
+    assert result.returns and result.returns[0]['in_feedback_region'], result.returns
+    switches = run.summary['switches']
+    assert {s['kind'] for s in switches} == {'onset', 'end'}
+    # The timing error is a reported figure (bench/bench_realtime.py), not asserted.
+    print('realtime switches:', switches, 'step period:', run.summary.get('step_period_us'))
+
+
+def test_no_control_loop_node_reads_ground_truth_and_no_sample_leaves_the_window(ros_env, tmp_path):
+    seen = {}
+
+    def inspect_graph(processes, recorder: Recorder):
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and len(recorder.record.truth) < 100:
+            time.sleep(0.05)
+        node = recorder.node
+        while time.monotonic() < deadline:  # the graph cache fills in asynchronously
+            seen['truth_readers'] = {i.node_name for i in node.get_subscriptions_info_by_topic('/pendulum/ground_truth')}
+            seen['sensor_readers'] = {i.node_name for i in node.get_subscriptions_info_by_topic('/joint_states')}
+            seen['nodes'] = set(node.get_node_names())
+            if CONTROL_LOOP_NODES <= seen['nodes'] and {'feedback', 'feedforward'} <= seen['sensor_readers']:
+                break
+            time.sleep(0.05)
+
+    run = run_graph(ros_env, tmp_path, kicks=[(0.5, 3.0)], duration=2.5, during=inspect_graph)
+    assert CONTROL_LOOP_NODES <= seen['nodes']
+    assert seen['truth_readers'] == {'test_recorder'}
+    assert {'feedback', 'feedforward'} <= seen['sensor_readers']
+    # A sample exists exactly at the ticks where the pendulum is visible, and only there.
+    visible_ticks = {t for t, theta, _, _ in run.record.truth if abs((theta % (2 * math.pi)) - math.pi) <= 0.3}
+    assert set(run.record.samples) == visible_ticks
+    assert all(abs(theta - math.pi) <= 0.3 for _, theta, _ in run.record.sample_list)
+    assert len(visible_ticks) < len(run.record.truth)  # it did go out of view
+
+
+def test_killing_feedforward_mid_run_leaves_plant_and_feedback_running(ros_env, tmp_path):
+    def kill_at_first_firing(processes, recorder):
+        deadline = time.monotonic() + 60
+        while not recorder.record.fired and time.monotonic() < deadline:
+            time.sleep(0.005)
+        processes['feedforward'].kill()
+
+    # 3 s: after the catch the run goes on tick by tick in view (a second of wall time),
+    # so the kill lands mid-run even if the event reaches this process late.
+    run = run_graph(ros_env, tmp_path, kicks=[(0.5, 3.0)], duration=3.0, during=kill_at_first_firing,
+                    plant_extra={'stale_timeout': 1.0})
+    assert run.summary.get('ticks') == 3000, run.logs['plant'][-2000:]
+    assert {s['source'] for s in run.summary['stale']} == {'feedforward'}, run.summary['stale']
+    assert "command source 'feedforward' is stale" in run.logs['plant']
+    assert run.returncodes['feedback'] == 0  # alive until the harness stopped it, then clean
+    assert run.returncodes['plant'] == 0
+    assert len(run.record.truth) == 3000
+
+
+def set_parameter(node, target: str, name: str, value):
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+    import rclpy
+
+    client = node.create_client(SetParameters, f'/{target}/set_parameters')
+    assert client.wait_for_service(timeout_sec=30)
+    future = client.call_async(SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()]))
+    deadline = time.monotonic() + 30
+    while not future.done() and time.monotonic() < deadline:
+        time.sleep(0.02)
+    node.destroy_client(client)
+    return future.result().results[0]
+
+
+def test_bad_parameter_and_bad_table_are_refused_and_the_old_table_kept(ros_env, tmp_path):
+    from std_msgs.msg import String
+    from pendulum_ros.nodes import common
+
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text((CATCHING_TABLE.read_text()).replace('t1: 0.42, tau: 0.2}', 't1: -0.42, tau: 0.2}'))
+    recorder = Recorder(with_ground_truth=False)
+    feedforward = start('feedforward', ros_env, tmp_path, table_file=str(CATCHING_TABLE))
+    plant = start('plant', ros_env, tmp_path, clock_mode='realtime')  # waits for feedback: only serves parameters
+    try:
+        result = set_parameter(recorder.node, 'feedforward', 'table_file', str(bad))
+        assert not result.successful and "'t1'" in result.reason and 'row 4' in result.reason
+        result = set_parameter(recorder.node, 'plant', 'stale_timeout', -1.0)
+        assert not result.successful
+        result = set_parameter(recorder.node, 'plant', 'mass', 2.0)
+        assert not result.successful  # physics is read-only while running
+        publisher = recorder.node.create_publisher(String, common.TABLE_TOPIC, common.TABLE_QOS)
+        publisher.publish(String(data='protocols: [{name: U0, v_min: 1.0, v_max: 0.5, t1: 0, tau: 0}]'))
+        deadline = time.monotonic() + 30
+        while not any('table refused' in e for e in recorder.record.events) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        publisher.publish(String(data=CATCHING_TABLE.read_text()))
+        while not any('table accepted' in e for e in recorder.record.events) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert feedforward.poll() is None and plant.poll() is None  # both still running
+    finally:
+        codes = [stop(feedforward), stop(plant, signal.SIGTERM)]
+        recorder.close()
+    refused = [e for e in recorder.record.events if 'refused' in e]
+    assert any("'v_max'" in e for e in refused), recorder.record.events
+    assert any('accepted' in e for e in recorder.record.events)
+    log = (tmp_path / 'feedforward.log').read_text()
+    assert 'table refused' in log and 'keeping the old one' in log
+    assert codes == [0, 0]
+
+
+def session_processes(session_id: int) -> list[str]:
+    out = subprocess.run(['ps', '-eo', 'pid=,sid=,args='], capture_output=True, text=True).stdout
+    return [line for line in out.splitlines() if int(line.split()[1]) == session_id]
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+def test_interrupted_start_script_leaves_no_process_behind(sig, ros_env, tmp_path):
+    env = {**ros_env, 'ROS_LOG_DIR': str(tmp_path)}
+    script = subprocess.Popen([str(ROOT / 'scripts' / 'start.sh'), '--duration', '30'], env=env,
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    lines = []
+    for line in script.stdout:  # until the run is under way
+        lines.append(line)
+        if 'kick' in line and line.strip().startswith('t ='):
+            break
+    assert len(session_processes(script.pid)) >= 5, lines  # the script and its four nodes
+    script.send_signal(sig)
+    output = script.communicate(timeout=30)[0]
+    assert script.returncode in (130, 143)
+    time.sleep(0.5)
+    assert session_processes(script.pid) == [], output
+    assert 'Traceback' not in output
