@@ -206,6 +206,7 @@ class Strategy:
     """Proposes trials for one bin at a time; pure function of the trials seen."""
 
     name = "base"
+    verifies = False  # checks bin edges (and so may split a bin whose edges fail)
 
     def __init__(self, params: PendulumParams, config: LearnerConfig, window: CatchWindow):
         self.params = params
@@ -276,6 +277,7 @@ class BisectStrategy(Strategy):
     edges; split a bin whose edges one protocol cannot both catch."""
 
     name = "bisect"
+    verifies = True
     TAU_MAX = 1.5  # s
     ENERGY_TOLERANCE = 0.12  # J on the energy removed at the bin's speed
 
@@ -581,7 +583,7 @@ class OnlineLearner:
 
     def _maybe_split(self, state: BinState) -> None:
         """Split a finished bin whose verification failed into two halves, if not too fine."""
-        if not state.done or state.verified or state.protocol is None:
+        if not self.strategy.verifies or not state.done or state.verified or state.protocol is None:
             return
         if state.v_high - state.v_low < 2 * self.config.min_bin_width:
             return
@@ -590,10 +592,11 @@ class OnlineLearner:
         self.bins[index : index + 1] = [BinState(state.v_low, middle), BinState(middle, state.v_high)]
 
     def _table_for(self, plan: TrialPlan | None) -> ProtocolTable:
-        """No burn everywhere except the plan's row."""
+        """No burn everywhere except the plan's row (kept even when tau = 0, so that
+        the firing, and the trial, carry the planned t1)."""
         top = MAX_BOUNDARY_SPEED
         rows = []
-        if plan is None or plan.tau == 0.0:
+        if plan is None:
             rows.append((0.0, top, 0.0, 0.0))
         else:
             if plan.v_low > 0:
