@@ -13,12 +13,13 @@ what makes the offline optimisation fast.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .controller import FeedforwardTrigger, boundary_state
-from .dynamics import rk4_step, running_cost
+from .dynamics import energy_error, rk4_step, running_cost
 from .feedback import FeedbackRegion
 from .params import PendulumParams
 from .protocols import make_table
@@ -95,28 +96,44 @@ def evaluate_protocols(
 
     n = speed.size
     cost = np.zeros(n)
-    active = np.ones(n, dtype=bool)  # still on the trip
-    left_view = np.zeros(n, dtype=bool)
     return_time = np.full(n, np.nan)
     return_theta = np.full(n, np.nan)
     return_omega = np.full(n, np.nan)
     dt_ns = params.control_period_ns
     dt = params.control_period
+    # Below the energy of resting at the window edge a coasting pendulum can never be
+    # seen again: such candidates are settled (not returned) as soon as their burn ends.
+    edge_energy = float(energy_error(math.pi + params.visible_half_width, 0.0, params))
+    # Only candidates still on their trip are integrated: `index` maps the working
+    # arrays back to the candidates, and they shrink as candidates finish.
+    index = np.arange(n)
+    left_view = np.zeros(n, dtype=bool)
+    trip_cost = np.zeros(n)
     for k in range(int(round(horizon / dt)) + 1):
+        t_ns = k * dt_ns
         visible = is_visible(theta, params)
-        back = active & left_view & visible
-        if back.any():
-            return_time[back] = k * dt
-            return_theta[back] = theta[back]
-            return_omega[back] = omega[back]
-            active &= ~back
-            if not active.any():
+        back = left_view & visible
+        lost = (t_ns >= burn_end) & (energy_error(theta, omega, params) < edge_energy)
+        done = back | lost
+        if done.any():
+            finished = index[done]
+            cost[finished] = trip_cost[done]
+            returned_now = index[back]
+            return_time[returned_now] = k * dt
+            return_theta[returned_now] = theta[back]
+            return_omega[returned_now] = omega[back]
+            keep = ~done
+            index, theta, omega, visible, left_view, trip_cost = (
+                index[keep], theta[keep], omega[keep], visible[keep], left_view[keep], trip_cost[keep]
+            )
+            burn_start, burn_end, burn_torque = burn_start[keep], burn_end[keep], burn_torque[keep]
+            if not index.size:
                 break
         left_view |= ~visible
-        t_ns = k * dt_ns
         torque = np.where((burn_start <= t_ns) & (t_ns < burn_end), burn_torque, 0.0)
-        cost += np.where(active, running_cost(theta, omega, torque, params), 0.0) * dt
+        trip_cost += running_cost(theta, omega, torque, params) * dt
         theta, omega = rk4_step(theta, omega, torque, params)
+    cost[index] = trip_cost  # still out (and out of energy to give up on) at the horizon
 
     returned = ~np.isnan(return_time)
     caught = returned & region.contains(np.nan_to_num(return_theta), np.nan_to_num(return_omega))
