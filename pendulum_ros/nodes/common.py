@@ -57,8 +57,8 @@ def reliable(depth: int, transient_local: bool = False) -> QoSProfile:
 
 # Lockstep must lose nothing: reliable everywhere, histories deep enough that a
 # burst (free integration publishes ground truth every tick) never overwrites.
-SENSOR_QOS = reliable(100)
-GROUND_TRUTH_QOS = reliable(1000)
+SENSOR_QOS = reliable(1000)  # controllers are never behind (lockstep waits); recorders may be
+GROUND_TRUTH_QOS = reliable(10000)  # 10 s of ticks: a recorder may lag while the plant integrates freely
 COMMAND_QOS = reliable(100)
 CLOCK_QOS = reliable(1)  # rclpy's TimeSource subscribes best-effort depth 1: the plant republishes while it waits
 EVENTS_QOS = reliable(100, transient_local=True)  # a late monitor still sees the recent firings

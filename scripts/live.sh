@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# A live realtime session, one node per terminal (the way it runs on a robot):
+#   terminal 1: scripts/live.sh plant        (add -p kick_times:=[1.0] -p kick_sizes:=[3.0])
+#   terminal 2: scripts/live.sh feedback
+#   terminal 3: scripts/live.sh feedforward  (add -p table_file:=/path/table.yaml)
+#   terminal 4: scripts/live.sh monitor
+#   terminal 5: scripts/live.sh kick 3.0     (knock it out of the feedback region)
+# Every terminal must share ROS_DOMAIN_ID (default here: 42). Ctrl-C stops a node cleanly.
+# With a real ROS 2 install the same is: ros2 run pendulum_ros plant --ros-args -p clock_mode:=realtime
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-42}"
+"$root/scripts/setup.sh"
+# shellcheck source=scripts/env.sh
+source "$root/scripts/env.sh"
+node="${1:?usage: scripts/live.sh plant|feedback|feedforward|monitor [--ros-args ...] | kick RAD_S}"
+shift
+if [ "$node" = kick ]; then
+  exec python -c '
+import sys, rclpy
+from std_msgs.msg import Float64
+from pendulum_ros.nodes.common import KICK_QOS, KICK_TOPIC
+rclpy.init()
+node = rclpy.create_node("kick")
+publisher = node.create_publisher(Float64, KICK_TOPIC, KICK_QOS)
+import time
+deadline = time.monotonic() + 5.0
+while publisher.get_subscription_count() == 0 and time.monotonic() < deadline:
+    time.sleep(0.05)
+publisher.publish(Float64(data=float(sys.argv[1])))
+time.sleep(0.5)
+rclpy.shutdown()
+' "${1:?kick needs a size in rad/s}"
+fi
+extra=()
+[ "$node" = plant ] && extra=(-p clock_mode:=realtime)
+exec "$PENDULUM_ROS_PREFIX/lib/pendulum_ros/$node" --ros-args "${extra[@]}" "$@"
