@@ -5,6 +5,7 @@ on this host, and ROS logs in a temporary directory. These are written into
 ``os.environ`` (autouse, once per session), so rclpy in the test process and every
 subprocess a test starts inherit them. For subprocesses, pass ``env=ros_env``.
 """
+import itertools
 import os
 
 import pytest
@@ -27,11 +28,27 @@ def isolated_ros_world(tmp_path_factory):
         yield
 
 
-@pytest.fixture
-def ros_env(isolated_ros_world) -> dict[str, str]:
-    """Environment for a subprocess that runs ROS code: the isolated session world.
+_tests_so_far = itertools.count(1)
 
+
+def fresh_domain_id() -> int:
+    """A domain of its own for one test: the session's, stepped by 37 (coprime to 101)
+    per test, so a session walks through all 101 domains before it reuses one."""
+    step = next(_tests_so_far)
+    return ROS_SAFE_DOMAIN_IDS[(session_domain_id() - 1 + 37 * step) % len(ROS_SAFE_DOMAIN_IDS)]
+
+
+@pytest.fixture
+def ros_env(isolated_ros_world, monkeypatch) -> dict[str, str]:
+    """Environment for a subprocess that runs ROS code, on a domain of the test's own.
+
+    DDS keeps a participant that was killed (SIGKILL) alive until its lease runs
+    out, and its subscriptions still count as matched: a plant waiting for "one
+    more subscriber" would start early, for a ghost of the previous test. So every
+    test that asks for ``ros_env`` gets its own ``ROS_DOMAIN_ID``, also in this
+    process's ``os.environ`` (for rclpy contexts the test creates itself).
     A fresh copy per test; extend it as ``{**ros_env, 'NAME': 'value'}``.
     """
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(fresh_domain_id()))
     # Unbuffered, so a test reading a child's stdout sees each line when it is printed.
     return {**os.environ, 'PYTHONUNBUFFERED': '1'}

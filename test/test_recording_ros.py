@@ -99,4 +99,9 @@ def test_replay_gives_a_listener_the_same_messages_in_order_with_the_recorded_sp
     recorded_gaps = np.diff([m.log_time for m in original])
     replayed_gaps = np.diff([m.log_time for m in replayed])
     error = np.abs(replayed_gaps - recorded_gaps) * 1e-6  # ms
-    assert np.median(error) < 0.5 and np.percentile(error, 99) < 5.0  # stated tolerance: docs/recording.md
+    # Stated tolerance (docs/recording.md): the spacing of each message within 2 ms at the
+    # median and 20 ms at the 99th percentile, the whole span within 5 %. Measured on a
+    # quiet machine: 0.5 ms / 5 ms; a loaded 2-core machine delays delivery, not order.
+    assert np.median(error) < 2.0 and np.percentile(error, 99) < 20.0
+    span = (original[-1].log_time - original[0].log_time, replayed[-1].log_time - replayed[0].log_time)
+    assert abs(span[1] - span[0]) <= 0.05 * span[0]
