@@ -575,7 +575,9 @@ class OnlineLearner:
             if plan is None:
                 self._maybe_split(state)
         self.plan = plan
-        table = self._table_for(plan)
+        # When every bin is done the trigger gets the learned (merged) table: it is
+        # what the session produced, and it catches whatever the last trial left.
+        table = self._table_for(plan) if plan is not None else self.minimal_table()
         if table != self.table:
             self.table = table
             self.table_version += 1
