@@ -18,6 +18,7 @@ NODE_EXECUTABLES = [
     'feedback = pendulum_ros.nodes.feedback:main',
     'feedforward = pendulum_ros.nodes.feedforward:main',
     'monitor = pendulum_ros.nodes.monitor:main',
+    'learner = pendulum_ros.nodes.learner:main',
 ]
 
 setup(

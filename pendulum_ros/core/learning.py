@@ -377,6 +377,20 @@ def _closest_pair(points: list[tuple[float, float]], target: float):
     return ranked[1], ranked[0]
 
 
+class OverBleedFirstStrategy(BisectStrategy):
+    """Test-only: the first trial of each bin burns far too long (the pendulum is
+    then lost out of view and must be recovered); afterwards plain ``bisect``."""
+
+    name = "bisect"
+    OVERBLEED = (0.1, 0.8)  # s: t1, tau (bleeds ~ all the energy of a 2-2.4 rad/s exit)
+
+    def propose(self, state: BinState, rng: np.random.Generator) -> TrialPlan | None:
+        if not state.trials:
+            t1, tau = self.OVERBLEED
+            return TrialPlan(state.v_low, state.v_high, 0.5 * (state.v_low + state.v_high), t1, tau, "search")
+        return super().propose(state, rng)
+
+
 STRATEGY_CLASSES = {"bisect": BisectStrategy, "paper": PaperStrategy}
 
 
@@ -534,7 +548,9 @@ class OnlineLearner:
         atomic_write_text(path, json.dumps(self.state_document(), indent=1) + "\n")
 
     @classmethod
-    def resume(cls, path: str | Path, params: PendulumParams, config: LearnerConfig) -> "OnlineLearner":
+    def resume(
+        cls, path: str | Path, params: PendulumParams, config: LearnerConfig, strategy: Strategy | None = None
+    ) -> "OnlineLearner":
         """A learner that continues from a state file (refused if corrupt or mismatched)."""
         path = Path(path)
         try:
@@ -549,7 +565,7 @@ class OnlineLearner:
             raise LearnerStateError(f"{path}: learner state was made with other physical parameters; refusing to mix")
         if document.get("config") != asdict(config):
             raise LearnerStateError(f"{path}: learner state was made with another learner configuration; refusing to mix")
-        learner = cls(params, config)
+        learner = cls(params, config, strategy=strategy)
         try:
             trials = [Trial(**t) for t in document["trials"]]
         except (KeyError, TypeError) as error:
@@ -644,7 +660,9 @@ class OnlineLearner:
     def _close_trip(self, m: Measurement) -> None:
         trip = self.trip
         self.trip = None
-        recovered = bool(self.recovery)
+        # A recovery planned at this very tick (a wake-up answered just before the
+        # sample, as the node graph does) never applied a torque: not a recovery.
+        recovered = bool(self.recovery) and self.recovery[0][0] < m.t_ns
         e1 = None if recovered else float(energy_error(m.theta, m.omega, self.params))
         caught = (not recovered) and self.feedback.in_region(m.theta, m.omega)
         firing = trip.firing

@@ -1,0 +1,327 @@
+"""learner node: online exploration that fills the protocol table (core ``OnlineLearner``).
+
+A lockstep participant like feedback and feedforward: it answers every sample
+and each of its own wake-ups (overdue deadline, recovery switch points) on
+``/pendulum/command/learner`` with its command and its next wake-up. The plant
+must list it in ``command_sources`` (``[feedback, feedforward, learner]``, that
+order: the reference sums the commands in it).
+
+The table the learner plans with reaches the feedforward node through that
+node's standard parameter service (``/feedforward/set_parameters``,
+``table_file`` = a YAML file the learner has just written), and the learner
+answers the sample that produced the table only once the service has replied.
+The plant cannot publish the next sample before that answer, so the trigger
+always decides the next crossing with the table the reference would use
+(docs/learning.md, "Determinism").
+
+Learns only from ``/joint_states`` (and its own mirror of the other
+controllers); never subscribes to the ground truth. Per trial it saves its
+state file (JSON, atomic) and publishes a DiagnosticArray on
+``/pendulum/learner/events``; when every bin is done and the pendulum is back
+in the feedback region it hands the learned table to the feedforward node,
+writes ``learned_table.yaml``, ``minimal_table.yaml`` and
+``learner_summary.json`` into ``output_dir``, prints ``LEARNER_SUMMARY {json}``
+and (``exit_when_done``) exits.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import tempfile
+from dataclasses import asdict
+from pathlib import Path
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import Parameter as ParameterMessage
+from rcl_interfaces.msg import ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+
+from ..core.files import atomic_write_text
+from ..core.learning import (
+    STRATEGIES,
+    LearnerConfig,
+    OnlineLearner,
+    OverBleedFirstStrategy,
+    Trial,
+)
+from ..core.protocols import MAX_BOUNDARY_SPEED, ProtocolTable, save_table, table_to_yaml
+from ..core.sensing import Measurement
+from .common import (
+    COMMAND_QOS,
+    EVENTS_QOS,
+    JOINT_STATES_TOPIC,
+    SENSOR_QOS,
+    TABLE_QOS,
+    TABLE_TOPIC,
+    add_validator,
+    command_topic,
+    declare_physical_parameters,
+    float_descriptor,
+    int_descriptor,
+    make_command,
+    ns_to_time,
+    plain_descriptor,
+    run_node,
+    time_to_ns,
+)
+from .participant import ReadyAnnouncer
+
+SOURCE = "learner"
+LEARNER_EVENTS_TOPIC = "/pendulum/learner/events"
+TIMER_SLACK_NS = 0.5  # as in the feedforward node: rclpy truncates the period to int ns
+SERVICE_POLL_PERIOD = 0.05  # s, wall clock, while waiting for the feedforward's parameter service
+
+
+def trial_event(trial: Trial, learner: OnlineLearner) -> DiagnosticArray:
+    """One stored trial as diagnostic_msgs (key/values: the Trial fields, plus coverage)."""
+    summary = learner.summary()
+    values = {key: json.dumps(value) for key, value in asdict(trial).items()}
+    values.update(event="trial", bins_covered=str(summary["bins_covered"]), bins=str(summary["bins"]))
+    outcome = "caught" if trial.caught else ("lost, recovered" if trial.recovered else "not caught")
+    line = (
+        f"trial {trial.index} ({trial.purpose}) at theta'0 = {trial.boundary_speed:+.3f} rad/s, "
+        f"t1 = {trial.t1:.4f} s, tau = {trial.tau:.4f} s: {outcome}"
+    )
+    level = DiagnosticStatus.OK if trial.caught or trial.purpose == "free" else DiagnosticStatus.WARN
+    return _status(int(round(trial.return_time * 1e9)) if trial.return_time else 0, level, line, values)
+
+
+def _status(stamp_ns: int, level, message: str, values: dict[str, str]) -> DiagnosticArray:
+    array = DiagnosticArray()
+    array.header.stamp = ns_to_time(stamp_ns)
+    array.status.append(
+        DiagnosticStatus(
+            level=level, name="pendulum/learner", hardware_id="pendulum_joint", message=message,
+            values=[KeyValue(key=k, value=v) for k, v in values.items()],
+        )
+    )
+    return array
+
+
+def read_trial_event(array: DiagnosticArray) -> dict | None:
+    """The Trial fields of a 'trial' event (None for other events)."""
+    if not array.status:
+        return None
+    values = {kv.key: kv.value for kv in array.status[0].values}
+    if values.get("event") != "trial":
+        return None
+    return {key: json.loads(values[key]) for key in Trial.__dataclass_fields__}
+
+
+class LearnerNode(Node):
+    def __init__(self):
+        super().__init__("learner")
+        self.params = declare_physical_parameters(self)
+        add_validator(self, {"strategy": self.check_strategy, "state_file": self.check_writable_file, "output_dir": self.check_directory})
+        p = self.declare_parameter
+        p("v_min", 0.0, float_descriptor("lowest boundary speed to learn", "rad/s", 0.0, MAX_BOUNDARY_SPEED, read_only=True))
+        p("v_max", 5.0, float_descriptor("highest boundary speed to learn", "rad/s", 0.0, MAX_BOUNDARY_SPEED, read_only=True))
+        p("bin_width", 0.4, float_descriptor("velocity bin of one protocol (the paper's 0.4)", "rad/s", 0.05, 2.0, read_only=True))
+        p("strategy", "bisect", plain_descriptor(ParameterType.PARAMETER_STRING, f"exploration strategy: {' | '.join(STRATEGIES)}", read_only=True))
+        p("seed", 0, int_descriptor("seed of the trial speeds (one numpy Generator per trial index)", 0, 2**31 - 1))
+        p("state_file", "", plain_descriptor(ParameterType.PARAMETER_STRING, "learner state (JSON), saved after every trial and resumed from if it exists; empty: not kept", read_only=True))
+        p("output_dir", "", plain_descriptor(ParameterType.PARAMETER_STRING, "folder for learned_table.yaml, minimal_table.yaml, learner_summary.json; empty: beside state_file (or none)", read_only=True))
+        p("feedforward_node", "/feedforward", plain_descriptor(ParameterType.PARAMETER_STRING, "node whose table_file parameter the learner sets", read_only=True))
+        p("exit_when_done", True, plain_descriptor(ParameterType.PARAMETER_BOOL, "exit once every bin is learned and the pendulum is caught"))
+        p("force_overbleed", False, plain_descriptor(ParameterType.PARAMETER_BOOL, "TEST ONLY: the first trial of every bin burns far too long (exercises recovery)", read_only=True))
+        value = lambda name: self.get_parameter(name).value  # noqa: E731
+        self.config = LearnerConfig(
+            v_min=value("v_min"), v_max=value("v_max"), bin_width=value("bin_width"), strategy=value("strategy"), seed=value("seed"),
+        )
+        self.learner = self.make_learner(value("state_file"), value("force_overbleed"))
+        self.state_file = Path(value("state_file")) if value("state_file") else None
+        output = value("output_dir") or (str(self.state_file.parent) if self.state_file else "")
+        self.output_dir = Path(output) if output else None
+        self.work_dir = Path(tempfile.mkdtemp(prefix="pendulum_learner_"))
+        self.table_file = self.work_dir / "working_table.yaml"  # what the feedforward node is told to load
+        self.pushed_version: int | None = None
+        self.trials_saved = len(self.learner.trials)
+        self.done = False
+        self.exit_requested = False
+        self.dropped = 0
+        self.wake_timer = None
+
+        self.command_publisher = self.create_publisher(type(make_command(0, 0.0)), command_topic(SOURCE), COMMAND_QOS)
+        self.event_publisher = self.create_publisher(DiagnosticArray, LEARNER_EVENTS_TOPIC, EVENTS_QOS)
+        self.table_publisher = self.create_publisher(String, TABLE_TOPIC, TABLE_QOS)
+        self.set_parameters_client = self.create_client(SetParameters, f"{value('feedforward_node').rstrip('/')}/set_parameters")
+        self.create_subscription(JointState, JOINT_STATES_TOPIC, self.on_sample, SENSOR_QOS)
+        # Ready only once the feedforward node uses our table: the first sample must meet it.
+        self.ready = None
+        self.service_timer = self.create_timer(SERVICE_POLL_PERIOD, self.push_first_table, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        summary = self.learner.summary()
+        self.get_logger().info(
+            f"learning {self.config.v_min:.2f}-{self.config.v_max:.2f} rad/s in {summary['bins']} bins of {self.config.bin_width:g} rad/s, "
+            f"strategy {self.config.strategy}, seed {self.config.seed}"
+            + (f", resumed {len(self.learner.trials)} trials from {self.state_file}" if self.learner.trials else "")
+        )
+
+    # --- parameters ---------------------------------------------------------------------
+
+    @staticmethod
+    def check_strategy(value) -> str | None:
+        return None if value in STRATEGIES else f"must be one of {', '.join(STRATEGIES)}"
+
+    @staticmethod
+    def check_writable_file(value) -> str | None:
+        if value and not Path(value).parent.is_dir():
+            return f"folder {str(Path(value).parent)!r} does not exist"
+        return None
+
+    @staticmethod
+    def check_directory(value) -> str | None:
+        if value and Path(value).exists() and not Path(value).is_dir():
+            return f"{value!r} exists and is not a folder"
+        return None
+
+    def make_learner(self, state_file: str, force_overbleed: bool) -> OnlineLearner:
+        strategy = None
+        if force_overbleed:
+            if self.config.strategy != "bisect":
+                raise rclpy.exceptions.InvalidParameterValueException("force_overbleed", True, "only with strategy bisect")
+            probe = OnlineLearner(self.params, self.config)
+            strategy = OverBleedFirstStrategy(self.params, self.config, probe.window)
+        if state_file and Path(state_file).exists():
+            return OnlineLearner.resume(state_file, self.params, self.config, strategy=strategy)  # refuses bad files
+        return OnlineLearner(self.params, self.config, strategy=strategy)
+
+    # --- the table handshake ---------------------------------------------------------------
+
+    def push_first_table(self) -> None:
+        if not self.set_parameters_client.service_is_ready():
+            return
+        self.destroy_timer(self.service_timer)
+        self.push_table(self.learner.table, self.learner.table_version, self.become_ready)
+
+    def become_ready(self) -> None:
+        self.ready = ReadyAnnouncer(self, self.command_publisher)
+
+    def push_table(self, table: ProtocolTable, version: int, then) -> None:
+        """Make the feedforward node load ``table``; call ``then()`` once it has replied."""
+        save_table(table, self.table_file)
+        value = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=str(self.table_file))
+        request = SetParameters.Request(parameters=[ParameterMessage(name="table_file", value=value)])
+        future = self.set_parameters_client.call_async(request)
+
+        def on_reply(done):
+            result = done.result()
+            if result is None or not result.results or not result.results[0].successful:
+                reason = result.results[0].reason if result and result.results else "no reply"
+                self.get_logger().error(f"the feedforward node refused table version {version}: {reason}")
+            self.pushed_version = version
+            then()
+
+        future.add_done_callback(on_reply)
+
+    # --- samples and wake-ups ------------------------------------------------------------------
+
+    def now_ns(self) -> int:
+        return self.get_clock().now().nanoseconds
+
+    def on_sample(self, message: JointState) -> None:
+        if len(message.position) != 1 or len(message.velocity) != 1:
+            self.dropped += 1
+            return
+        theta, omega = message.position[0], message.velocity[0]
+        if not (math.isfinite(theta) and math.isfinite(omega)):
+            self.dropped += 1
+            return
+        t_ns = time_to_ns(message.header.stamp)
+        if self.done:
+            self.answer(t_ns)
+            return
+        m = Measurement(t_ns, theta, omega)
+        self.learner.on_sample(m)
+        self.store_new_trials()
+        if self.learner.finished and self.learner.feedback.in_region(m.theta, m.omega):
+            self.finish(t_ns)
+        elif self.learner.table_version != self.pushed_version:
+            self.push_table(self.learner.table, self.learner.table_version, lambda: self.answer(t_ns))
+        else:
+            self.answer(t_ns)
+
+    def on_wakeup(self, deadline_ns: int) -> None:
+        now = self.now_ns()
+        if now < deadline_ns:  # never seen; a clock oddity must not act early
+            self.arm_wakeup(deadline_ns, now)
+            return
+        self.learner.on_time(now)
+        self.answer(now)
+
+    def arm_wakeup(self, deadline_ns: int | None, now_ns: int) -> None:
+        if self.wake_timer is not None:
+            self.destroy_timer(self.wake_timer)
+            self.wake_timer = None
+        if deadline_ns is None:
+            return
+        period = max((deadline_ns - now_ns + TIMER_SLACK_NS) * 1e-9, 0.0)  # s
+        self.wake_timer = self.create_timer(period, lambda: self.on_wakeup(deadline_ns))
+
+    def answer(self, t_ns: int) -> None:
+        """Publish the command in force at ``t_ns`` and the next wake-up (the lookahead)."""
+        next_ns = None if self.done else self.learner.next_wakeup_ns(t_ns)
+        command = 0.0 if self.done else self.learner.command
+        next_effort = self.learner.command_at(next_ns) if next_ns is not None else 0.0
+        self.command_publisher.publish(make_command(t_ns, command, next_ns, next_effort))
+        self.arm_wakeup(next_ns, self.now_ns())
+
+    # --- trials and the end ------------------------------------------------------------------
+
+    def store_new_trials(self) -> None:
+        trials = self.learner.trials
+        if len(trials) == self.trials_saved:
+            return
+        if self.state_file is not None:
+            self.learner.save(self.state_file)  # before the answer: a kill after it loses nothing stored
+        for trial in trials[self.trials_saved:]:
+            event = trial_event(trial, self.learner)
+            self.event_publisher.publish(event)
+            self.get_logger().info(event.status[0].message)
+        self.trials_saved = len(trials)
+
+    def finish(self, t_ns: int) -> None:
+        self.done = True
+        table = self.learner.learned_table()
+        summary = self.learner.summary()
+        if self.output_dir is not None:
+            self.output_dir.mkdir(parents=True, exist_ok=True)
+            save_table(table, self.output_dir / "learned_table.yaml")
+            save_table(self.learner.minimal_table(), self.output_dir / "minimal_table.yaml")
+            atomic_write_text(self.output_dir / "learner_summary.json", json.dumps(summary, indent=1) + "\n")
+        text = table_to_yaml(table)
+        self.table_publisher.publish(String(data=text))  # latched: late joiners and recorders get it
+        self.event_publisher.publish(_status(t_ns, DiagnosticStatus.OK, "learning finished", {"event": "finished", "summary": json.dumps(summary), "table_yaml": text}))
+        self.get_logger().info(
+            f"learned {self.config.v_min:.2f}-{self.config.v_max:.2f} rad/s in {summary['trials']} trials "
+            f"({summary['failed']} failed, {summary['recovered']} recovered); handing the table to the feedforward node"
+        )
+
+        def after():
+            self.answer(t_ns)
+            print(f"LEARNER_SUMMARY {json.dumps(summary)}", flush=True)
+            self.exit_requested = bool(self.get_parameter("exit_when_done").value)
+
+        self.push_table(table, -1, after)
+
+
+def spin_learner(node: LearnerNode) -> None:
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    while rclpy.ok() and not node.exit_requested:
+        executor.spin_once(timeout_sec=0.1)
+    executor.remove_node(node)
+
+
+def main() -> int:
+    return run_node(LearnerNode, spin_learner)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
