@@ -150,3 +150,60 @@ def test_metadata_yaml_counts_match(tmp_path):
     assert {t["topic_metadata"]["name"]: t["message_count"] for t in info["topics_with_message_count"]} == {
         "/joint_states": 3000, "/chatter": 30}
     assert info["relative_file_paths"] == ["run_0.mcap"]
+
+
+def test_fast_path_agrees_with_the_reference_decoder_on_mixed_layouts_and_byte_orders():
+    import numpy as np
+    from column_check import disagreements
+    from pendulum_ros.recording.columns import column_decoder_for
+
+    T = TYPESTORE.types
+
+    def joint(k, frame, names, position, velocity, effort, little=True):
+        message = T["sensor_msgs/msg/JointState"](
+            T["std_msgs/msg/Header"](T["builtin_interfaces/msg/Time"](k, 7 * k), frame), names,
+            np.array(position, dtype=float), np.array(velocity, dtype=float), np.array(effort, dtype=float))
+        return bytes(TYPESTORE.serialize_cdr(message, "sensor_msgs/msg/JointState", little_endian=little))
+
+    def trajectory(k, points):
+        built = [T["trajectory_msgs/msg/JointTrajectoryPoint"](
+            np.array([]), np.array([]), np.array([]), np.array(effort, dtype=float),
+            T["builtin_interfaces/msg/Duration"](sec, nanosec)) for effort, sec, nanosec in points]
+        message = T["trajectory_msgs/msg/JointTrajectory"](
+            T["std_msgs/msg/Header"](T["builtin_interfaces/msg/Time"](k, k), ""), ["pendulum_joint"], built)
+        return bytes(TYPESTORE.serialize_cdr(message, "trajectory_msgs/msg/JointTrajectory"))
+
+    joints = [joint(1, "", ["j"], [1.0], [2.0], []), joint(2, "frame", ["j"], [1.5], [-2.0], [3.0]),
+              joint(3, "", ["j", "k2"], [1.0, 2.0], [], [4.0]), joint(4, "", ["j"], [5.0], [6.0], []),
+              joint(5, "", [], [], [], []), joint(6, "be", ["j"], [7.0], [8.0], [9.0], little=False),
+              joint(7, "", ["j"], [float("nan")], [0.0], [])] + [joint(k, "", ["j"], [k * 0.5], [k], []) for k in range(50)]
+    trajectories = [trajectory(1, [([0.0], 0, 0)]), trajectory(2, [([3.0], 0, 0), ([0.0], 1, 5)]),
+                    trajectory(3, []), trajectory(4, [([], 0, 0)])]
+    for type_name, messages in (("sensor_msgs/msg/JointState", joints), ("trajectory_msgs/msg/JointTrajectory", trajectories)):
+        definition = message_definition(type_name).text
+        compared, problems = disagreements(type_name, definition, messages)
+        assert compared > 5 * len(messages) and problems == []
+    columns = column_decoder_for("sensor_msgs/msg/JointState", message_definition("sensor_msgs/msg/JointState").text).decode(joints)
+    assert columns.first("effort")[:3].tolist()[1:] == [3.0, 4.0] and np.isnan(columns.first("effort")[0])
+    assert columns["header.stamp.sec"][5] == 6 and columns.first("velocity")[5] == 8.0  # the big-endian one
+
+
+def test_fast_path_refuses_a_cut_message_with_one_line():
+    from pendulum_ros.recording.cdr import CdrError
+    from pendulum_ros.recording.columns import column_decoder_for
+
+    decoder = column_decoder_for("sensor_msgs/msg/JointState", message_definition("sensor_msgs/msg/JointState").text)
+    good = joint_state_bytes(5)
+    with pytest.raises(CdrError, match="does not decode"):
+        decoder.decode([good, good[:-9]])
+
+
+def test_fast_and_reference_load_give_the_same_run(tmp_path):
+    import numpy as np
+    from pendulum_ros.recording.run import load_run
+
+    write_run(tmp_path / "run")
+    fast, reference = load_run(tmp_path / "run"), load_run(tmp_path / "run", fast=False)
+    assert len(fast.sample_ns) == 3000
+    for name in ("sample_ns", "theta", "omega", "truth_ns"):
+        assert np.array_equal(getattr(fast, name), getattr(reference, name)), name

@@ -37,8 +37,11 @@ def node(module: str, ros_env, *params: str, **kwargs) -> subprocess.Popen:
 
 @pytest.fixture(scope="module")
 def lockstep_run(tmp_path_factory, isolated_ros_world):
+    # A domain of its own, like the ros_env fixture gives each test (that one is per test;
+    # this run is shared by the module's tests).
     import os
-    ros_env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    from conftest import fresh_domain_id
+    ros_env = {**os.environ, "PYTHONUNBUFFERED": "1", "ROS_DOMAIN_ID": str(fresh_domain_id())}
     folder = tmp_path_factory.mktemp("graph") / "run"
     recorder = node("recorder", ros_env, f"output:={folder}", f"topics:={TOPICS}", "use_sim_time:=true")
     controllers = [node(name, ros_env, "use_sim_time:=true") for name in ("feedback", "feedforward")]
@@ -46,7 +49,7 @@ def lockstep_run(tmp_path_factory, isolated_ros_world):
         plant = subprocess.run(
             [sys.executable, "-m", "pendulum_ros.nodes.plant", "--ros-args", "-p", "clock_mode:=lockstep",
              "-p", "kick_times:=[0.5]", "-p", f"kick_sizes:=[{KICK}]", "-p", f"duration:={DURATION}",
-             "-p", "min_ground_truth_subscribers:=1"],
+             "-p", "wait_for_recorders:=1"],  # starts only once the recorder is matched
             env=ros_env, capture_output=True, text=True, timeout=90)
         assert plant.returncode == 0, plant.stderr[-2000:]
         summary = json.loads(next(l for l in plant.stdout.splitlines() if l.startswith("PLANT_SUMMARY"))[14:])
@@ -113,3 +116,30 @@ def test_plot_writes_a_non_empty_image(lockstep_run, tmp_path, suffix):
     out = tmp_path / f"fig4{suffix}"
     assert main(["plot", str(folder), "--out", str(out)]) == 0
     assert out.stat().st_size > 10_000
+
+
+def test_fast_path_agrees_with_the_reference_decoder_on_every_message(lockstep_run):
+    from column_check import disagreements
+    from pendulum_ros.recording.reader import open_run
+    from pendulum_ros.recording.run import FAST_TYPES
+
+    folder, summary, _ = lockstep_run
+    mcap = open_run(folder)
+    checked = {}
+    for channel in mcap.channels.values():
+        schema = mcap.schemas[channel.schema_id]
+        if schema.name in FAST_TYPES:
+            messages = [m.data for m in mcap.messages if m.channel_id == channel.id]
+            compared, problems = disagreements(schema.name, schema.data.decode(), messages)
+            assert problems == [], problems[:5]
+            checked[channel.topic] = len(messages)
+    assert checked["/pendulum/ground_truth"] == summary["ticks"] and checked["/joint_states"] == summary["samples"]
+    assert {"/pendulum/command/feedback", "/pendulum/command/feedforward"} <= set(checked)
+    fast, reference = load_run(folder), load_run(folder, fast=False)
+    for name in ("sample_ns", "theta", "omega", "truth_ns", "truth_theta", "truth_omega", "truth_torque"):
+        assert np.array_equal(getattr(fast, name), getattr(reference, name)), name
+    assert fast.commands.keys() == reference.commands.keys()
+    for source in fast.commands:
+        for column in ("stamp_ns", "effort", "next_switch_ns", "log_time"):
+            assert np.array_equal(getattr(fast.commands[source], column), getattr(reference.commands[source], column))
+    assert fast.events == reference.events and fast.kicks == reference.kicks

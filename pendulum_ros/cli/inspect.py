@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from collections import Counter
 from pathlib import Path
 
 from ..core.params import load_params
@@ -45,12 +46,9 @@ def inspect_run(path: Path, params_path: Path | None, table_path: Path | None) -
     recorded = load_run(path)
     mcap = recorded.mcap
     params = load_params(params_path or default_params_file())
-    counts: dict[int, int] = {}
-    first = last = None
-    for message in mcap.messages:
-        counts[message.channel_id] = counts.get(message.channel_id, 0) + 1
-        first = message.log_time if first is None or message.log_time < first else first
-        last = message.log_time if last is None or message.log_time > last else last
+    counts = Counter(m.channel_id for m in mcap.messages)
+    first = min((m.log_time for m in mcap.messages), default=None)
+    last = max((m.log_time for m in mcap.messages), default=None)
     topics = []
     for channel in sorted(mcap.channels.values(), key=lambda c: c.topic):
         topics.append({"topic": channel.topic, "type": mcap.type_of(channel), "messages": counts.get(channel.id, 0)})

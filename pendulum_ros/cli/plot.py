@@ -13,15 +13,10 @@ import argparse
 import json
 from pathlib import Path
 
-import numpy as np
-
-from ..core.dp import FIG1_STARTS, DPSettings, load_npz, simulate_policy, solve
-from ..core.optimize import PAPER_SPEEDS, load_result, optimize_speeds, stderr_progress
-from ..core.params import load_params
-from ..core.protocols import load_table
-from ..core.simulator import simulate_from_boundary
-from ..paths import default_params_file, default_table_file
 from .common import UsageError, writable_path
+
+# The figure modules (scipy, matplotlib) are imported where they are used: every
+# pendulum-ros command builds this parser, and `inspect RUN` should not pay for them.
 
 
 def figure_path(text: str) -> Path:
@@ -32,7 +27,11 @@ def figure_path(text: str) -> Path:
 
 
 def register(subparsers) -> None:
-    from ..plotting import FIGURES
+    FIGURES = {  # names as in pendulum_ros.plotting.FIGURES (not imported here: matplotlib)
+        "fig1": "DP policy map, homoclinic orbit and the two Fig. 1 runs",
+        "fig3": "trips from the boundary, t1/tau against the boundary speed, the minimal set",
+        "RUN": "a recorded run (bag folder or .mcap): Fig. 4 + phase portrait",
+    }
 
     parser = subparsers.add_parser("plot", help="draw the paper's figures", description=__doc__.split("\n\n")[1])
     parser.add_argument("figure", metavar="FIGURE", help="; ".join(f"{k}: {v}" for k, v in FIGURES.items()))
@@ -46,12 +45,20 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..plotting import FIGURES, figure_policy, figure_protocols, save_figure
-
     prog = "pendulum-ros plot"
     if args.figure.endswith(".mcap") or Path(args.figure).is_dir():  # a recorded run: Fig. 4 + phase portrait
         from ..recording.figures import plot_run_command
         return plot_run_command(Path(args.figure), args.out, args.params, args.table, args.json)
+    import numpy as np
+
+    from ..core.dp import FIG1_STARTS, DPSettings, load_npz, simulate_policy, solve
+    from ..core.optimize import PAPER_SPEEDS, load_result, optimize_speeds, stderr_progress
+    from ..core.params import load_params
+    from ..core.protocols import load_table
+    from ..core.simulator import simulate_from_boundary
+    from ..paths import default_params_file, default_table_file
+    from ..plotting import FIGURES, figure_policy, figure_protocols, save_figure
+
     if args.figure not in FIGURES:
         raise UsageError(f"{prog}: error: unknown figure {args.figure!r}; choose from {', '.join(FIGURES)}")
     params = load_params(args.params or default_params_file())

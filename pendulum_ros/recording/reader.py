@@ -15,7 +15,7 @@ import struct
 import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterator
+from typing import Iterator, NamedTuple
 
 from ..core.errors import PendulumError
 from .mcap import (MAGIC, OP_CHANNEL, OP_CHUNK, OP_DATA_END, OP_FOOTER, OP_HEADER, OP_MESSAGE,
@@ -32,6 +32,7 @@ except ImportError:  # pragma: no cover
 
 _RECORD_HEAD = struct.Struct("<BQ")
 _MESSAGE_FIXED = struct.Struct("<HIQQ")
+_MESSAGE_RECORD = struct.Struct("<BQHIQQ")  # record head + a message's fixed fields
 
 
 class RecordingError(PendulumError):
@@ -55,8 +56,9 @@ class Channel:
     metadata: dict
 
 
-@dataclass(frozen=True)
-class Message:
+class Message(NamedTuple):
+    """One message record (a tuple: a 10-minute run has millions, and tuples are cheap to make)."""
+
     channel_id: int
     sequence: int
     log_time: int  # ns
@@ -178,31 +180,39 @@ def open_run(path: str | Path, topics: set[str] | None = None) -> McapRun:
             raise RecordingError(f"{file_path}: truncated inside the MCAP magic ({len(data)} bytes); nothing to recover")
         raise RecordingError(f"{file_path}: not an MCAP file (bad magic bytes)")
     run = McapRun(file_path, "", "")
-    wanted: set[int] | None = None
     position = len(MAGIC)
     chunks = 0
     complete = False
     problem = ""
     view = memoryview(data)
 
-    def channel_wanted(channel_id: int) -> bool:
-        return topics is None or (channel_id in run.channels and run.channels[channel_id].topic in topics)
+    wanted_ids: set[int] = set()  # channels to keep, updated as channel records come
 
-    def read_messages(records: memoryview, where: int) -> None:
+    def read_messages(records, where: int) -> None:
+        # The hot loop of reading a run (one pass per message): locals only, one unpack per record.
         offset = 0
-        while offset < len(records):
-            opcode, length = _RECORD_HEAD.unpack_from(records, offset)
+        end = len(records)
+        append = run.messages.append
+        unpack_head = _RECORD_HEAD.unpack_from
+        unpack_message = _MESSAGE_RECORD.unpack_from
+        keep = wanted_ids
+        keep_all = topics is None
+        make = tuple.__new__  # Message(...) without the Python-level __new__ of a NamedTuple
+        while offset < end:
+            opcode, length = unpack_head(records, offset)
             body = offset + 9
-            if body + length > len(records):
+            stop = body + length
+            if stop > end:
                 raise RecordingError(f"{file_path}: corrupt chunk at byte {where}: a record runs past the chunk")
             if opcode == OP_MESSAGE:
-                channel_id, sequence, log_time, publish_time = _MESSAGE_FIXED.unpack_from(records, body)
-                if channel_wanted(channel_id):
-                    run.messages.append(Message(channel_id, sequence, log_time, publish_time,
-                                                bytes(records[body + 22:body + length])))
+                if length < 22:
+                    raise RecordingError(f"{file_path}: corrupt chunk at byte {where}: a message record of {length} bytes")
+                _, _, channel_id, sequence, log_time, publish_time = unpack_message(records, offset)
+                if keep_all or channel_id in keep:
+                    append(make(Message, (channel_id, sequence, log_time, publish_time, records[body + 22:stop])))
             else:
-                handle_definition(opcode, records[body:body + length], where)
-            offset = body + length
+                handle_definition(opcode, records[body:stop], where)
+            offset = stop
 
     def handle_definition(opcode: int, body, where: int) -> None:
         if opcode == OP_SCHEMA:
@@ -217,6 +227,8 @@ def open_run(path: str | Path, topics: set[str] | None = None) -> McapRun:
             encoding, offset = _string(body, offset)
             metadata, _ = _string_map(body, offset)
             run.channels[channel_id] = Channel(channel_id, schema_id, topic, encoding, metadata)
+            if topics is None or topic in topics:
+                wanted_ids.add(channel_id)
 
     while True:
         if position == len(data):
@@ -253,10 +265,10 @@ def open_run(path: str | Path, topics: set[str] | None = None) -> McapRun:
                     raise RecordingError(f"{file_path}: corrupt chunk at byte {position}: {error}") from None
                 if len(records) != size or (crc and zlib.crc32(records) != crc):
                     raise RecordingError(f"{file_path}: corrupt chunk at byte {position}: CRC or size mismatch")
-                read_messages(memoryview(records), position)
+                read_messages(records, position)
                 chunks += 1
             elif opcode == OP_MESSAGE:  # unchunked files are valid MCAP too
-                read_messages(view[position:body_end], position)
+                read_messages(data[position:body_end], position)
             elif opcode == OP_METADATA:
                 name, offset = _string(body, 0)
                 run.metadata[name], _ = _string_map(body, offset)

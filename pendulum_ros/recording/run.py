@@ -10,6 +10,7 @@ plant tick, so ``(t_ns - origin_ns) * 1e-9`` is run time in s.
 
 from __future__ import annotations
 
+import operator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -72,52 +73,150 @@ class RecordedRun:
         return [e for e in self.events if e.get("event") == "fired"]
 
 
-def load_run(path: str | Path) -> RecordedRun:
+_LOG_TIME = operator.itemgetter(2)  # Message.log_time
+FAST_TYPES = {"sensor_msgs/msg/JointState", "trajectory_msgs/msg/JointTrajectory"}  # columnar decoding (.columns)
+
+
+def load_run(path: str | Path, fast: bool = True) -> RecordedRun:
+    """The run at ``path`` as arrays. JointState and JointTrajectory topics go through the
+    columnar fast path (:mod:`.columns`) unless ``fast`` is False (then every message is
+    decoded to a dict by the reference decoder, :mod:`.cdr`); both give the same run."""
     mcap = open_run(path)
+    wanted = set(ANALYSED_TOPICS) | {t for t in mcap.topics() if t.startswith(COMMAND_PREFIX)}
+    by_channel: dict[int, list] = {c.id: [] for c in mcap.channels.values() if c.topic in wanted}
+    for message in mcap.messages:
+        bucket = by_channel.get(message.channel_id)
+        if bucket is not None:
+            bucket.append(message)
     samples, truth, kicks, events, tables = [], [], [], [], []
     commands: dict[str, list] = {}
-    wanted = set(ANALYSED_TOPICS) | {t for t in mcap.topics() if t.startswith(COMMAND_PREFIX)}
-    for message, channel, value in iter_decoded(mcap, wanted):
+    slow: set[str] = set()
+    for channel_id, messages in by_channel.items():
+        channel = mcap.channels[channel_id]
+        type_name = mcap.type_of(channel)
         topic = channel.topic
-        if topic == JOINT_STATES_TOPIC:
-            if value["position"] and value["velocity"]:
-                samples.append((stamp_ns(value["header"]), value["position"][0], value["velocity"][0]))
-        elif topic == GROUND_TRUTH_TOPIC:
-            effort = value["effort"][0] if value["effort"] else np.nan
-            truth.append((stamp_ns(value["header"]), value["position"][0], value["velocity"][0], effort))
-        elif topic.startswith(COMMAND_PREFIX):
-            points = value.get("points") or []
-            if not points or not points[0]["effort"]:
-                continue
-            stamp = stamp_ns(value["header"])
-            next_ns = -1
-            if len(points) > 1:
-                offset = points[1]["time_from_start"]
-                next_ns = stamp + offset["sec"] * 1_000_000_000 + offset["nanosec"]
-            commands.setdefault(topic[len(COMMAND_PREFIX):], []).append((stamp, points[0]["effort"][0], next_ns, message.log_time))
-        elif topic == EVENTS_TOPIC:
-            for status in value.get("status", []):
-                entry = {kv["key"]: kv["value"] for kv in status.get("values", [])}
-                entry["message"] = status.get("message", "")
-                events.append(entry)
-        elif topic == TABLE_TOPIC:
-            tables.append((message.log_time, value.get("data", "")))
-        elif topic == DISTURBANCE_TOPIC:
-            if value.get("velocity"):
-                kicks.append((stamp_ns(value["header"]), value["velocity"][0]))
-    samples.sort()
-    truth.sort()
-    s = np.array(samples, dtype=float).reshape(-1, 3)
-    g = np.array(truth, dtype=float).reshape(-1, 4)
+        fast_topic = topic in (JOINT_STATES_TOPIC, GROUND_TRUTH_TOPIC) or topic.startswith(COMMAND_PREFIX)
+        if not (fast and fast_topic and type_name in FAST_TYPES):
+            slow.add(topic)
+            continue
+        messages.sort(key=_LOG_TIME)
+        columns = _columns(mcap, channel, messages)
+        if type_name == "sensor_msgs/msg/JointState":
+            _joint_state_rows(topic, columns, samples, truth)
+        else:
+            name = topic[len(COMMAND_PREFIX):] if topic.startswith(COMMAND_PREFIX) else topic
+            part = _command_rows(columns, np.fromiter(map(_LOG_TIME, messages), np.int64, len(messages)))
+            if part is not None:
+                commands.setdefault(name, []).append(part)
+    if slow:
+        for message, channel, value in iter_decoded(mcap, slow):
+            _decoded_row(channel.topic, message, value, samples, truth, kicks, events, tables, commands)
+    sample_ns, theta, omega = _sorted(samples, 2)
+    truth_ns, truth_theta, truth_omega, truth_torque = _sorted(truth, 3)
     return RecordedRun(
-        mcap=mcap,
-        sample_ns=np.array([x[0] for x in samples], dtype=np.int64), theta=s[:, 1], omega=s[:, 2],
-        truth_ns=np.array([x[0] for x in truth], dtype=np.int64), truth_theta=g[:, 1], truth_omega=g[:, 2],
-        truth_torque=g[:, 3],
-        commands={name: Commands(*(np.array(col, dtype=np.int64 if i != 1 else float) for i, col in enumerate(zip(*rows))))
-                  for name, rows in commands.items()},
+        mcap=mcap, sample_ns=sample_ns, theta=theta, omega=omega,
+        truth_ns=truth_ns, truth_theta=truth_theta, truth_omega=truth_omega, truth_torque=truth_torque,
+        commands={name: _commands(parts) for name, parts in commands.items()},
         events=events, tables=tables, kicks=kicks,
     )
+
+
+def _columns(mcap: McapRun, channel, messages):
+    from .columns import column_decoder_for
+    from .reader import RecordingError
+
+    schema = mcap.schemas.get(channel.schema_id)
+    if schema is None:
+        raise RecordingError(f"{mcap.path}: channel {channel.topic} has no schema")
+    return column_decoder_for(schema.name, schema.data.decode()).decode([m.data for m in messages])
+
+
+def _sorted(parts: list, values: int) -> tuple:
+    """Rows -- (stamp, v1, ...) tuples from the reference path, or tuples of arrays from the fast
+    path -- as (int64 stamps, float arrays...), sorted by stamp, then by value (as sorted tuples)."""
+    arrays = [part for part in parts if isinstance(part[0], np.ndarray)]
+    tuples = [part for part in parts if not isinstance(part[0], np.ndarray)]
+    if tuples:
+        columns = list(zip(*tuples))
+        arrays.append(tuple(np.array(c, dtype=np.int64 if i == 0 else float) for i, c in enumerate(columns)))
+    if not arrays:
+        return (np.zeros(0, dtype=np.int64),) + tuple(np.zeros(0) for _ in range(values))
+    columns = [np.concatenate([a[i] for a in arrays]) for i in range(values + 1)]
+    order = np.lexsort(tuple(columns[::-1]))
+    return tuple(c[order].astype(np.int64 if i == 0 else float) for i, c in enumerate(columns))
+
+
+def _joint_state_rows(topic: str, columns, samples: list, truth: list) -> None:
+    from .columns import stamps_ns
+
+    if columns.n == 0:
+        return
+    stamps = stamps_ns(columns)
+    position, velocity = columns.first("position"), columns.first("velocity")
+    if topic == JOINT_STATES_TOPIC:
+        keep = (columns.count("position") > 0) & (columns.count("velocity") > 0)
+        samples.append((stamps[keep], position[keep], velocity[keep]))
+    else:
+        truth.append((stamps, position, velocity, columns.first("effort")))
+
+
+def _command_rows(columns, log_time: np.ndarray):
+    from .columns import stamps_ns
+
+    if columns.n == 0:
+        return None
+    points = columns.count("points")
+    keep = (points > 0) & (columns.count("points[0].effort") > 0)
+    if not keep.any():
+        return None
+    stamps = stamps_ns(columns)
+    effort = columns.first("points[0].effort")
+    next_ns = np.full(columns.n, -1, dtype=np.int64)
+    if "points[1].time_from_start.sec" in columns:
+        offset = stamps_ns(columns, "points[1].time_from_start")
+        next_ns = np.where(points > 1, stamps + offset, -1)
+    return stamps[keep], effort[keep], next_ns[keep], log_time[keep]
+
+
+def _commands(parts: list) -> Commands:
+    """One source's commands in log-time order (ties in file order, as the reference path gives them)."""
+    arrays = [part for part in parts if isinstance(part[0], np.ndarray)]
+    tuples = [part for part in parts if not isinstance(part[0], np.ndarray)]
+    if tuples:
+        arrays.append(tuple(np.array(c, dtype=float if i == 1 else np.int64) for i, c in enumerate(zip(*tuples))))
+    columns = [np.concatenate([a[i] for a in arrays]) for i in range(4)]
+    order = np.argsort(columns[3], kind="stable")
+    return Commands(*(c[order].astype(float if i == 1 else np.int64) for i, c in enumerate(columns)))
+
+
+def _decoded_row(topic, message, value, samples, truth, kicks, events, tables, commands) -> None:
+    """One message decoded by the reference decoder (dict) into the run's rows."""
+    if topic == JOINT_STATES_TOPIC:
+        if value["position"] and value["velocity"]:
+            samples.append((stamp_ns(value["header"]), value["position"][0], value["velocity"][0]))
+    elif topic == GROUND_TRUTH_TOPIC:
+        effort = value["effort"][0] if value["effort"] else np.nan
+        truth.append((stamp_ns(value["header"]), value["position"][0], value["velocity"][0], effort))
+    elif topic.startswith(COMMAND_PREFIX):
+        points = value.get("points") or []
+        if not points or not points[0]["effort"]:
+            return
+        stamp = stamp_ns(value["header"])
+        next_ns = -1
+        if len(points) > 1:
+            offset = points[1]["time_from_start"]
+            next_ns = stamp + offset["sec"] * 1_000_000_000 + offset["nanosec"]
+        commands.setdefault(topic[len(COMMAND_PREFIX):], []).append((stamp, points[0]["effort"][0], next_ns, message.log_time))
+    elif topic == EVENTS_TOPIC:
+        for status in value.get("status", []):
+            entry = {kv["key"]: kv["value"] for kv in status.get("values", [])}
+            entry["message"] = status.get("message", "")
+            events.append(entry)
+    elif topic == TABLE_TOPIC:
+        tables.append((message.log_time, value.get("data", "")))
+    elif topic == DISTURBANCE_TOPIC:
+        if value.get("velocity"):
+            kicks.append((stamp_ns(value["header"]), value["velocity"][0]))
 
 
 def recorded_table(run: RecordedRun) -> ProtocolTable | None:

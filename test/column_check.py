@@ -1,0 +1,61 @@
+"""Compare the columnar fast path (recording/columns.py) with the reference decoder (recording/cdr.py).
+
+Not a test module: the recording tests import it.
+"""
+from __future__ import annotations
+
+import math
+
+from pendulum_ros.recording.cdr import decoder_for
+from pendulum_ros.recording.columns import column_decoder_for
+
+
+def flatten(value, prefix: str = "", out: dict | None = None) -> dict:
+    """{path: leaf} of a decoded dict: nested messages as 'a.b', sequences of messages as 'a[i].b' plus
+    ('#', 'a') -> length; primitive arrays stay tuples."""
+    out = {} if out is None else out
+    for name, item in value.items():
+        path = prefix + name
+        if isinstance(item, dict):
+            flatten(item, path + ".", out)
+        elif isinstance(item, list) and (not item or isinstance(item[0], dict)):
+            out[("#", path)] = len(item)
+            for index, element in enumerate(item):
+                flatten(element, f"{path}[{index}].", out)
+        else:
+            out[path] = item
+    return out
+
+
+def same(a, b) -> bool:
+    if isinstance(a, float) or isinstance(b, float):
+        return (math.isnan(a) and math.isnan(b)) or a == b
+    return a == b
+
+
+def disagreements(type_name: str, definition: str, messages: list[bytes]) -> tuple[int, list[str]]:
+    """(number of fields compared, list of differences) over every message."""
+    reference = decoder_for(type_name, definition)
+    columns = column_decoder_for(type_name, definition).decode(messages, strings=True)
+    compared, problems = 0, []
+    for row, data in enumerate(messages):
+        for path, expected in flatten(reference(data)).items():
+            compared += 1
+            if isinstance(path, tuple):
+                got = int(columns.count(path[1])[row])
+            elif isinstance(expected, str) or (isinstance(expected, list) and all(isinstance(x, str) for x in expected)):
+                got = columns.strings(path)[row]
+            elif isinstance(expected, tuple):
+                n = int(columns.count(path)[row])
+                got = tuple(columns[path][row, :n].tolist()) if n else ()
+            else:
+                got = columns[path][row].item()
+            if isinstance(expected, tuple):
+                ok = len(got) == len(expected) and all(same(x, y) for x, y in zip(got, expected))
+            elif isinstance(expected, list) and isinstance(got, list):
+                ok = got == expected
+            else:
+                ok = same(got, expected)
+            if not ok:
+                problems.append(f"{type_name} message {row} {path}: reference {expected!r}, fast path {got!r}")
+    return compared, problems
