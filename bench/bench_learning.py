@@ -1,0 +1,168 @@
+"""Online learning: paper grid vs bisection over many seeds, table cost, graph wall time.
+
+Run: source scripts/env.sh && python bench/bench_learning.py [--seeds 10] [--no-graph]
+
+* in process (``run_learning_session``, what the lockstep graph equals trial for
+  trial): per strategy and seed over 0..5 rad/s -- designed trials and total
+  trips to a complete table, stuck sessions (incomplete or out of time),
+  failed trials, recoveries, simulated time;
+* the learned tables' true cost per bin against the bin optimum and the
+  per-speed optimum (``core.learning_report``; ground truth, for judging only);
+* the wall time of one full default session (bisect, seed 1) in the lockstep
+  node graph (plant + feedback + feedforward + learner processes), and whether
+  its trials equal the in-process run's.
+Prints; asserts nothing.
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from pendulum_ros.core.learning import LearnerConfig  # noqa: E402
+from pendulum_ros.core.learning_report import cost_against_optimum  # noqa: E402
+from pendulum_ros.core.learning_session import run_learning_session  # noqa: E402
+from pendulum_ros.core.params import PendulumParams  # noqa: E402
+
+MAX_SIM_TIME = 7200.0  # s: a session still going after 2 simulated hours counts as stuck
+
+
+def one_session(job):
+    strategy, seed = job
+    params = PendulumParams()
+    start = time.perf_counter()
+    result = run_learning_session(params, LearnerConfig(strategy=strategy, seed=seed), max_sim_time=MAX_SIM_TIME)
+    summary = result.summary()
+    summary["wall_s"] = time.perf_counter() - start
+    summary["table"] = result.learner.learned_table().to_dict()
+    return summary
+
+
+def graph_session(seed: int) -> dict:
+    """One full default session in the lockstep graph, as scripts/learn.sh runs it (no recorder)."""
+    exe = Path(os.environ["PENDULUM_ROS_PREFIX"]) / "lib" / "pendulum_ros"
+    work = Path(tempfile.mkdtemp(prefix="bench_learning_"))
+    env = {**os.environ, "ROS_DOMAIN_ID": str(os.getpid() % 90 + 5), "PYTHONUNBUFFERED": "1"}
+    sim = ["--ros-args", "-p", "use_sim_time:=true"]
+    state = work / "learner_state.json"
+    logs = {name: open(work / f"{name}.log", "w") for name in ("feedback", "feedforward", "learner", "plant")}
+    commands = {
+        "feedback": [str(exe / "feedback"), *sim],
+        "feedforward": [str(exe / "feedforward"), *sim],
+        "learner": [str(exe / "learner"), *sim, "-p", f"seed:={seed}", "-p", f"state_file:={state}"],
+        "plant": [str(exe / "plant"), "--ros-args", "-p", "clock_mode:=lockstep", "-p", "command_sources:=[feedback,feedforward,learner]", "-p", "stale_timeout:=30.0"],
+    }
+    start = time.monotonic()
+    processes = {name: subprocess.Popen(command, env=env, stdout=logs[name], stderr=subprocess.STDOUT) for name, command in commands.items()}
+    try:
+        processes["learner"].wait(timeout=3600)
+    finally:
+        wall = time.monotonic() - start
+        for p in processes.values():
+            if p.poll() is None:
+                p.terminate()
+        for p in processes.values():
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+    learner_log = (work / "learner.log").read_text()
+    line = next((l for l in learner_log.splitlines() if l.startswith("LEARNER_SUMMARY ")), None)
+    plant_log = (work / "plant.log").read_text()
+    plant_line = next((l for l in plant_log.splitlines() if l.startswith("PLANT_SUMMARY ")), None)
+    return {
+        "wall_s": wall,
+        "summary": json.loads(line.split(" ", 1)[1]) if line else None,
+        "plant": json.loads(plant_line.split(" ", 1)[1]) if plant_line else None,
+        "trials": json.loads(state.read_text())["trials"] if state.exists() else [],
+        "work": str(work),
+    }
+
+
+def describe(values) -> str:
+    a = np.asarray(values, dtype=float)
+    return f"median {np.median(a):7.1f}  min {a.min():6.0f}  max {a.max():6.0f}"
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--no-graph", action="store_true")
+    args = parser.parse_args()
+    params = PendulumParams()
+    seeds = list(range(1, args.seeds + 1))
+    jobs = [(s, seed) for s in ("bisect", "paper") for seed in seeds]
+    start = time.perf_counter()
+    with ProcessPoolExecutor(args.workers) as pool:
+        results = dict(zip(jobs, pool.map(one_session, jobs)))
+    print(f"in-process sessions over 0..5 rad/s: {len(jobs)} in {time.perf_counter() - start:.0f} s wall ({args.workers} workers)")
+    for strategy in ("bisect", "paper"):
+        rows = [results[(strategy, seed)] for seed in seeds]
+        print(f"\n{strategy}: {len(rows)} seeds")
+        print(f"  designed trials to a complete table  {describe([r['trials'] for r in rows])}")
+        print(f"  trips out of view (incl. free ones)  {describe([r['trips'] for r in rows])}")
+        print(f"  failed trials (not caught)           {describe([r['failed'] for r in rows])}")
+        print(f"  stuck trips, all recovered           {describe([r['stuck'] for r in rows])} (recovered {sum(r['recovered'] for r in rows)} of {sum(r['stuck'] for r in rows)})")
+        print(f"  simulated time, s                    {describe([r['sim_time'] for r in rows])}")
+        print(f"  wall time in process, s              {describe([r['wall_s'] for r in rows])}")
+        stuck_sessions = [r["seed"] for r in rows if not r["complete"]]
+        print(f"  stuck (incomplete) sessions: {len(stuck_sessions)} {stuck_sessions or ''}")
+        for r in rows:
+            print(f"    seed {r['seed']:2d}: {r['trials']:4d} trials, {r['trips']:4d} trips, {r['failed']:3d} failed, "
+                  f"{r['stuck']} stuck/{r['recovered']} recovered, {r['bins_covered']}/{r['bins']} bins, {r['sim_time']:7.1f} s sim")
+    bisect_median = np.median([results[("bisect", s)]["trials"] for s in seeds])
+    paper_median = np.median([results[("paper", s)]["trials"] for s in seeds])
+    print(f"\ntrials ratio paper / bisect (medians): {paper_median / bisect_median:.1f}x")
+
+    from pendulum_ros.core.protocols import table_from_dict
+
+    cache: dict = {}
+    start = time.perf_counter()
+    print("\ncost of the learned tables, per bin: learned mean J / bin-optimum mean J - 1 (median and worst over seeds);"
+          " in brackets per-speed optimum at the centre")
+    for strategy in ("bisect", "paper"):
+        per_bin: dict = {}
+        misses: dict = {}
+        for seed in seeds:
+            for c in cost_against_optimum(table_from_dict(results[(strategy, seed)]["table"]), params, cache=cache):
+                key = (c.v_low, c.v_high)
+                per_bin.setdefault(key, []).append((c.bin_excess, c.excess))
+                misses[key] = misses.get(key, 0) + (not c.bin_caught)
+        print(f"  {strategy}:")
+        for (low, high), values in sorted(per_bin.items()):
+            bins = [b for b, _ in values if b is not None]
+            centre = [c for _, c in values if c is not None]
+            if not bins:
+                print(f"    {low:4.2f}-{high:4.2f}  ({len(values)} tables)  bin optimum infeasible")
+                continue
+            print(f"    {low:4.2f}-{high:4.2f}  ({len(values):2d} tables)  median {100 * np.median(bins):+7.2f} %  worst {100 * max(bins):+7.2f} %"
+                  f"   [centre: median {100 * np.median(centre):+8.2f} %]   tables missing a sampled speed: {misses[(low, high)]}")
+    print(f"  (cost evaluation {time.perf_counter() - start:.0f} s)")
+
+    if not args.no_graph:
+        graph = graph_session(1)
+        reference = results[("bisect", 1)]
+        from pendulum_ros.core.learning_session import run_learning_session as again
+
+        ref_trials = [asdict(t) for t in again(params, LearnerConfig(seed=1)).learner.trials]
+        simulated = graph["plant"]["simulated_s"] if graph["plant"] else float("nan")
+        print(f"\nlockstep graph, full default session (bisect, seed 1, 0..5 rad/s): {graph['wall_s']:.0f} s wall for "
+              f"{simulated:.0f} s simulated ({simulated / graph['wall_s']:.2f}x real time); in process {reference['wall_s']:.1f} s")
+        print(f"  graph summary: {graph['summary']}")
+        print(f"  trials equal to the in-process session: {graph['trials'] == ref_trials} ({len(graph['trials'])} vs {len(ref_trials)})")
+        print(f"  logs: {graph['work']}")
+
+
+if __name__ == "__main__":
+    main()
