@@ -65,5 +65,9 @@ export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( $$ % 101 + 1 ))}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 export ROS_LOG_DIR="${ROS_LOG_DIR:-$PENDULUM_ROS_ROOT/log/ros}"
 
+# The command-line tool, as `ros2 run pendulum_ros pendulum-ros` would find it (a function,
+# so the node executables next to it stay off PATH).
+pendulum-ros() { "$PENDULUM_ROS_PREFIX/lib/pendulum_ros/pendulum-ros" "$@"; }
+
 unset _pendulum_ros_venv _pendulum_ros_site _pendulum_ros_libs
 unset -f _pendulum_ros_prepend

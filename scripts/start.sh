@@ -3,7 +3,10 @@
 # colcon install tree, i.e. the executables `ros2 run pendulum_ros <node>` runs.
 # Default: lockstep (deterministic sim time) with the shipped table and a Fig. 4-like
 # kick of 3 rad/s from rest upright at 0.5 s; the monitor prints what happened.
-# Every process it starts is stopped on exit, Ctrl-C or SIGTERM.
+# A recorder node runs beside the graph and writes the run as a rosbag2 bag folder
+# (one MCAP file) under runs/ (docs/recording.md); --no-record turns it off.
+# Every process it starts is stopped on exit, Ctrl-C or SIGTERM (the recorder cleanly:
+# the file keeps its summary and index).
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -11,7 +14,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 usage() {
   cat <<USAGE
 Usage: scripts/start.sh [--realtime] [--kick RAD_S] [--kick-time S] [--duration S]
-                        [--table FILE] [--help]
+                        [--table FILE] [--no-record] [--record-dir DIR] [--name NAME] [--help]
 
 Starts the sensor-denied pendulum as a ROS 2 graph and prints the story of the run
 (kick, boundary crossing, protocol fired with t1 and tau, return, caught or not).
@@ -19,12 +22,15 @@ Starts the sensor-denied pendulum as a ROS 2 graph and prints the story of the r
   --kick RAD_S   velocity kick (default 3.0 rad/s); --kick-time S (default 0.5 s)
   --duration S   simulated seconds to run (default 4.0)
   --table FILE   protocol table (default: the shipped config/protocols.yaml)
+  --no-record    do not record the run (default: record every topic of the graph)
+  --record-dir DIR  folder for recorded runs (default: runs/ in the checkout)
+  --name NAME    the run's folder name (default: run_<date-time>); must not exist yet
 The in-process reference of the same scenario: pendulum-ros simulate.
 Environment: ROS_DOMAIN_ID (default: from the PID, 1..101), ROS_LOG_DIR (log/ros).
 USAGE
 }
 
-mode=lockstep kick=3.0 kick_time=0.5 duration=4.0 table=""
+mode=lockstep kick=3.0 kick_time=0.5 duration=4.0 table="" record=1 record_dir="" name=""
 while [ "$#" -gt 0 ]; do
   case "$1" in
     -h|--help) usage; exit 0 ;;
@@ -34,6 +40,9 @@ while [ "$#" -gt 0 ]; do
     --kick-time) kick_time="${2:?--kick-time needs a value}"; shift 2 ;;
     --duration) duration="${2:?--duration needs a value}"; shift 2 ;;
     --table) table="$(cd "$(dirname "${2:?--table needs a file}")" && pwd)/$(basename "$2")"; shift 2 ;;
+    --no-record) record=0; shift ;;
+    --record-dir) record_dir="${2:?--record-dir needs a folder}"; shift 2 ;;
+    --name) name="${2:?--name needs a value}"; shift 2 ;;
     *) echo "start: unknown option $1 (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -55,8 +64,39 @@ bin="$PENDULUM_ROS_PREFIX/lib/pendulum_ros"
 table="${table:-$root/config/protocols.yaml}"
 sim=false
 [ "$mode" = lockstep ] && sim=true
+run_dir=""
+if [ "$record" = 1 ]; then
+  record_dir="${record_dir:-$root/runs}"
+  run_dir="$(mkdir -p "$record_dir" && cd "$record_dir" && pwd)/${name:-run_$(date +%Y_%m_%d-%H_%M_%S)}"
+  if [ -e "$run_dir" ]; then
+    echo "start: $run_dir exists already; choose another --name" >&2
+    exit 2
+  fi
+fi
+# Typed topics: the recorder subscribes at once, before any publisher exists, and the
+# plant (wait_for_recorders) starts only when it is matched, so nothing is missed.
+# Anything else that appears in the graph is recorded too (discovery).
+topics="'/joint_states:sensor_msgs/msg/JointState','/pendulum/ground_truth:sensor_msgs/msg/JointState'"
+topics+=",'/pendulum/command/feedback:trajectory_msgs/msg/JointTrajectory'"
+topics+=",'/pendulum/command/feedforward:trajectory_msgs/msg/JointTrajectory'"
+topics+=",'/pendulum/feedforward/events:diagnostic_msgs/msg/DiagnosticArray:transient_local'"
+topics+=",'/pendulum/protocol_table:std_msgs/msg/String:transient_local'"
+topics+=",'/pendulum/disturbance:sensor_msgs/msg/JointState','/pendulum/kick:std_msgs/msg/Float64'"
+[ "$mode" = lockstep ] && topics+=",'/clock:rosgraph_msgs/msg/Clock'"
 
 pids=()
+recorder=""
+recorder_summary() {  # the recorder's last line, then where the run is and what to do with it
+  grep '^recorder: wrote' "$logs/recorder.log" 2>/dev/null || true
+  if [ -f "$run_dir/metadata.yaml" ]; then
+    echo "start: recorded to $(ls "$run_dir"/*.mcap) (a rosbag2 bag folder: $run_dir)"
+  elif [ -d "$run_dir" ]; then
+    echo "start: recorder did not finish; what it wrote: $run_dir (see $logs/recorder.log)"
+  fi
+  echo "start: look at it (after \`source scripts/env.sh\`):"
+  echo "  pendulum-ros inspect $run_dir"
+  echo "  pendulum-ros plot $run_dir --out $run_dir/fig4.png"
+}
 cleanup() {
   trap - INT TERM EXIT
   # SIGTERM, not SIGINT: background jobs of a non-interactive shell start with
@@ -70,6 +110,8 @@ cleanup() {
   done
   for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null || true; done
   wait 2>/dev/null || true
+  [ -n "$recorder" ] && recorder_summary
+  recorder=""
 }
 trap 'cleanup; exit 130' INT
 trap 'cleanup; exit 143' TERM
@@ -78,13 +120,21 @@ trap cleanup EXIT
 echo "start: $mode graph, kick ${kick} rad/s at ${kick_time} s, ${duration} s, table $table (ROS_DOMAIN_ID=$ROS_DOMAIN_ID)"
 logs="$ROS_LOG_DIR/start-$$"
 mkdir -p "$logs"
+recorders=1  # the monitor subscribes the sensor and ground truth too
+if [ "$record" = 1 ]; then
+  echo "start: recording to $run_dir"
+  "$bin/recorder" --ros-args -p use_sim_time:=$sim -p output:="$run_dir" -p "topics:=[$topics]" \
+      >"$logs/recorder.log" 2>&1 &
+  recorder=$!; pids+=("$recorder")
+  recorders=2
+fi
 "$bin/monitor" --ros-args -p use_sim_time:=$sim -p table_file:="$table" 2>"$logs/monitor.err" &
 monitor=$!; pids+=("$monitor")
 "$bin/feedback" --ros-args -p use_sim_time:=$sim >"$logs/feedback.log" 2>&1 &
 pids+=($!)
 "$bin/feedforward" --ros-args -p use_sim_time:=$sim -p table_file:="$table" >"$logs/feedforward.log" 2>&1 &
 pids+=($!)
-"$bin/plant" --ros-args -p clock_mode:=$mode -p duration:="$duration" -p wait_for_recorders:=1 \
+"$bin/plant" --ros-args -p clock_mode:=$mode -p duration:="$duration" -p wait_for_recorders:=$recorders \
     -p "kick_times:=[$kick_time]" -p "kick_sizes:=[$kick]" >"$logs/plant.log" 2>&1 &
 plant=$!; pids+=("$plant")
 
@@ -99,4 +149,10 @@ kill -TERM "$monitor" 2>/dev/null || true
 wait "$monitor" 2>/dev/null || true
 grep '^PLANT_SUMMARY' "$logs/plant.log" | sed 's/^PLANT_SUMMARY /plant: /' || true
 echo "start: logs in $logs"
+if [ -n "$recorder" ]; then  # it takes what DDS still holds, then writes summary, index, metadata.yaml
+  kill -TERM "$recorder" 2>/dev/null || true
+  wait "$recorder" 2>/dev/null || true
+  recorder_summary
+  recorder=""
+fi
 exit "$status"

@@ -1,4 +1,5 @@
 """Realtime, sensor denial and faults of the node graph (real processes over DDS)."""
+import json
 import math
 import os
 import signal
@@ -6,6 +7,7 @@ import subprocess
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from graph_harness import CATCHING_TABLE, Recorder, graph_result, run_graph, start, stop
@@ -131,17 +133,47 @@ def session_processes(session_id: int) -> list[str]:
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
 def test_interrupted_start_script_leaves_no_process_behind(sig, ros_env, tmp_path):
     env = {**ros_env, 'ROS_LOG_DIR': str(tmp_path)}
-    script = subprocess.Popen([str(ROOT / 'scripts' / 'start.sh'), '--duration', '30'], env=env,
+    script = subprocess.Popen([str(ROOT / 'scripts' / 'start.sh'), '--duration', '30',
+                               '--record-dir', str(tmp_path / 'runs'), '--name', 'cut'], env=env,
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
     lines = []
     for line in script.stdout:  # until the run is under way
         lines.append(line)
         if 'kick' in line and line.strip().startswith('t ='):
             break
-    assert len(session_processes(script.pid)) >= 5, lines  # the script and its four nodes
+    assert len(session_processes(script.pid)) >= 6, lines  # the script, its four nodes and the recorder
     script.send_signal(sig)
     output = script.communicate(timeout=30)[0]
     assert script.returncode in (130, 143)
     time.sleep(0.5)
     assert session_processes(script.pid) == [], output
     assert 'Traceback' not in output
+    # The recorder was stopped cleanly: a finished bag with what the graph published so far.
+    from pendulum_ros.recording.run import load_run
+    folder = tmp_path / 'runs' / 'cut'
+    assert (folder / 'metadata.yaml').exists(), output
+    assert f'start: recorded to {folder}/cut_0.mcap' in output
+    assert f'pendulum-ros inspect {folder}' in output
+    run = load_run(folder)
+    assert run.mcap.recovery.complete
+    assert len(run.truth_ns) > 0 and np.array_equal(run.truth_ns - run.truth_ns[0], np.arange(len(run.truth_ns)) * 1_000_000)
+    assert len(run.kicks) == 1  # the kick line was printed: its message is in the file
+
+
+def test_start_script_records_by_default_and_not_with_no_record(ros_env, tmp_path):
+    from pendulum_ros.recording.run import load_run
+    env = {**ros_env, 'ROS_LOG_DIR': str(tmp_path)}
+    start_sh = [str(ROOT / 'scripts' / 'start.sh'), '--duration', '2', '--record-dir', str(tmp_path / 'runs')]
+    done = subprocess.run(start_sh + ['--name', 'whole'], env=env, capture_output=True, text=True, timeout=180)
+    assert done.returncode == 0, done.stdout + done.stderr
+    plant = json.loads(next(line for line in done.stdout.splitlines() if line.startswith('plant: '))[7:])
+    run = load_run(tmp_path / 'runs' / 'whole')
+    assert run.mcap.recovery.complete
+    assert len(run.truth_ns) == plant['ticks'] == 2000 and len(run.sample_ns) == plant['samples']
+    assert len(run.recorded_firings()) == 1 and len(run.kicks) == 1
+    assert done.stdout.rstrip().splitlines()[-1].startswith('  pendulum-ros plot ')
+    again = subprocess.run(start_sh + ['--name', 'whole'], env=env, capture_output=True, text=True, timeout=60)
+    assert again.returncode == 2 and 'exists already' in again.stderr
+    off = subprocess.run(start_sh + ['--no-record', '--name', 'none'], env=env, capture_output=True, text=True, timeout=180)
+    assert off.returncode == 0, off.stdout + off.stderr
+    assert not (tmp_path / 'runs' / 'none').exists() and 'recorded to' not in off.stdout
