@@ -1,0 +1,190 @@
+"""The learner node in the live lockstep graph (plant, feedback, feedforward, learner processes).
+
+* a session over a reduced range equals the in-process ``run_learning_session``
+  trial for trial (same trials, same learned table), its table catches the whole
+  range both ways, and the learner never subscribes to the ground truth;
+* a forced over-bleeding trial is detected, recovered (out of view, on the
+  learner's own wake-ups), and learning goes on -- again equal to in process;
+* a learner killed with SIGKILL and restarted resumes from its file and finishes;
+* a table update arriving during a burn takes effect only after it.
+"""
+import json
+import signal
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from graph_harness import CATCHING_TABLE, Recorder, run_graph, start, stop
+from pendulum_ros.core.learning import LearnerConfig, OnlineLearner, OverBleedFirstStrategy
+from pendulum_ros.core.learning_session import run_learning_session
+from pendulum_ros.core.params import load_params
+from pendulum_ros.core.protocols import load_table, table_to_yaml
+from pendulum_ros.core.simulator import Kick, simulate, simulate_from_boundary
+from pendulum_ros.paths import default_params_file
+
+PARAMS = load_params(default_params_file())
+SOURCES = ['feedback', 'feedforward', 'learner']
+
+
+def start_graph(env, log_dir: Path, learner: dict, stale_timeout: float = 30.0) -> dict:
+    log_dir.mkdir(parents=True, exist_ok=True)
+    return {
+        'feedback': start('feedback', env, log_dir, use_sim_time=True),
+        'feedforward': start('feedforward', env, log_dir, use_sim_time=True),
+        'learner': start('learner', env, log_dir, use_sim_time=True, **learner),
+        'plant': start('plant', env, log_dir, clock_mode='lockstep', command_sources=SOURCES, stale_timeout=stale_timeout),
+    }
+
+
+def finish_graph(processes: dict, log_dir: Path, timeout: float = 120.0) -> dict:
+    try:
+        processes['learner'].wait(timeout=timeout)
+    finally:
+        codes = {name: stop(p) for name, p in processes.items()}
+    logs = {name: (log_dir / f'{name}.log').read_text() for name in processes}
+    lines = [line for line in logs['learner'].splitlines() if line.startswith('LEARNER_SUMMARY ')]
+    return {'summary': json.loads(lines[-1].split(' ', 1)[1]) if lines else None, 'logs': logs, 'codes': codes}
+
+
+def stored_trials(path: Path) -> list[dict]:
+    return json.loads(path.read_text())['trials']
+
+
+def subscribers_of_ground_truth_and_learner_topics(timeout: float = 20.0):
+    """Live introspection from a node of our own: who subscribes the ground truth, what the learner subscribes."""
+    import rclpy
+
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node('introspection', context=context)
+    try:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            names = {n for n, _ in node.get_node_names_and_namespaces()}
+            if 'learner' in names:
+                learner_topics = {t for t, _ in node.get_subscriber_names_and_types_by_node('learner', '/')}
+                if learner_topics:
+                    truth = {info.node_name for info in node.get_subscriptions_info_by_topic('/pendulum/ground_truth')}
+                    return truth, learner_topics
+            time.sleep(0.05)
+        raise AssertionError('the learner node never appeared in the graph')
+    finally:
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+
+
+def test_lockstep_learning_session_equals_in_process_catches_its_range_and_never_reads_ground_truth(ros_env, tmp_path):
+    config = LearnerConfig(v_min=1.6, v_max=2.4, seed=1)
+    state = tmp_path / 'learner.json'
+    processes = start_graph(ros_env, tmp_path, dict(v_min=1.6, v_max=2.4, seed=1, state_file=str(state)))
+    truth_readers, learner_topics = subscribers_of_ground_truth_and_learner_topics()
+    result = finish_graph(processes, tmp_path)
+    assert result['summary'] is not None, result['logs']['learner'][-3000:]
+    assert '/pendulum/ground_truth' not in learner_topics and 'learner' not in truth_readers
+    assert '/joint_states' in learner_topics
+
+    reference = run_learning_session(PARAMS, config)
+    assert stored_trials(state) == [asdict(t) for t in reference.learner.trials]  # trial for trial, bit for bit
+    learned = load_table(tmp_path / 'learned_table.yaml')
+    assert table_to_yaml(learned) == table_to_yaml(reference.learner.learned_table())
+    assert result['summary'] == reference.learner.summary() and result['summary']['complete']
+    # The learned table catches every speed of the range, both ways (reference simulator).
+    for speed in np.arange(1.6, 2.4001, 0.05):
+        for direction in (1, -1):
+            outcome = simulate_from_boundary(PARAMS, learned, direction * max(speed, 0.01))
+            assert outcome.caught, f'{direction * speed:+.2f} rad/s not caught'
+    assert 'learned 1.60-2.40 rad/s in' in result['logs']['learner']
+    assert result['codes']['learner'] == 0
+
+
+def test_a_forced_over_bleeding_trial_is_detected_and_recovered_in_the_graph(ros_env, tmp_path):
+    config = LearnerConfig(v_min=2.0, v_max=2.4, seed=1)
+    state = tmp_path / 'learner.json'
+    processes = start_graph(ros_env, tmp_path, dict(v_min=2.0, v_max=2.4, seed=1, state_file=str(state), force_overbleed=True))
+    result = finish_graph(processes, tmp_path)
+    assert result['summary'] is not None, result['logs']['learner'][-3000:]
+    trials = stored_trials(state)
+    first = next(t for t in trials if t['tau'] == OverBleedFirstStrategy.OVERBLEED[1])
+    assert first['stuck'] and first['recovered'] and not first['caught'] and first['energy_back'] is None
+    assert any(t['index'] > first['index'] and t['purpose'] != 'free' and t['caught'] for t in trials)
+    assert result['summary']['recovered'] == 1 and result['summary']['complete']
+    # The recovery ran on the learner's announced wake-ups exactly as in process.
+    window = OnlineLearner(PARAMS, config).window
+    reference = run_learning_session(PARAMS, config, learner=OnlineLearner(PARAMS, config, strategy=OverBleedFirstStrategy(PARAMS, config, window)))
+    assert trials == [asdict(t) for t in reference.learner.trials]
+
+
+def test_a_killed_learner_resumes_from_its_file_without_repeating_a_stored_trial(ros_env, tmp_path):
+    state = tmp_path / 'learner.json'
+    parameters = dict(v_min=1.6, v_max=2.8, seed=5, state_file=str(state))
+    processes = start_graph(ros_env, tmp_path, parameters)
+    deadline = time.monotonic() + 90
+    while time.monotonic() < deadline and not (state.exists() and len(stored_trials(state)) >= 4):
+        time.sleep(0.01)
+    processes['learner'].send_signal(signal.SIGKILL)
+    processes['learner'].wait()
+    stored = stored_trials(state)
+    assert len(stored) >= 4
+    (tmp_path / 'learner.log').rename(tmp_path / 'learner-killed.log')
+    processes['learner'] = start('learner', ros_env, tmp_path, use_sim_time=True, **parameters)
+    result = finish_graph(processes, tmp_path)
+    assert result['summary'] is not None, result['logs']['learner'][-3000:]
+    assert f'resumed {len(stored)} trials' in result['logs']['learner']
+    final = stored_trials(state)
+    assert final[:len(stored)] == stored  # kept verbatim, nothing stored is redone
+    assert [t['index'] for t in final] == list(range(len(final)))
+    assert len(final) > len(stored) and result['summary']['complete']
+    assert result['summary']['trips'] == len(final)
+
+
+def test_a_table_update_arriving_during_a_burn_takes_effect_only_after_the_burn(ros_env, tmp_path):
+    """Realtime graph: kick into U4 (t1 0.42 s, tau 0.2 s); halfway through its burn a
+    table with U4's tau doubled arrives on /pendulum/protocol_table. The burn in force
+    keeps its 0.2 s; the next crossing (a second kick) fires the new 0.4 s."""
+    from std_msgs.msg import String
+
+    from pendulum_ros.nodes import common
+
+    table = load_table(CATCHING_TABLE)
+    longer = table_to_yaml(table).replace('{name: U4, v_min: 3.0, v_max: 3.4, t1: 0.42, tau: 0.2}',
+                                          '{name: U4, v_min: 3.0, v_max: 3.4, t1: 0.42, tau: 0.4}')
+    assert longer != table_to_yaml(table)
+    published = {}
+    planned = simulate(PARAMS, table, (np.pi, 0.0), 2.0, [Kick(0.5, 3.0)]).firings[0]
+
+    def during(processes, recorder: Recorder):
+        publisher = recorder.node.create_publisher(String, common.TABLE_TOPIC, common.TABLE_QOS)
+        deadline = time.monotonic() + 30
+        while not recorder.record.truth and time.monotonic() < deadline:
+            time.sleep(0.001)
+        # The burn's middle on system time: tick 0's stamp + the reference's burn middle
+        # (from the stamps, not from the firing event: its delivery may lag on a loaded machine).
+        middle = recorder.record.truth[0][0] + (planned.burn_start_ns + planned.burn_end_ns) // 2
+        while time.time_ns() < middle:
+            time.sleep(0.0005)
+        published['ns'] = time.time_ns()
+        publisher.publish(String(data=longer))
+
+    run = run_graph(ros_env, tmp_path, mode='realtime', kicks=[(0.5, 3.0), (4.0, -3.1)], duration=5.5, during=during)
+    first = run.record.fired[0].firing
+    assert (first.protocol_name, first.tau) == ('U4', 0.2) and first.burn_start_ns < published['ns'] < first.burn_end_ns
+    assert any('table accepted from /pendulum/protocol_table' in e for e in run.record.events)
+    # Applied torque (ground truth) during the first trip: the 0.2 s burn, not 0.4 s (realtime: a switch may
+    # reach the plant a few ticks late on a loaded machine, docs/graph.md; the measured figure is in bench_realtime).
+    # (Out of view only: the window ends 0.2 s after the planned burn, long before the return.)
+    burn_torque = -3.0 * first.direction
+    burnt = [t for t, _, _, u in run.record.truth if first.crossing_time_ns <= t < first.burn_end_ns + 200_000_000 and u == burn_torque]
+    assert abs(len(burnt) - 200) <= 10, len(burnt)
+    assert burnt[-1] < first.burn_end_ns + 20_000_000
+    # Every later crossing fires from the new table (the second kick's is U4 with 0.4 s in the
+    # reference; realtime jitter may add a pass first, so judge each by the new table).
+    import yaml
+
+    from pendulum_ros.core.protocols import table_from_dict
+
+    new_table = table_from_dict(yaml.safe_load(longer))
+    later = [event.firing for event in run.record.fired[1:]]
+    assert later and all(f.tau == new_table[new_table.lookup(f.boundary_speed)].tau for f in later)
