@@ -1,0 +1,152 @@
+#!/usr/bin/env bash
+# A whole online learning session in the lockstep node graph (plant, feedback,
+# feedforward, learner, recorder), recorded as MCAP under runs/<session>/, with the
+# learned table, its minimal set and a cost report against the offline optimum.
+# Every process it starts is stopped on exit, Ctrl-C or SIGTERM.
+set -euo pipefail
+
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+
+usage() {
+  cat <<USAGE
+Usage: scripts/learn.sh [--range V_MIN-V_MAX] [--strategy bisect|paper] [--seed N]
+                        [--name SESSION] [--no-cost] [--help]
+
+Learns feedforward protocols online from rest upright, in lockstep (sim time),
+with nothing but the sensor: the learner pumps energy in view, tries one (t1, tau)
+per trip out of view, recovers a pendulum it lost, until every 0.4 rad/s bin of
+the range has a verified protocol.
+  --range A-B     boundary speeds to learn, rad/s (default 0-5)
+  --strategy S    bisect (default: bisection on tau, burn centred on the bottom)
+                  or paper (the paper's t1 x tau grid)
+  --seed N        seed of the trial speeds (default 1)
+  --name SESSION  folder runs/SESSION (default learn_<strategy>_s<seed>_<date-time>)
+  --no-cost       skip the cost report (it takes about 40 s)
+Writes into runs/SESSION/: recording/ (MCAP, rosbag2 folder), learner_state.json,
+learned_table.yaml, minimal_table.yaml, learner_summary.json, cost_report.txt, logs/.
+Figure 5 from it: pendulum-ros plot runs/SESSION/recording --out fig5.png
+USAGE
+}
+
+range="0-5" strategy=bisect seed=1 name="" cost=1
+while [ "$#" -gt 0 ]; do
+  case "$1" in
+    -h|--help) usage; exit 0 ;;
+    --range) range="${2:?--range needs A-B}"; shift 2 ;;
+    --strategy) strategy="${2:?--strategy needs a value}"; shift 2 ;;
+    --seed) seed="${2:?--seed needs a value}"; shift 2 ;;
+    --name) name="${2:?--name needs a value}"; shift 2 ;;
+    --no-cost) cost=0; shift ;;
+    *) echo "learn: unknown option $1 (see --help)" >&2; exit 2 ;;
+  esac
+done
+
+as_double() {  # ROS parameters are typed: "5" would be an integer
+  case "$1" in
+    ''|*[!0-9.]*) echo "learn: not a non-negative number: '$1'" >&2; exit 2 ;;
+    *.*) printf '%s' "$1" ;;
+    *) printf '%s.0' "$1" ;;
+  esac
+}
+case "$range" in
+  *-*) v_min="$(as_double "${range%%-*}")" v_max="$(as_double "${range#*-}")" ;;
+  *) echo "learn: --range must be A-B, got '$range'" >&2; exit 2 ;;
+esac
+case "$strategy" in bisect|paper) ;; *) echo "learn: --strategy must be bisect or paper" >&2; exit 2 ;; esac
+case "$seed" in ''|*[!0-9]*) echo "learn: --seed must be a non-negative integer" >&2; exit 2 ;; esac
+
+"$root/scripts/setup.sh"
+# shellcheck source=scripts/env.sh
+source "$root/scripts/env.sh"
+bin="$PENDULUM_ROS_PREFIX/lib/pendulum_ros"
+name="${name:-learn_${strategy}_s${seed}_$(date +%Y%m%d-%H%M%S)}"
+session="$root/runs/$name"
+if [ -e "$session" ]; then echo "learn: $session exists; choose another --name" >&2; exit 2; fi
+mkdir -p "$session/logs"
+logs="$session/logs"
+
+pids=()
+cleanup() {
+  trap - INT TERM EXIT
+  # SIGTERM, not SIGINT: background jobs of a non-interactive shell start with SIGINT ignored.
+  for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null || true; done
+  for _ in $(seq 50); do
+    alive=0
+    for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
+    [ "$alive" = 0 ] && break
+    sleep 0.1
+  done
+  for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null || true; done
+  wait 2>/dev/null || true
+}
+trap 'cleanup; exit 130' INT
+trap 'cleanup; exit 143' TERM
+trap cleanup EXIT
+
+echo "learn: $strategy over ${v_min}-${v_max} rad/s, seed $seed, lockstep; session $session (ROS_DOMAIN_ID=$ROS_DOMAIN_ID)"
+sim=(--ros-args -p use_sim_time:=true)
+"$bin/recorder" "${sim[@]}" -p output:="$session/recording" >"$logs/recorder.log" 2>&1 &
+recorder=$!; pids+=("$recorder")
+"$bin/feedback" "${sim[@]}" >"$logs/feedback.log" 2>&1 &
+pids+=($!)
+"$bin/feedforward" "${sim[@]}" >"$logs/feedforward.log" 2>&1 &
+pids+=($!)
+"$bin/learner" "${sim[@]}" -p v_min:="$v_min" -p v_max:="$v_max" -p strategy:="$strategy" -p seed:="$seed" \
+    -p state_file:="$session/learner_state.json" -p output_dir:="$session" >"$logs/learner.log" 2>&1 &
+learner=$!; pids+=("$learner")
+"$bin/plant" --ros-args -p clock_mode:=lockstep -p "command_sources:=[feedback,feedforward,learner]" \
+    -p stale_timeout:=30.0 -p wait_for_recorders:=1 >"$logs/plant.log" 2>&1 &
+plant=$!; pids+=("$plant")
+
+started=$(date +%s)
+status=0
+# Progress every 30 s (wall) from the learner's state file, while it runs.
+last=0
+while kill -0 "$learner" 2>/dev/null; do
+  sleep 1
+  if [ $(( $(date +%s) - last )) -ge 30 ] && [ -f "$session/learner_state.json" ]; then
+    last=$(date +%s)
+    python -P -c 'import json,sys; t=json.load(open(sys.argv[1]))["trials"]; print(f"learn:   {len(t)} trips so far, {sum(x["purpose"] != "free" for x in t)} designed trials", flush=True)' \
+        "$session/learner_state.json" 2>/dev/null || true
+  fi
+done
+wait "$learner" || status=$?
+if [ "$status" -ne 0 ]; then
+  echo "learn: the learner failed (exit $status); its log:" >&2
+  tail -n 20 "$logs/learner.log" >&2
+  exit "$status"
+fi
+wall=$(( $(date +%s) - started ))
+kill -TERM "$plant" 2>/dev/null || true
+wait "$plant" 2>/dev/null || true
+kill -TERM "$recorder" 2>/dev/null || true
+wait "$recorder" 2>/dev/null || true
+grep '^recorder:' "$logs/recorder.log" || true
+
+python -P - "$session" "$cost" "$wall" <<'PY'
+import json, sys
+from pathlib import Path
+
+from pendulum_ros.core.learning_report import cost_against_optimum, format_row_costs
+from pendulum_ros.core.params import load_params
+from pendulum_ros.core.protocols import load_table
+from pendulum_ros.paths import default_params_file
+
+session, with_cost, wall = Path(sys.argv[1]), sys.argv[2] == "1", int(sys.argv[3])
+summary = json.loads((session / "learner_summary.json").read_text())
+table = load_table(session / "learned_table.yaml")
+minimal = load_table(session / "minimal_table.yaml")
+v_min, v_max = summary["range"]
+print(f"learn: {summary['trips']} trips out of view ({summary['trials']} designed trials), "
+      f"{summary['bins_covered']}/{summary['bins']} bins, {summary['stuck']} lost and recovered; {wall} s wall")
+print(f"learn: learned table {session / 'learned_table.yaml'} ({len(table)} rows), "
+      f"minimal set {session / 'minimal_table.yaml'} ({len(minimal)} protocols):")
+for p in minimal:
+    print(f"  {p.name}: {p.v_min:.2f}-{p.v_max:.2f} rad/s  t1 = {p.t1:.4f} s  tau = {p.tau:.4f} s")
+if with_cost:
+    lines = format_row_costs(cost_against_optimum(table, load_params(default_params_file())))
+    (session / "cost_report.txt").write_text("\n".join(lines) + "\n")
+    print("learn: true cost per bin (ground truth, for the report only) against the offline optimum:")
+    print("\n".join(lines))
+print(f"learned {v_min:.2f}-{v_max:.2f} rad/s in {summary['trials']} trials ({summary['failed']} failed, {summary['recovered']} recovered)")
+PY
