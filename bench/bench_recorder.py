@@ -2,13 +2,20 @@
 share; inspect and plot time on a 10-minute run. Prints figures, asserts nothing.
 
     source scripts/env.sh && python bench/bench_recorder.py [--seconds 60] [--long-minutes 10]
+        [--stand-in] [--reference] [--keep DIR]
 
-Part 1 runs the recorder node and a stand-in graph process (test/recording_publisher.py:
-sensor_msgs/JointState at 1 kHz + std_msgs/String at 10 Hz) over real DDS and counts
-published against written. Part 2 writes a 10-minute run with the graph's topics at
+Part 1 runs the real graph in realtime -- plant (1 kHz wall-clock timer, a +-3 rad/s kick
+every 6 s), feedback, feedforward -- with the recorder node beside it, as scripts/start.sh
+does, over real DDS, and counts what the plant published (its PLANT_SUMMARY: ticks =
+ground-truth messages, samples = /joint_states, kicks = /pendulum/disturbance) against
+what the file holds; the recorder's CPU time is read from /proc over the plant's run.
+--stand-in also runs the older figure with test/recording_publisher.py (JointState 1 kHz
++ String 10 Hz) instead of the graph. Part 2 writes a 10-minute run with the graph's topics at
 their real rates (samples, ground truth, two command topics at 1 kHz) through the
 recorder's writer, then times `pendulum-ros inspect` and `pendulum-ros plot` on it,
-against a baseline of reading the file alone.
+against a baseline of reading the file alone (--reference: also the analysis load with the
+reference per-message decoder, the path inspect/plot took before the columnar fast path;
+--keep DIR: write the 10-minute run there once and reuse it).
 """
 
 from __future__ import annotations
@@ -29,6 +36,92 @@ TICKS_PER_SECOND = 1000  # the plant rate, Hz
 def cpu_seconds(pid: int) -> float:
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+GRAPH_TOPICS = ("['/joint_states:sensor_msgs/msg/JointState','/pendulum/ground_truth:sensor_msgs/msg/JointState',"
+                "'/pendulum/command/feedback:trajectory_msgs/msg/JointTrajectory',"
+                "'/pendulum/command/feedforward:trajectory_msgs/msg/JointTrajectory',"
+                "'/pendulum/feedforward/events:diagnostic_msgs/msg/DiagnosticArray:transient_local',"
+                "'/pendulum/protocol_table:std_msgs/msg/String:transient_local',"
+                "'/pendulum/disturbance:sensor_msgs/msg/JointState']")
+
+
+def graph_realtime_bench(seconds: float, folder: Path) -> None:
+    import json
+
+    from ament_index_python.packages import get_package_prefix
+    from pendulum_ros.recording.run import load_run
+
+    bin_dir = Path(get_package_prefix("pendulum_ros")) / "lib" / "pendulum_ros"
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    log = folder.parent / "graph-logs"
+    log.mkdir(parents=True, exist_ok=True)
+
+    def node(name, *params, stdout=None):
+        command = [str(bin_dir / name), "--ros-args"] + [x for p in params for x in ("-p", p)]
+        return subprocess.Popen(command, env=env, stdout=stdout or open(log / f"{name}.log", "w"),
+                                stderr=subprocess.STDOUT, text=True)
+
+    kick_times = [float(t) for t in range(1, int(seconds), 6)]
+    kick_sizes = [3.0 if k % 2 == 0 else -3.0 for k in range(len(kick_times))]
+    recorder = node("recorder", f"output:={folder}", f"topics:={GRAPH_TOPICS}", stdout=subprocess.PIPE)
+    processes = [recorder]
+    try:
+        recorder.stdout.readline()
+        controllers = [node("feedback"), node("feedforward")]
+        processes += controllers
+        plant = node("plant", "clock_mode:=realtime", f"duration:={float(seconds)}", "wait_for_recorders:=1",
+                     f"kick_times:={kick_times}", f"kick_sizes:={kick_sizes}", stdout=subprocess.PIPE)
+        processes.append(plant)
+        lines = []
+        for line in plant.stdout:  # start-up log lines until the handshake is done
+            lines.append(line)
+            if "starting" in line:
+                break
+            if len(lines) > 8:  # "waiting for ..." every 5 s: something else on this ROS_DOMAIN_ID?
+                raise RuntimeError(f"the plant did not start (ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID')}): "
+                                   + "".join(lines[-2:]))
+        cpu0, wall0 = cpu_seconds(recorder.pid), time.monotonic()
+        plant_cpu0 = cpu_seconds(plant.pid)
+        rest = plant.stdout.read()
+        cpu1, wall1 = cpu_seconds(recorder.pid), time.monotonic()
+        plant_cpu1 = cpu_seconds(plant.pid)  # a zombie's /proc/stat still holds its times until it is reaped
+        plant.wait()
+        summary = json.loads(next(l for l in rest.splitlines() if l.startswith("PLANT_SUMMARY"))[14:])
+        time.sleep(0.5)
+        for process in controllers:
+            process.send_signal(signal.SIGINT)
+            process.wait(timeout=20)
+        recorder.send_signal(signal.SIGTERM)
+        out = recorder.communicate(timeout=30)[0]
+    finally:
+        for process in processes:  # nothing left behind, whatever happened
+            if process.poll() is None:
+                process.kill()
+                process.wait()
+    run = load_run(folder)
+    written = {topic: len(run.mcap.messages_on(topic)) for topic in run.mcap.topics()}
+    published = {"/pendulum/ground_truth": summary["ticks"], "/joint_states": summary["samples"],
+                 "/pendulum/disturbance": len(summary["kicks"])}
+    print(f"realtime graph {seconds:.0f} s (plant 1 kHz timer, feedback, feedforward, recorder; "
+          f"{len(kick_times)} kicks of 3 rad/s), plant step period median "
+          f"{summary.get('step_period_us', {}).get('median', float('nan')):.0f} us, "
+          f"p99 {summary.get('step_period_us', {}).get('p99', float('nan')):.0f} us")
+    for topic, count in published.items():
+        print(f"  {topic}: published {count}, written {written.get(topic, 0)}, lost {count - written.get(topic, 0)}")
+    for topic in sorted(set(written) - set(published)):
+        print(f"  {topic}: written {written[topic]} (published count not reported by its node)")
+    stamps_ok = len(run.truth_ns) and bool((abs(run.truth_ns[1:] - run.truth_ns[:-1] - 1_000_000) == 0).all())
+    print(f"  ground truth stamps contiguous tick by tick: {stamps_ok}; firings recorded: {len(run.recorded_firings())}")
+    size = run.mcap.path.stat().st_size
+    duration = summary["simulated_s"]
+    print(f"file size: {size / 1e6:.2f} MB for {duration:.1f} s = {size / 1e6 * 60 / duration:.2f} MB per minute "
+          f"(all graph topics, zstd chunks)")
+    print(f"recorder CPU: {cpu1 - cpu0:.2f} s over {wall1 - wall0:.1f} s wall = "
+          f"{100 * (cpu1 - cpu0) / (wall1 - wall0):.1f} % of one core "
+          f"({sum(written.values()) / (wall1 - wall0):.0f} messages/s); plant for comparison: "
+          f"{100 * (plant_cpu1 - plant_cpu0) / (wall1 - wall0):.1f} %")
+    print(f"  {out.strip().splitlines()[-1]}")
 
 
 def realtime_bench(seconds: float, folder: Path) -> None:
@@ -61,7 +154,33 @@ def realtime_bench(seconds: float, folder: Path) -> None:
     print(f"recorder CPU: {cpu1 - cpu0:.2f} s over {wall1 - wall0:.1f} s wall = {100 * (cpu1 - cpu0) / (wall1 - wall0):.1f} % of one core")
 
 
-def long_run_bench(minutes: float, folder: Path) -> None:
+def long_run_bench(minutes: float, folder: Path, reference: bool = False) -> None:
+    from pendulum_ros.recording.reader import open_run
+
+    if (folder / "metadata.yaml").exists():
+        print(f"reusing {folder}")
+    else:
+        write_long_run(minutes, folder)
+    t0 = time.monotonic()
+    open_run(folder)
+    read_s = time.monotonic() - t0
+    print(f"reading the file alone (recording.reader.open_run): {read_s:.1f} s")
+    if reference:
+        from pendulum_ros.recording.run import load_run
+        for fast in (False, True):
+            t0 = time.monotonic()
+            load_run(folder, fast=fast)
+            print(f"load_run, {'columnar fast path' if fast else 'reference decoder (dict per message)'}: "
+                  f"{time.monotonic() - t0:.1f} s")
+    for name, command_line in (("inspect", ["inspect", str(folder)]), ("plot", ["plot", str(folder), "--out", str(folder.parent / "fig4.png")])):
+        t0 = time.monotonic()
+        done = subprocess.run([sys.executable, "-m", "pendulum_ros.cli", *command_line], capture_output=True, text=True)
+        elapsed = time.monotonic() - t0
+        print(f"{name}: {elapsed:.1f} s (exit {done.returncode}); baseline: reading the file alone {read_s:.1f} s "
+              f"-> ratio {elapsed / read_s:.1f}")
+
+
+def write_long_run(minutes: float, folder: Path) -> None:
     from rosbags.typesys import Stores, get_typestore
     import numpy as np
     from pendulum_ros.core.params import load_params
@@ -69,7 +188,6 @@ def long_run_bench(minutes: float, folder: Path) -> None:
     from pendulum_ros.core.simulator import Kick, simulate
     from pendulum_ros.paths import default_params_file, default_table_file
     from pendulum_ros.recording.bag import RunWriter
-    from pendulum_ros.recording.reader import open_run
 
     store = get_typestore(Stores.ROS2_JAZZY)
     T = store.types
@@ -114,28 +232,23 @@ def long_run_bench(minutes: float, folder: Path) -> None:
     print(f"{minutes:g}-minute run: {writer.message_count} messages, {size / 1e6:.1f} MB "
           f"({size / 1e6 / minutes:.2f} MB per minute with ground truth and commands); written in {write_s:.1f} s "
           f"(simulated in {simulate_s:.1f} s)")
-    t0 = time.monotonic()
-    open_run(folder)
-    read_s = time.monotonic() - t0
-    for name, command_line in (("inspect", ["inspect", str(folder)]), ("plot", ["plot", str(folder), "--out", str(folder.parent / "fig4.png")])):
-        t0 = time.monotonic()
-        done = subprocess.run([sys.executable, "-m", "pendulum_ros.cli", *command_line], capture_output=True, text=True)
-        elapsed = time.monotonic() - t0
-        print(f"{name}: {elapsed:.1f} s (exit {done.returncode}); baseline: reading the file alone {read_s:.1f} s "
-              f"-> ratio {elapsed / read_s:.1f}")
-
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seconds", type=float, default=60.0)
     parser.add_argument("--long-minutes", type=float, default=10.0)
     parser.add_argument("--skip-realtime", action="store_true")
+    parser.add_argument("--stand-in", action="store_true", help="also the stand-in publisher figure")
+    parser.add_argument("--reference", action="store_true", help="also time the reference decoder's load")
+    parser.add_argument("--keep", type=Path, metavar="DIR", help="write/reuse the long run in DIR")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         if not args.skip_realtime:
-            realtime_bench(args.seconds, Path(tmp) / "realtime")
+            graph_realtime_bench(args.seconds, Path(tmp) / "graph")
+            if args.stand_in:
+                realtime_bench(args.seconds, Path(tmp) / "realtime")
         if args.long_minutes > 0:
-            long_run_bench(args.long_minutes, Path(tmp) / "long")
+            long_run_bench(args.long_minutes, (args.keep or Path(tmp)) / "long", args.reference)
 
 
 if __name__ == "__main__":
