@@ -207,3 +207,17 @@ def test_fast_and_reference_load_give_the_same_run(tmp_path):
     assert len(fast.sample_ns) == 3000
     for name in ("sample_ns", "theta", "omega", "truth_ns"):
         assert np.array_equal(getattr(fast, name), getattr(reference, name)), name
+
+
+@pytest.mark.parametrize("command", ["inspect", "plot"])
+def test_a_message_that_does_not_fit_its_schema_is_one_line_and_exit_2(tmp_path, capsys, command):
+    run = RunWriter(tmp_path / "run")
+    run.add_topic("/joint_states", "sensor_msgs/msg/JointState")
+    for k in range(10):
+        data = joint_state_bytes(k)
+        run.write("/joint_states", data if k != 7 else data[:30], k * 1_000_000, k * 1_000_000)
+    run.close()
+    extra = ["--out", str(tmp_path / "fig.png")] if command == "plot" else []
+    assert main([command, str(tmp_path / "run"), *extra]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "does not decode" in err and "Traceback" not in err
