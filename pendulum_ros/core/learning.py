@@ -615,7 +615,17 @@ class OnlineLearner:
         top = MAX_BOUNDARY_SPEED
         rows = []
         if plan is None:
-            rows.append((0.0, top, 0.0, 0.0))
+            # Done (or not started): the learned rows, no burn elsewhere -- a pendulum still
+            # swinging after the last trial is then caught by what was learned.
+            edge = 0.0
+            for state in self.bins:
+                if state.protocol is None:
+                    continue
+                if state.v_low > edge:
+                    rows.append((edge, state.v_low, 0.0, 0.0))
+                rows.append((state.v_low, state.v_high, *state.protocol))
+                edge = state.v_high
+            rows.append((edge, top, 0.0, 0.0))
         else:
             if plan.v_low > 0:
                 rows.append((0.0, plan.v_low, 0.0, 0.0))

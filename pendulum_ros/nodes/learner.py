@@ -76,6 +76,7 @@ from .participant import ReadyAnnouncer
 SOURCE = "learner"
 LEARNER_EVENTS_TOPIC = "/pendulum/learner/events"
 TIMER_SLACK_NS = 0.5  # as in the feedforward node: rclpy truncates the period to int ns
+MAX_TRIPS_AFTER_DONE = 3  # free trips after the last trial before the session ends uncaught (in-process it would run on)
 SERVICE_POLL_PERIOD = 0.05  # s, wall clock, while waiting for the feedforward's parameter service
 
 
@@ -145,6 +146,7 @@ class LearnerNode(Node):
         self.trials_saved = len(self.learner.trials)
         self.done = False
         self.exit_requested = False
+        self.finished_at_trial: int | None = None  # trips stored when every bin was done
         self.dropped = 0
         self.wake_timer = None
 
@@ -240,7 +242,13 @@ class LearnerNode(Node):
         m = Measurement(t_ns, theta, omega)
         self.learner.on_sample(m)
         self.store_new_trials()
-        if self.learner.finished and self.learner.feedback.in_region(m.theta, m.omega):
+        if self.learner.finished and self.finished_at_trial is None:
+            self.finished_at_trial = len(self.learner.trials)
+        caught = self.learner.feedback.in_region(m.theta, m.omega)
+        given_up = self.finished_at_trial is not None and len(self.learner.trials) - self.finished_at_trial >= MAX_TRIPS_AFTER_DONE
+        if self.learner.finished and (caught or given_up):
+            if not caught:
+                self.get_logger().warning(f"every bin is done, but the learned table has not caught the pendulum in {MAX_TRIPS_AFTER_DONE} trips; ending anyway")
             self.finish(t_ns)
         elif self.learner.table_version != self.pushed_version:
             self.push_table(self.learner.table, self.learner.table_version, lambda: self.answer(t_ns))
