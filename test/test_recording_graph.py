@@ -35,14 +35,65 @@ def node(module: str, ros_env, *params: str, **kwargs) -> subprocess.Popen:
     return subprocess.Popen(command, env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, **kwargs)
 
 
+class CommandWatcher:
+    """The highest stamp answered on each command topic, seen from this process (own rclpy context)."""
+
+    def __init__(self, domain_id: int):
+        import threading
+
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from trajectory_msgs.msg import JointTrajectory
+        from pendulum_ros.nodes import common
+
+        self.latest = {"feedback": -1, "feedforward": -1}
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = rclpy.create_node("command_watcher", context=self.context)
+        for source in self.latest:
+            self.node.create_subscription(JointTrajectory, common.command_topic(source),
+                                          lambda m, s=source: self.on_command(s, m), common.COMMAND_QOS)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.running = True
+        self.thread = threading.Thread(target=self.spin, daemon=True)
+        self.thread.start()
+
+    def on_command(self, source, message):
+        stamp = message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec
+        self.latest[source] = max(self.latest[source], stamp)
+
+    def spin(self):
+        while self.running:
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def wait_until_feedforward_caught_up(self, timeout: float = 30.0) -> None:
+        """The plant waits for feedback's answer to every sample but for feedforward's only near the
+        window edge (its ``AWAIT_NEAR_EDGE`` rule), so when the plant exits feedforward may still be
+        answering the last samples. Wait until it has answered the last sample feedback answered."""
+        deadline = time.monotonic() + timeout
+        while self.latest["feedforward"] < self.latest["feedback"] and time.monotonic() < deadline:
+            time.sleep(0.02)
+
+    def close(self):
+        import rclpy
+        self.running = False
+        self.thread.join(timeout=5)
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.context)
+
+
 @pytest.fixture(scope="module")
 def lockstep_run(tmp_path_factory, isolated_ros_world):
     # A domain of its own, like the ros_env fixture gives each test (that one is per test;
     # this run is shared by the module's tests).
     import os
     from conftest import fresh_domain_id
-    ros_env = {**os.environ, "PYTHONUNBUFFERED": "1", "ROS_DOMAIN_ID": str(fresh_domain_id())}
+    domain_id = fresh_domain_id()
+    ros_env = {**os.environ, "PYTHONUNBUFFERED": "1", "ROS_DOMAIN_ID": str(domain_id)}
     folder = tmp_path_factory.mktemp("graph") / "run"
+    watcher = CommandWatcher(domain_id)
     recorder = node("recorder", ros_env, f"output:={folder}", f"topics:={TOPICS}", "use_sim_time:=true")
     controllers = [node(name, ros_env, "use_sim_time:=true") for name in ("feedback", "feedforward")]
     try:
@@ -53,8 +104,9 @@ def lockstep_run(tmp_path_factory, isolated_ros_world):
             env=ros_env, capture_output=True, text=True, timeout=90)
         assert plant.returncode == 0, plant.stderr[-2000:]
         summary = json.loads(next(l for l in plant.stdout.splitlines() if l.startswith("PLANT_SUMMARY"))[14:])
-        time.sleep(0.5)
+        watcher.wait_until_feedforward_caught_up()
     finally:
+        watcher.close()
         for process in controllers + [recorder]:
             process.send_signal(signal.SIGINT)
         outputs = [p.communicate(timeout=20)[0] for p in controllers + [recorder]]
