@@ -94,7 +94,7 @@ class Recorder:
         self.node.create_subscription(JointState, common.JOINT_STATES_TOPIC, on_sample, common.SENSOR_QOS)
         if with_ground_truth:
             self.node.create_subscription(JointState, common.GROUND_TRUTH_TOPIC, on_truth, common.GROUND_TRUTH_QOS)
-        self.node.create_subscription(DiagnosticArray, common.EVENTS_TOPIC, on_event, common.EVENTS_QOS)
+        self.events = self.node.create_subscription(DiagnosticArray, common.EVENTS_TOPIC, on_event, common.EVENTS_QOS)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.running = True
@@ -104,6 +104,14 @@ class Recorder:
     def _spin(self):
         while self.running:
             self.executor.spin_once(timeout_sec=0.05)
+
+    def wait_for_event_publisher(self, timeout: float = 30.0) -> None:
+        """The plant waits for the sensor and ground-truth readers, not for the events
+        topic: a fast run can end (and the harness stop the feedforward node) before
+        its event writer has discovered this reader. So wait for that match first."""
+        deadline = time.monotonic() + timeout
+        while self.events.get_publisher_count() == 0 and time.monotonic() < deadline:
+            time.sleep(0.02)
 
     def drain(self, expected_truth: int | None, timeout: float = 10.0):
         deadline = time.monotonic() + timeout
@@ -139,6 +147,7 @@ def run_graph(env: dict, log_dir: Path, *, mode: str = 'lockstep', kicks=((0.5, 
         'feedback': start('feedback', env, log_dir, use_sim_time=sim),
         'feedforward': start('feedforward', env, log_dir, use_sim_time=sim, table_file=str(table)),
     }
+    recorder.wait_for_event_publisher()
     plant_parameters = dict(
         clock_mode=mode, duration=duration, wait_for_recorders=1,
         kick_times=[float(t) for t, _ in kicks] or [0.0], kick_sizes=[float(v) for _, v in kicks] or [0.0],

@@ -49,6 +49,12 @@ def test_lockstep_graph_equals_the_reference_simulator(kick, ros_env, tmp_path):
     ref_samples = {int(round(t * 1e9)) for t in ref.trajectory.t[visible]}
     assert set(run.record.samples) == ref_samples
     assert_equivalent(graph, ref)
+    # ...although the plant waited for the near-edge feedforward node on only a few of them
+    # (near the window edge, or while it held a firing); feedback was awaited on every one.
+    awaited = run.summary['awaited_sample_answers']
+    assert awaited['feedback'] == run.summary['samples'] == len(ref_samples)
+    assert 0 < awaited['feedforward'] < len(ref_samples) / 20, awaited
+    assert awaited['feedforward'] + run.summary['skipped_sample_answers']['feedforward'] == len(ref_samples)
     assert graph.returns and graph.returns[0]['in_feedback_region'], 'the protocol should bring it back into the region'
     assert all(code == 0 for code in run.returncodes.values()), run.returncodes
 

@@ -14,6 +14,16 @@ are unit-testable:
   it), and every live source is due when the plant publishes a sample at t.
 * A due source is done with t once an answer stamped >= t has arrived after
   the plant started waiting (:meth:`mark` / :meth:`answered_since`).
+* A source may declare itself *near-edge only* (with every answer): its answer
+  to a sample can differ from (0 N m, no wake-up) only on a sample from which
+  the pendulum may leave the window within one step (:func:`may_leave_window`,
+  a bound that holds for any torque), or while it holds a non-zero command or a
+  wake-up. On other samples the plant need not wait for it: the answer, whenever
+  it arrives, is (0, no wake-up), which is what the plant holds already. So the
+  applied torques, and the run, are the same as if it had waited. The source
+  still gets and processes every sample in order; every ``SYNC_EVERY`` skipped
+  samples the plant waits anyway, so its backlog stays far below the sensor
+  topic's depth (nothing is ever dropped). Default: awaited on every sample.
 * A source that does not answer within the plant's wall-clock timeout is
   declared stale: its command is zeroed and nobody waits for it, until it
   speaks again.
@@ -24,8 +34,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .dynamics import saturate
+from .dynamics import angle_from_upright, saturate
 from .params import PendulumParams
+
+SYNC_EVERY = 200  # samples: a near-edge source is waited for at least this often (sensor depth is 1000)
+ROUNDING_MARGIN = 1e-9  # rad: the reach bound is widened by this much against floating-point rounding
 
 
 @dataclass
@@ -37,6 +50,27 @@ class SourceState:
     received: int = 0  # answers received so far
     ready: bool = False  # has answered at least once (start-up handshake)
     stale: bool = False
+    near_edge_only: bool = False  # declared by the source in its latest answer (see the module docstring)
+    skipped_since_sync: int = 0  # samples not waited for since it was last waited for
+
+    def holds_action(self) -> bool:
+        """A non-zero command or an announced wake-up: its next answer may change things."""
+        return self.command != 0.0 or self.next_wake_ns is not None
+
+
+def may_leave_window(theta: float, omega: float, params: PendulumParams) -> bool:
+    """Could the pendulum, seen at (theta rad, omega rad/s), be outside the visible
+    window one control step later, whatever torque |u| <= u_max is applied?
+
+    Conservative: with |theta''| <= a = |g/l| + u_max/(m l^2), both the exact solution
+    and one RK4 step satisfy |theta(t+dt) - theta - omega dt| <= a dt^2 / 2 (each RK4
+    stage velocity is omega plus at most a dt), so if
+    |theta - pi| + |omega| dt + a dt^2 / 2 < w it stays in view.
+    """
+    dt = params.control_period
+    reach = abs(params.gravity_over_length) + params.max_torque / params.inertia
+    bound = abs(angle_from_upright(theta)) + abs(omega) * dt + 0.5 * reach * dt * dt
+    return bound + ROUNDING_MARGIN >= params.visible_half_width
 
 
 def tick_at_or_after(t_ns: int, dt_ns: int) -> int:
@@ -54,9 +88,12 @@ class CommandBook:
         self.dt_ns = params.control_period_ns
         self.sources = {name: SourceState(name) for name in sources}
 
-    def receive(self, source: str, stamp_ns: int, command: float, next_wake_ns: int | None) -> str | None:
+    def receive(
+        self, source: str, stamp_ns: int, command: float, next_wake_ns: int | None, near_edge_only: bool = False
+    ) -> str | None:
         """Record an answer. Returns 'ready' on a first answer, 'revived' for a stale
-        source speaking again, else None. An answer older than the held one is ignored."""
+        source speaking again, else None. An answer older than the held one is ignored.
+        ``near_edge_only``: the source's declared waiting rule (module docstring)."""
         state = self.sources[source]
         event = None
         if not state.ready:
@@ -70,7 +107,27 @@ class CommandBook:
         state.stamp_ns = stamp_ns
         state.command = float(command)
         state.next_wake_ns = next_wake_ns
+        state.near_edge_only = bool(near_edge_only)
         return event
+
+    def awaited_on_sample(self, theta: float, omega: float) -> list[str]:
+        """The live sources the plant must wait for on a sample (theta, omega): all,
+        except near-edge-only sources while the pendulum cannot leave the window within
+        one step and they hold nothing (see the module docstring). Counts the skips."""
+        near_edge = None
+        awaited = []
+        for name, state in self.sources.items():
+            if state.stale:
+                continue
+            if state.near_edge_only and not state.holds_action() and state.skipped_since_sync + 1 < SYNC_EVERY:
+                if near_edge is None:
+                    near_edge = may_leave_window(theta, omega, self.params)
+                if not near_edge:
+                    state.skipped_since_sync += 1
+                    continue
+            state.skipped_since_sync = 0
+            awaited.append(name)
+        return awaited
 
     def live(self) -> list[str]:
         return [name for name, state in self.sources.items() if not state.stale]

@@ -12,6 +12,14 @@ is a ``trajectory_msgs/JointTrajectory``, the standard "effort plan" type:
 The second point is the conservative lookahead of the lockstep protocol; it
 travels in the same message as the command it qualifies, so no ordering across
 topics is ever assumed (DDS gives none).
+
+* ``header.frame_id`` (optional): the source's waiting rule in lockstep.
+  Empty (the default): the plant waits for the answer to every sample.
+  :data:`AWAIT_NEAR_EDGE`: "my answer to a sample can differ from (0 N m, no
+  wake-up) only on a sample from which the pendulum may leave the window within
+  one step, or while I hold a non-zero command or a wake-up"; the plant then waits
+  for it only on such samples (``core.lockstep.CommandBook.awaited_on_sample``).
+  The source must still process every sample, in order.
 """
 
 from __future__ import annotations
@@ -78,10 +86,17 @@ def ns_to_duration(d_ns: int) -> Duration:
     return Duration(sec=d_ns // 1_000_000_000, nanosec=d_ns % 1_000_000_000)
 
 
-def make_command(stamp_ns: int, effort: float, next_switch_ns: int | None = None, next_effort: float = 0.0) -> JointTrajectory:
+AWAIT_NEAR_EDGE = "pendulum_ros/await:near_edge"  # header.frame_id of an answer: see the module docstring
+
+
+def make_command(
+    stamp_ns: int, effort: float, next_switch_ns: int | None = None, next_effort: float = 0.0, *, near_edge_only: bool = False
+) -> JointTrajectory:
     """A controller's answer (see the module docstring)."""
     message = JointTrajectory()
     message.header.stamp = ns_to_time(stamp_ns)
+    if near_edge_only:
+        message.header.frame_id = AWAIT_NEAR_EDGE
     message.joint_names = [JOINT_NAME]
     message.points.append(JointTrajectoryPoint(effort=[float(effort)]))  # N m
     if next_switch_ns is not None:
@@ -104,6 +119,11 @@ def read_command(message: JointTrajectory) -> tuple[int, float, int | None]:
         offset = message.points[1].time_from_start
         next_ns = stamp_ns + offset.sec * 1_000_000_000 + offset.nanosec
     return stamp_ns, effort, next_ns
+
+
+def read_await_policy(message: JointTrajectory) -> bool:
+    """True if the answer declares the source awaited only near the window edge."""
+    return message.header.frame_id == AWAIT_NEAR_EDGE
 
 
 # --- parameters ----------------------------------------------------------------------

@@ -202,7 +202,11 @@ class FeedforwardNode(Node):
         """Publish the torque in force at ``t_ns`` and the next switch the node knows of."""
         next_switch = self.trigger.next_switch_ns(t_ns)
         next_effort = self.trigger.torque_at(next_switch) if next_switch is not None else 0.0
-        self.command_publisher.publish(make_command(t_ns, self.trigger.torque_at(t_ns), next_switch, next_effort))
+        # Near-edge only: the trigger fires only on a sample whose next step leaves the
+        # window, and otherwise answers 0 N m / no wake-up unless a firing is held.
+        self.command_publisher.publish(
+            make_command(t_ns, self.trigger.torque_at(t_ns), next_switch, next_effort, near_edge_only=True)
+        )
 
 
 def read_firing_event(array: DiagnosticArray):

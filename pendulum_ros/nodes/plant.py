@@ -25,7 +25,8 @@ import numpy as np
 import rclpy
 from rcl_interfaces.msg import ParameterType
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMessage
 from sensor_msgs.msg import JointState
@@ -33,7 +34,7 @@ from std_msgs.msg import Float64, Header
 from trajectory_msgs.msg import JointTrajectory
 
 from ..core.errors import ParameterError
-from ..core.lockstep import CommandBook, tick_at_or_after
+from ..core.lockstep import CommandBook, may_leave_window, tick_at_or_after
 from ..core.plant import Kick, Plant, steps_for
 from .common import (
     CLOCK_QOS,
@@ -52,6 +53,7 @@ from .common import (
     int_descriptor,
     ns_to_time,
     plain_descriptor,
+    read_await_policy,
     read_command,
     run_node,
 )
@@ -59,7 +61,7 @@ from .common import (
 DISTURBANCE_TOPIC = "/pendulum/disturbance"
 CLOCK_PERIOD_NS = 10_000_000  # ns of sim time between /clock messages while integrating freely
 REPUBLISH_PERIOD = 0.1  # s wall: /clock is re-sent while waiting (rclpy subscribes it best-effort)
-SPIN_EVERY_FREE_TICKS = 20  # ticks: kicks and parameter services are served this often out of view
+SPIN_EVERY_TICKS = 20  # ticks: kicks and parameter services are served this often in lockstep
 
 
 class PlantNode(Node):
@@ -94,13 +96,21 @@ class PlantNode(Node):
         self.truth_publisher = self.create_publisher(JointState, GROUND_TRUTH_TOPIC, GROUND_TRUTH_QOS)
         self.disturbance_publisher = self.create_publisher(JointState, DISTURBANCE_TOPIC, KICK_QOS)
         self.clock_publisher = self.create_publisher(ClockMessage, "/clock", CLOCK_QOS) if self.mode == "lockstep" else None
-        for source in self.book.sources:
-            self.create_subscription(JointTrajectory, command_topic(source), lambda m, s=source: self.on_command(s, m), COMMAND_QOS)
+        self.command_subscriptions = {
+            source: self.create_subscription(
+                JointTrajectory, command_topic(source), lambda m, s=source: self.on_command(s, m), COMMAND_QOS
+            )
+            for source in self.book.sources
+        }
+        self.waiter = None  # lockstep: one wait set over the command topics, built once (see wait_for)
         self.create_subscription(Float64, KICK_TOPIC, self.on_kick, KICK_QOS)
         self.wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.truth = JointState(name=[JOINT_NAME], position=[0.0], velocity=[0.0], effort=[0.0])
         self.origin_ns = 0  # ROS time of tick 0 (0 in lockstep, system time in realtime)
         self.stats = {"samples": 0, "stale": [], "kicks": [], "switches": []}
+        self.awaited = {source: 0 for source in self.book.sources}  # sample answers waited for, per source
+        self.skipped = {source: 0 for source in self.book.sources}  # samples a near-edge source was not waited on
+        self.since_sync = {source: 0 for source in self.book.sources}
         self.pending_switch: dict[str, tuple[int, int, float]] = {}  # intended ns, arrival ns, effort
         self.started_wall = None
         self.tick_wall: list[int] = []  # realtime: wall ns (from tick 0's due time) at which each tick ran
@@ -124,7 +134,7 @@ class PlantNode(Node):
         if self.mode == "realtime" and state.next_wake_ns is not None and stamp_ns >= state.next_wake_ns:
             arrival = self.get_clock().now().nanoseconds
             self.pending_switch[source] = (state.next_wake_ns, arrival, effort)
-        event = self.book.receive(source, stamp_ns, effort, next_ns)
+        event = self.book.receive(source, stamp_ns, effort, next_ns, near_edge_only=read_await_policy(message))
         if event == "revived":
             self.get_logger().warning(f"command source '{source}' answers again: no longer stale")
 
@@ -193,14 +203,34 @@ class PlantNode(Node):
             executor.spin_once(timeout_sec=0.02)
         self.get_logger().info(f"all sources ready after {time.monotonic() - start:.2f} s: starting")
 
+    def take_commands(self) -> None:
+        """Take every command waiting on the command topics, in order, without the executor."""
+        for source, subscription in self.command_subscriptions.items():
+            handle = subscription.handle
+            while True:
+                taken = handle.take_message(subscription.msg_type, subscription.raw)
+                if taken is None:
+                    break
+                self.on_command(source, taken[0])
+
     def wait_for(self, executor, sources: list[str], mark: dict, t_ns: int) -> None:
-        """Spin until each of ``sources`` answered tick t_ns, or declare it stale."""
+        """Wait until each of ``sources`` answered tick t_ns, or declare it stale.
+
+        One wait set over the command subscriptions, built once and reused: the
+        executor would rebuild one over every entity of the node (parameter services,
+        timers, ...) for each message, which was most of a round trip's cost. Kicks and
+        parameter services are served by the run loop every few ticks instead."""
         timeout = self.get_parameter("stale_timeout").value
+        if self.waiter is None:
+            self.waiter = _rclpy.WaitSet(len(self.command_subscriptions), 0, 0, 0, 0, 0, self.context.handle)
         start = last_send = time.monotonic()
         while True:
+            self.take_commands()
             missing = self.book.waiting_for(sources, mark, t_ns)
             if not missing:
                 return
+            if not rclpy.ok(context=self.context):
+                raise ExternalShutdownException()
             now = time.monotonic()
             if now - start >= timeout:
                 for source in missing:
@@ -214,12 +244,15 @@ class PlantNode(Node):
             if now - last_send >= REPUBLISH_PERIOD:
                 self.publish_clock(t_ns)
                 last_send = now
-            executor.spin_once(timeout_sec=REPUBLISH_PERIOD)
+            waiter = self.waiter
+            waiter.clear_entities()
+            for subscription in self.command_subscriptions.values():
+                waiter.add_subscription(subscription.handle)
+            waiter.wait(int(min(REPUBLISH_PERIOD, max(timeout - (now - start), 0.0)) * 1e9) + 1)
 
     def run_lockstep(self, executor) -> None:
         self.handshake(executor)
         self.started_wall = time.monotonic()
-        free_ticks = 0
         while rclpy.ok() and not self.done():
             t_ns = self.plant.t_ns
             measurement, stamp = self.begin()
@@ -230,14 +263,19 @@ class PlantNode(Node):
                 self.publish_clock(t_ns)
             if wakers:  # phase 1: timers due at this tick fire on this /clock
                 self.wait_for(executor, wakers, self.book.mark(), t_ns)
-            if measurement is not None:  # phase 2: every live source answers the sample
+            if measurement is not None:  # phase 2: the sources due on this sample answer it
                 mark = self.book.mark()
                 self.publish_sample(measurement, stamp)
-                self.wait_for(executor, self.book.live(), mark, t_ns)
-            elif not wakers:
-                free_ticks += 1
-                if free_ticks % SPIN_EVERY_FREE_TICKS == 0:
-                    executor.spin_once(timeout_sec=0.0)
+                live = self.book.live()
+                awaited = self.book.awaited_on_sample(measurement.theta, measurement.omega)
+                for source in live:
+                    if source in awaited:
+                        self.awaited[source] += 1
+                    else:
+                        self.skipped[source] += 1
+                self.wait_for(executor, awaited, mark, t_ns)
+            if self.plant.tick % SPIN_EVERY_TICKS == 0:  # kicks, parameter services, stray commands
+                executor.spin_once(timeout_sec=0.0)
             self.finish(stamp)
         if self.done():
             self.publish_clock(self.plant.t_ns)
@@ -287,6 +325,7 @@ class PlantNode(Node):
             "mode": self.mode, "ticks": self.plant.tick, "simulated_s": simulated, "wall_s": wall,
             "speed_ratio": simulated / wall if wall > 0 else None, "samples": self.stats["samples"],
             "kicks": self.stats["kicks"], "stale": self.stats["stale"],
+            "awaited_sample_answers": self.awaited, "skipped_sample_answers": self.skipped,
             "final_state": {"theta": self.plant.theta % (2 * math.pi), "omega": self.plant.omega},
             "final_theta_unwrapped": self.plant.theta, "origin_ns": self.origin_ns,
         }
