@@ -30,7 +30,7 @@ def register(subparsers) -> None:
     FIGURES = {  # names as in pendulum_ros.plotting.FIGURES (not imported here: matplotlib)
         "fig1": "DP policy map, homoclinic orbit and the two Fig. 1 runs",
         "fig3": "trips from the boundary, t1/tau against the boundary speed, the minimal set",
-        "RUN": "a recorded run (bag folder or .mcap): Fig. 4 + phase portrait",
+        "RUN": "a recorded run (bag folder or .mcap): Fig. 4 + phase portrait; a learning session: Fig. 5",
     }
 
     parser = subparsers.add_parser("plot", help="draw the paper's figures", description=__doc__.split("\n\n")[1])
@@ -38,7 +38,8 @@ def register(subparsers) -> None:
     parser.add_argument("--out", type=figure_path, required=True, metavar="FILE", help="output .png, .svg or .pdf")
     parser.add_argument("--dp", type=Path, metavar="FILE.npz", help="fig1: DP result from `pendulum-ros dp --out` (default: solve a 101 x 101 DP)")
     parser.add_argument("--sweep", type=Path, metavar="FILE.csv", help="fig3: optimize result (default: optimise the paper's 31 speeds)")
-    parser.add_argument("--table", type=Path, metavar="FILE.yaml", help="fig3: protocol table (default: config/protocols.yaml)")
+    parser.add_argument("--table", type=Path, metavar="FILE.yaml", help="fig3: protocol table (default: config/protocols.yaml); RUN: the table for Fig. 4, the offline table drawn beside the learned one for Fig. 5")
+    parser.add_argument("--optimum", action="store_true", help="Fig. 5: also draw optimize_speeds at each learned row's centre (a few s per row)")
     parser.add_argument("--params", type=Path, default=None, metavar="FILE", help="parameter file (default: config/pendulum.yaml)")
     parser.add_argument("--json", action="store_true", help="JSON summary on stdout")
     parser.set_defaults(run=run)
@@ -48,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     prog = "pendulum-ros plot"
     if args.figure.endswith(".mcap") or Path(args.figure).is_dir():  # a recorded run: Fig. 4 + phase portrait
         from ..recording.figures import plot_run_command
-        return plot_run_command(Path(args.figure), args.out, args.params, args.table, args.json)
+        return plot_run_command(Path(args.figure), args.out, args.params, args.table, args.json, args.optimum)
     import numpy as np
 
     from ..core.dp import FIG1_STARTS, DPSettings, load_npz, simulate_policy, solve

@@ -147,8 +147,10 @@ def save_run_figure(figure, path: str | Path) -> None:
     plt.close(figure)
 
 
-def plot_run_command(path: Path, out: Path, params_path: Path | None, table_path: Path | None, as_json: bool) -> int:
-    """``pendulum-ros plot RUN --out FILE``: the body of the recording case of cli/plot.py."""
+def plot_run_command(path: Path, out: Path, params_path: Path | None, table_path: Path | None, as_json: bool,
+                     optimum: bool = False) -> int:
+    """``pendulum-ros plot RUN --out FILE``: the body of the recording case of cli/plot.py.
+    A learning session (learner topics recorded) gets Fig. 5 (.learning_figure), any other run Fig. 4."""
     import json
 
     from ..core.params import load_params
@@ -158,9 +160,16 @@ def plot_run_command(path: Path, out: Path, params_path: Path | None, table_path
 
     run = load_run(path)
     params = load_params(params_path or default_params_file())
-    table = load_table(table_path) if table_path else (recorded_table(run) or load_table(default_table_file()))
-    save_run_figure(figure_run(run, params, table), out)
-    info = {"run": str(run.mcap.path), "out": str(out), "recovery": run.mcap.recovery.describe()}
+    from .learning_figure import is_learning_run, plot_learning
+
+    if is_learning_run(run):
+        data = plot_learning(run, out, params, table_path, optimum)
+        info = {"run": str(run.mcap.path), "out": str(out), "figure": "fig5", "recovery": run.mcap.recovery.describe(),
+                "learned_rows": len(data["bars"]), "trials": len(data["trials"]), "reference": data["reference"]}
+    else:
+        table = load_table(table_path) if table_path else (recorded_table(run) or load_table(default_table_file()))
+        save_run_figure(figure_run(run, params, table), out)
+        info = {"run": str(run.mcap.path), "out": str(out), "recovery": run.mcap.recovery.describe()}
     print(json.dumps(info, indent=2) if as_json else f"wrote {out} ({run.mcap.recovery.describe()})")
     from .reader import truncation_status
 
