@@ -11,6 +11,7 @@ import sys
 import time
 
 import rclpy
+from rclpy.duration import Duration
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
@@ -21,7 +22,9 @@ def main() -> int:
     wait_for = int(sys.argv[3]) if len(sys.argv) > 3 else 1
     rclpy.init()
     node = rclpy.create_node("recording_publisher")
-    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    # Deep enough that a recorder lagging on a loaded machine never has unacknowledged
+    # samples overwritten (keep-last would drop them: a loss the recorder is not to blame for).
+    qos = QoSProfile(depth=20000, reliability=ReliabilityPolicy.RELIABLE)
     joints = node.create_publisher(JointState, "/joint_states", qos)
     chatter = node.create_publisher(String, "/chatter", qos)
     deadline = time.monotonic() + 20.0
@@ -51,7 +54,10 @@ def main() -> int:
         if k % max(1, int(rate / 10)) == 0:
             chatter.publish(String(data=f"sample {k}"))
             sent_chatter += 1
-    time.sleep(0.2)
+    # Exit only once the subscribers acknowledged everything: a reliable writer that
+    # goes away first takes its undelivered samples with it.
+    for publisher in (joints, chatter):
+        publisher.wait_for_all_acked(Duration(seconds=30))
     print(f"published /joint_states {sent_joints} /chatter {sent_chatter}", flush=True)
     node.destroy_node()
     rclpy.try_shutdown()

@@ -56,11 +56,14 @@ def test_every_bin_protocol_was_verified_at_both_edges_in_opposite_directions(sh
 
 
 def test_a_trial_learns_only_from_the_crossing_and_return_samples(short_session):
-    # Each trial's energies are those of real visible samples: e0 >= the homoclinic level
-    # for these speeds, e1 inside the catch window when it was caught.
+    # Each trial's energies are those of real visible samples: e0 is the energy of the
+    # last sample, at most one control step (|theta'| dt rad) inside the edge, where the
+    # potential differs from the edge's by at most m g l sin(w) |theta'| dt.
     window = CatchWindow(PARAMS, short_session.learner.region, 0.0)
     for trial in short_session.learner.trials:
-        assert trial.energy_out == pytest.approx(window.exit_energy(abs(trial.boundary_speed)), abs=5e-3)
+        speed = abs(trial.boundary_speed)
+        within_a_step = 10.0 * math.sin(0.3) * speed * PARAMS.control_period + 1e-9
+        assert trial.energy_out == pytest.approx(window.exit_energy(speed), abs=within_a_step)
         if trial.caught:
             assert window.low <= trial.energy_back <= window.high
 

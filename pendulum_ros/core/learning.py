@@ -79,7 +79,7 @@ class LearnerConfig:
     strategy: str = "bisect"
     seed: int = 0
     energy_margin: float = 0.05  # J kept inside the catch window on both sides
-    edge_inset: float = 0.02  # rad/s: verification speeds sit this far inside a bin
+    edge_inset: float = 0.005  # rad/s: verification speeds sit this far inside a bin
     pump_tolerance: float = 0.002  # J: how close the in-view servo gets to its target
     recovery_energy: float = 0.3  # J above upright a recovery pumps to
     overdue_margin: float = 0.5  # s past the expected return before recovering
@@ -283,7 +283,7 @@ class BisectStrategy(Strategy):
 
     def propose(self, state: BinState, rng: np.random.Generator) -> TrialPlan | None:
         low, high = self.window.removal_interval(state.v_low, state.v_high)
-        target = 0.5 * (low + high)
+        target = low + REMOVAL_FRACTION * (high - low)
         searches = [t for t in state.trials if t.purpose == "search"]
         if low <= 0.0:
             # Removing nothing lands the whole bin in the window: no burn (it also costs nothing).
@@ -390,6 +390,14 @@ class OverBleedFirstStrategy(BisectStrategy):
             return TrialPlan(state.v_low, state.v_high, 0.5 * (state.v_low + state.v_high), t1, tau, "search")
         return super().propose(state, rng)
 
+
+#: Where in its feasible interval the bisect strategy aims the energy removed (0: as
+#: little as lands the bin's fast edge in the window, 1: as much as the slow edge
+#: survives). Burning dominates the cost (R u_max^2 = 900 J/s), so less is cheaper --
+#: measured 0.25 halves the excess over the bin optimum below 2.8 rad/s -- but above
+#: 3.6 rad/s the interval is a few tenths of a J wide and 0.25 left protocols that miss
+#: a bin edge by the exact evaluator; 0.5 missed none (docs/learning.md).
+REMOVAL_FRACTION = 0.5
 
 STRATEGY_CLASSES = {"bisect": BisectStrategy, "paper": PaperStrategy}
 

@@ -40,6 +40,7 @@ from ..recording.schema import SchemaError, message_definition, split_type_name
 
 DEFAULT_EXCLUDE = (r"^/rosout$", r"^/parameter_events$", r"/_action/", r"^/.*/transition_event$")
 HISTORY_DEPTH = 10000  # messages per topic the middleware may hold for us: 10 s at 1 kHz
+DRAIN_LIMIT = 4.0  # s spent at most taking queued messages after SIGINT/SIGTERM
 _STAMP = struct.Struct("<iI")  # header.stamp in a little-endian CDR message, right after the 4-byte header
 
 
@@ -204,8 +205,10 @@ def main() -> int:
         while not stop:
             executor.spin_once(timeout_sec=0.05)
         before = -1
-        deadline = time.monotonic() + 1.0
-        while node.received != before and time.monotonic() < deadline:  # drain: until 50 ms of silence
+        # Drain until 50 ms of silence, for at most DRAIN_LIMIT: a recorder that lags on a
+        # loaded machine still writes what DDS holds for it; start.sh allows 5 s before SIGKILL.
+        deadline = time.monotonic() + DRAIN_LIMIT
+        while node.received != before and time.monotonic() < deadline:
             before = node.received
             end = time.monotonic() + 0.05
             while time.monotonic() < end:

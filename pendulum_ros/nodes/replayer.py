@@ -82,6 +82,10 @@ class Replayer:
                 "late_median_us": float(np.median(late)), "late_max_us": float(late.max())}
 
     def close(self) -> None:
-        time.sleep(0.2)  # let reliable deliveries of the last messages complete
+        # A reliable writer that goes away takes its undelivered samples with it: wait
+        # (bounded) until the subscribers acknowledged everything.
+        from rclpy.duration import Duration
+        for publisher in self.publishers.values():
+            publisher.wait_for_all_acked(Duration(seconds=10))
         self.node.destroy_node()
         rclpy.try_shutdown()
