@@ -65,19 +65,11 @@ if [ -e "$session" ]; then echo "learn: $session exists; choose another --name" 
 mkdir -p "$session/logs"
 logs="$session/logs"
 
-pids=()
+# shellcheck source=scripts/lib/processes.sh
+source "$root/scripts/lib/processes.sh"
 cleanup() {
   trap - INT TERM EXIT
-  # SIGTERM, not SIGINT: background jobs of a non-interactive shell start with SIGINT ignored.
-  for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null || true; done
-  for _ in $(seq 50); do
-    alive=0
-    for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
-    [ "$alive" = 0 ] && break
-    sleep 0.1
-  done
-  for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null || true; done
-  wait 2>/dev/null || true
+  stop_processes
 }
 trap 'cleanup; exit 130' INT
 trap 'cleanup; exit 143' TERM

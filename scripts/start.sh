@@ -84,7 +84,8 @@ topics+=",'/pendulum/protocol_table:std_msgs/msg/String:transient_local'"
 topics+=",'/pendulum/disturbance:sensor_msgs/msg/JointState','/pendulum/kick:std_msgs/msg/Float64'"
 [ "$mode" = lockstep ] && topics+=",'/clock:rosgraph_msgs/msg/Clock'"
 
-pids=()
+# shellcheck source=scripts/lib/processes.sh
+source "$root/scripts/lib/processes.sh"
 recorder=""
 recorder_summary() {  # the recorder's last line, then where the run is and what to do with it
   grep '^recorder: wrote' "$logs/recorder.log" 2>/dev/null || true
@@ -99,17 +100,7 @@ recorder_summary() {  # the recorder's last line, then where the run is and what
 }
 cleanup() {
   trap - INT TERM EXIT
-  # SIGTERM, not SIGINT: background jobs of a non-interactive shell start with
-  # SIGINT ignored (rclpy re-arms it, but nothing else here has to rely on that).
-  for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null || true; done
-  for _ in $(seq 50); do
-    alive=0
-    for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
-    [ "$alive" = 0 ] && break
-    sleep 0.1
-  done
-  for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null || true; done
-  wait 2>/dev/null || true
+  stop_processes
   [ -n "$recorder" ] && recorder_summary
   recorder=""
 }
