@@ -177,3 +177,30 @@ def test_start_script_records_by_default_and_not_with_no_record(ros_env, tmp_pat
     off = subprocess.run(start_sh + ['--no-record', '--name', 'none'], env=env, capture_output=True, text=True, timeout=180)
     assert off.returncode == 0, off.stdout + off.stderr
     assert not (tmp_path / 'runs' / 'none').exists() and 'recorded to' not in off.stdout
+
+
+def test_realtime_plant_zeroes_the_command_of_a_feedforward_node_that_died(ros_env, tmp_path):
+    """Realtime: the plant never waits, so a dead source would hold its last command (or
+    its announced burn) forever; the command topics' liveliness lease tells the plant."""
+    from pendulum_ros.nodes.common import COMMAND_LEASE_S
+
+    def kill_at_first_firing(processes, recorder):
+        deadline = time.monotonic() + 60
+        while not recorder.record.fired and time.monotonic() < deadline:
+            time.sleep(0.002)
+        processes['feedforward'].kill()  # SIGKILL: no goodbye on the wire
+
+    # kick 3 rad/s: U4 fires at ~0.6 s and burns from ~1.02 s for 0.2 s
+    run = run_graph(ros_env, tmp_path, mode='realtime', kicks=[(0.5, 3.0)], duration=3.0, during=kill_at_first_firing)
+    assert run.summary.get('ticks') == 3000, run.logs['plant'][-2000:]
+    stale = [s for s in run.summary['stale'] if s['source'] == 'feedforward']
+    assert stale and stale[0]['reason'] == 'liveliness lost', run.summary['stale']
+    assert "command source 'feedforward' is stale: its command publisher lost liveliness" in run.logs['plant']
+    fired_at = run.record.fired[0].sample_ns - run.summary['origin_ns']
+    assert stale[0]['t'] * 1e9 - fired_at < (COMMAND_LEASE_S + 1.0) * 1e9  # noticed within the lease (+ load)
+    # From then on nothing but feedback acts, and feedback is silent out of view: zero torque there.
+    after = stale[0]['t'] * 1e9 + 5e6
+    out_of_view = [torque for t, theta, _, torque in run.record.truth
+                   if t - run.summary['origin_ns'] > after and abs((theta % (2 * math.pi)) - math.pi) > 0.3]
+    assert out_of_view and all(torque == 0.0 for torque in out_of_view)
+    assert run.returncodes['plant'] == 0 and run.returncodes['feedback'] == 0

@@ -51,6 +51,7 @@ class SourceState:
     ready: bool = False  # has answered at least once (start-up handshake)
     stale: bool = False
     near_edge_only: bool = False  # declared by the source in its latest answer (see the module docstring)
+    next_command: float | None = None  # N m from next_wake_ns on, as announced (points[1]), if known
     skipped_since_sync: int = 0  # samples not waited for since it was last waited for
 
     def holds_action(self) -> bool:
@@ -89,7 +90,8 @@ class CommandBook:
         self.sources = {name: SourceState(name) for name in sources}
 
     def receive(
-        self, source: str, stamp_ns: int, command: float, next_wake_ns: int | None, near_edge_only: bool = False
+        self, source: str, stamp_ns: int, command: float, next_wake_ns: int | None, near_edge_only: bool = False,
+        next_command: float | None = None,
     ) -> str | None:
         """Record an answer. Returns 'ready' on a first answer, 'revived' for a stale
         source speaking again, else None. An answer older than the held one is ignored.
@@ -108,7 +110,24 @@ class CommandBook:
         state.command = float(command)
         state.next_wake_ns = next_wake_ns
         state.near_edge_only = bool(near_edge_only)
+        state.next_command = None if next_command is None or next_wake_ns is None else float(next_command)
         return event
+
+    def apply_announced(self, t_ns: int) -> list[tuple[str, int, float]]:
+        """Realtime only: make each announced switch (the answer's next switch and its
+        effort) take effect at the first tick at or after it -- the tick the reference
+        applies it at -- without waiting for the source's own answer at that time, which
+        can only arrive later (timer wake-up and delivery). The answer then confirms it
+        and brings the following switch. Returns [(source, switch ns, effort)] applied."""
+        applied = []
+        for name, state in self.sources.items():
+            wake = state.next_wake_ns
+            if state.stale or wake is None or state.next_command is None:
+                continue
+            if tick_at_or_after(wake, self.dt_ns) <= t_ns:
+                applied.append((name, wake, state.next_command))
+                state.command, state.next_wake_ns, state.next_command = state.next_command, None, None
+        return applied
 
     def awaited_on_sample(self, theta: float, omega: float) -> list[str]:
         """The live sources the plant must wait for on a sample (theta, omega): all,
@@ -166,6 +185,7 @@ class CommandBook:
         state.stale = True
         state.command = 0.0
         state.next_wake_ns = None
+        state.next_command = None
 
     def torque(self) -> float:
         """The saturated sum of the held commands (N m), summed in source order."""

@@ -34,7 +34,8 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.duration import Duration as RclpyDuration
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from ..core.errors import PendulumError
@@ -54,20 +55,28 @@ def command_topic(source: str) -> str:
     return f"/pendulum/command/{source}"
 
 
-def reliable(depth: int, transient_local: bool = False) -> QoSProfile:
-    return QoSProfile(
+def reliable(depth: int, transient_local: bool = False, lease_s: float | None = None) -> QoSProfile:
+    profile = QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
         depth=depth,
         reliability=ReliabilityPolicy.RELIABLE,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if transient_local else DurabilityPolicy.VOLATILE,
     )
+    if lease_s is not None:  # automatic liveliness: a reader learns within lease_s that the writer's process died
+        profile.liveliness = LivelinessPolicy.AUTOMATIC
+        profile.liveliness_lease_duration = RclpyDuration(nanoseconds=int(lease_s * 1e9))
+    return profile
 
 
 # Lockstep must lose nothing: reliable everywhere, histories deep enough that a
 # burst (free integration publishes ground truth every tick) never overwrites.
 SENSOR_QOS = reliable(1000)  # controllers are never behind (lockstep waits); recorders may be
 GROUND_TRUTH_QOS = reliable(10000)  # 10 s of ticks: a recorder may lag while the plant integrates freely
-COMMAND_QOS = reliable(100)
+# Commands carry a liveliness lease: a realtime plant zeroes the command of a source whose
+# process died (it would hold its last command forever otherwise). Publisher and
+# subscription must both use this profile (a writer offering no lease is incompatible).
+COMMAND_LEASE_S = 0.5
+COMMAND_QOS = reliable(100, lease_s=COMMAND_LEASE_S)
 CLOCK_QOS = reliable(1)  # rclpy's TimeSource subscribes best-effort depth 1: the plant republishes while it waits
 EVENTS_QOS = reliable(100, transient_local=True)  # a late monitor still sees the recent firings
 TABLE_QOS = reliable(1, transient_local=True)  # the latest table, also for a late-starting feedforward node
@@ -119,6 +128,14 @@ def read_command(message: JointTrajectory) -> tuple[int, float, int | None]:
         offset = message.points[1].time_from_start
         next_ns = stamp_ns + offset.sec * 1_000_000_000 + offset.nanosec
     return stamp_ns, effort, next_ns
+
+
+def read_next_effort(message: JointTrajectory) -> float | None:
+    """The announced effort at the next switch (points[1]), None if there is none or it is not finite."""
+    if len(message.points) != 2 or len(message.points[1].effort) != 1:
+        return None
+    effort = float(message.points[1].effort[0])
+    return effort if math.isfinite(effort) else None
 
 
 def read_await_policy(message: JointTrajectory) -> bool:

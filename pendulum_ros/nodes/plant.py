@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import time
 
 import numpy as np
@@ -27,6 +28,7 @@ from rcl_interfaces.msg import ParameterType
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMessage
 from sensor_msgs.msg import JointState
@@ -38,6 +40,7 @@ from ..core.lockstep import CommandBook, may_leave_window, tick_at_or_after
 from ..core.plant import Kick, Plant, steps_for
 from .common import (
     CLOCK_QOS,
+    COMMAND_LEASE_S,
     COMMAND_QOS,
     GROUND_TRUTH_QOS,
     GROUND_TRUTH_TOPIC,
@@ -55,6 +58,7 @@ from .common import (
     plain_descriptor,
     read_await_policy,
     read_command,
+    read_next_effort,
     run_node,
 )
 
@@ -77,6 +81,7 @@ class PlantNode(Node):
         p("duration", 0.0, float_descriptor("simulated time to run, then exit; 0 = until stopped", "s", 0.0, 1e6, read_only=True))
         p("command_sources", ["feedback", "feedforward"], plain_descriptor(ParameterType.PARAMETER_STRING_ARRAY, "controllers whose /pendulum/command/<name> is summed (and waited for in lockstep)", read_only=True))
         p("stale_timeout", 2.0, float_descriptor("wall time a due source may take to answer before it is declared stale", "s", 0.05, 3600.0))
+        p("realtime_priority", 0, int_descriptor("realtime mode: run the tick loop under SCHED_FIFO at this priority (1-99; 0 = normal scheduling); refused without the privilege, with a log line", 0, 99))
         p("wait_for_recorders", 0, int_descriptor("start only once this many recorders (subscribers of ground truth and /joint_states beyond the sources) are matched", 0, 100))
         add_validator(self, {})
         value = lambda name: self.get_parameter(name).value  # noqa: E731
@@ -98,7 +103,9 @@ class PlantNode(Node):
         self.clock_publisher = self.create_publisher(ClockMessage, "/clock", CLOCK_QOS) if self.mode == "lockstep" else None
         self.command_subscriptions = {
             source: self.create_subscription(
-                JointTrajectory, command_topic(source), lambda m, s=source: self.on_command(s, m), COMMAND_QOS
+                JointTrajectory, command_topic(source), lambda m, s=source: self.on_command(s, m), COMMAND_QOS,
+                event_callbacks=SubscriptionEventCallbacks(liveliness=lambda info, s=source: self.on_liveliness(s, info))
+                if self.mode == "realtime" else None,
             )
             for source in self.book.sources
         }
@@ -111,7 +118,8 @@ class PlantNode(Node):
         self.awaited = {source: 0 for source in self.book.sources}  # sample answers waited for, per source
         self.skipped = {source: 0 for source in self.book.sources}  # samples a near-edge source was not waited on
         self.since_sync = {source: 0 for source in self.book.sources}
-        self.pending_switch: dict[str, tuple[int, int, float]] = {}  # intended ns, arrival ns, effort
+        self.pending_switch: dict[str, tuple[int, int, float]] = {}  # answered before applied: intended, arrival ns, effort
+        self.open_switch: dict[str, dict] = {}  # applied as announced, its answer not yet arrived
         self.started_wall = None
         self.tick_wall: list[int] = []  # realtime: wall ns (from tick 0's due time) at which each tick ran
         self.last_clock_ns = -CLOCK_PERIOD_NS
@@ -131,12 +139,33 @@ class PlantNode(Node):
             self.get_logger().warning(f"dropped a malformed command from {source}: {error}")
             return
         state = self.book.sources[source]
-        if self.mode == "realtime" and state.next_wake_ns is not None and stamp_ns >= state.next_wake_ns:
-            arrival = self.get_clock().now().nanoseconds
-            self.pending_switch[source] = (state.next_wake_ns, arrival, effort)
-        event = self.book.receive(source, stamp_ns, effort, next_ns, near_edge_only=read_await_policy(message))
+        if self.mode == "realtime":
+            record = self.open_switch.get(source)
+            if record is not None and stamp_ns >= record["intended_ns"]:  # the answer to a switch applied as announced
+                record["arrival_error_us"] = (self.get_clock().now().nanoseconds - record["intended_ns"]) * 1e-3
+                del self.open_switch[source]
+            elif state.next_wake_ns is not None and stamp_ns >= state.next_wake_ns:  # answered before its tick came
+                arrival = self.get_clock().now().nanoseconds
+                self.pending_switch[source] = (state.next_wake_ns, arrival, effort)
+        event = self.book.receive(
+            source, stamp_ns, effort, next_ns, near_edge_only=read_await_policy(message), next_command=read_next_effort(message)
+        )
         if event == "revived":
             self.get_logger().warning(f"command source '{source}' answers again: no longer stale")
+
+    def on_liveliness(self, source: str, info) -> None:
+        """Realtime: a command writer without a sign of life for the lease (its process
+        died) must not keep its last command forever."""
+        state = self.book.sources[source]
+        if info.alive_count == 0 and state.ready and not state.stale:
+            held = state.command
+            self.book.mark_stale(source)
+            self.stats["stale"].append({"source": source, "t": (self.get_clock().now().nanoseconds - self.origin_ns) * 1e-9,
+                                        "reason": "liveliness lost"})
+            self.get_logger().error(
+                f"command source '{source}' is stale: its command publisher lost liveliness (no sign of life for "
+                f"{COMMAND_LEASE_S:g} s); its command ({held:+g} N m) is zeroed and the run goes on without it"
+            )
 
     def on_kick(self, message: Float64) -> None:
         if not math.isfinite(message.data):
@@ -283,38 +312,80 @@ class PlantNode(Node):
     # --- realtime ---------------------------------------------------------------------------
 
     def run_realtime(self, executor) -> None:
+        """Ticks on the steady wall clock at 1 kHz, commands applied as they are held.
+
+        Not an rclpy timer driven by the executor: the loop sleeps on one reusable wait
+        set over the command topics until the next tick is due, takes commands as they
+        come and runs each tick at its time; every SPIN_EVERY_TICKS ticks the executor
+        serves the rest (kicks, parameter services, liveliness events)."""
         self.handshake(executor)
+        self.set_realtime_priority(self.get_parameter("realtime_priority").value)
         dt_ns = self.params.control_period_ns
         now = self.get_clock().now().nanoseconds
         self.origin_ns = tick_at_or_after(now, dt_ns) + dt_ns
         self.started_wall = time.monotonic()
         wall_origin = self.wall.now().nanoseconds + (self.origin_ns - now)
-
-        def on_timer():
-            due = (self.wall.now().nanoseconds - wall_origin) // dt_ns
+        self.waiter = _rclpy.WaitSet(len(self.command_subscriptions), 0, 0, 0, 0, 0, self.context.handle)
+        waiter = self.waiter
+        subscriptions = list(self.command_subscriptions.values())
+        while rclpy.ok() and not self.done():
+            self.take_commands()
+            elapsed = self.wall.now().nanoseconds - wall_origin
+            due = elapsed // dt_ns
+            ran = False
             while self.plant.tick <= due and not self.done():
                 self.tick_wall.append(self.wall.now().nanoseconds - wall_origin)
-                self.apply_switch_stats()
+                self.apply_switches()
                 measurement, stamp = self.begin()
                 if measurement is not None:
                     self.publish_sample(measurement, stamp)
                 self.finish(stamp)
+                ran = True
+            if ran and self.plant.tick % SPIN_EVERY_TICKS == 0:
+                executor.spin_once(timeout_sec=0.0)
+                continue
+            wait_ns = self.plant.tick * dt_ns - (self.wall.now().nanoseconds - wall_origin)
+            if wait_ns > 0:
+                waiter.clear_entities()
+                for subscription in subscriptions:
+                    waiter.add_subscription(subscription.handle)
+                waiter.wait(wait_ns)
 
-        self.create_timer(self.params.control_period, on_timer, clock=self.wall)
-        while rclpy.ok() and not self.done():
-            executor.spin_once(timeout_sec=0.1)
+    def set_realtime_priority(self, priority: int) -> None:
+        """SCHED_FIFO for the thread running the ticks (the DDS threads keep theirs)."""
+        if priority <= 0:
+            return
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        except (OSError, AttributeError) as error:
+            self.get_logger().warning(f"realtime_priority {priority} refused ({error}); ticking with normal scheduling")
+            return
+        self.get_logger().info(f"tick loop under SCHED_FIFO priority {priority}")
 
-    def apply_switch_stats(self) -> None:
-        """A switch command applied at this tick: how late, as the plant saw it."""
+    def apply_switches(self) -> None:
+        """At this tick: announced switches take effect (core CommandBook.apply_announced);
+        record how each switch came out as the plant saw it."""
+        dt_ns = self.params.control_period_ns
+        t_abs = self.origin_ns + self.plant.t_ns
+        applied_wall = self.origin_ns + self.tick_wall[-1]  # when this tick really ran, on the ROS time axis
+
+        def record(source, intended, effort, via):
+            ideal = tick_at_or_after(intended, dt_ns)
+            entry = {
+                "source": source, "kind": "onset" if effort != 0.0 else "end", "via": via, "intended_ns": intended,
+                "quantisation_us": (ideal - intended) * 1e-3,  # the reference applies it at this tick too
+                "applied_tick_delay": (t_abs - ideal) // dt_ns,
+                "applied_error_us": (applied_wall - ideal) * 1e-3,  # vs the reference's tick, incl. this tick's lateness
+                "arrival_error_us": None,
+            }
+            self.stats["switches"].append(entry)
+            return entry
+
         for source, (intended, arrival, effort) in self.pending_switch.items():
-            applied = self.origin_ns + self.plant.t_ns
-            ideal = self.origin_ns + tick_at_or_after(intended - self.origin_ns, self.params.control_period_ns)
-            self.stats["switches"].append({
-                "source": source, "kind": "onset" if effort != 0.0 else "end",
-                "arrival_error_us": (arrival - intended) * 1e-3,
-                "applied_tick_delay": (applied - ideal) // self.params.control_period_ns,
-            })
+            record(source, intended, effort, "answer")["arrival_error_us"] = (arrival - intended) * 1e-3
         self.pending_switch.clear()
+        for source, intended, effort in self.book.apply_announced(t_abs):
+            self.open_switch[source] = record(source, intended, effort, "announced")
 
     # --- summary ------------------------------------------------------------------------------
 
