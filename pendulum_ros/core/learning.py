@@ -299,7 +299,7 @@ class BisectStrategy(Strategy):
                 return TrialPlan(state.v_low, state.v_high, speed, 0.0, 0.0, "search")
             tau = self._next_tau(searches, target, speed)
             if tau is None:
-                state.protocol = self._best(searches)
+                state.protocol = self._best(searches, target)
             else:
                 t1 = max(0.0, bottom - tau / 2.0)
                 return TrialPlan(state.v_low, state.v_high, speed, round(t1, 4), round(tau, 4), "search")
@@ -332,11 +332,13 @@ class BisectStrategy(Strategy):
             guess = 0.5 * (bracket_low + bracket_high)
         return float(min(max(guess, 0.001), self.TAU_MAX))
 
-    def _best(self, searches: list[Trial]) -> tuple[float, float] | None:
-        caught = [t for t in searches if t.caught and t.tau > 0]
+    def _best(self, searches: list[Trial], target: float) -> tuple[float, float] | None:
+        """The caught burn that removed closest to ``target`` J: the one with most margin
+        on both bin edges (the cheapest catch sits at an edge of the window)."""
+        caught = [t for t in searches if t.caught and t.tau > 0 and t.energy_removed is not None]
         if not caught:
             return None
-        best = min(caught, key=lambda t: t.estimated_cost)
+        best = min(caught, key=lambda t: abs(t.energy_removed - target))
         return (best.t1, best.tau)
 
     def _verify_or_finish(self, state: BinState, rng: np.random.Generator) -> TrialPlan | None:
@@ -345,7 +347,7 @@ class BisectStrategy(Strategy):
             return None
         t1, tau = state.protocol
         checks = [t for t in state.trials if t.purpose == "verify" and (t.t1, t.tau) == (t1, tau)]
-        edges = (max(state.v_low + self.config.edge_inset, 0.05), state.v_high - self.config.edge_inset)
+        edges = (max(state.v_low + self.config.edge_inset, MIN_VERIFY_SPEED), state.v_high - self.config.edge_inset)
         # The slow edge is checked swinging one way, the fast edge the other, so that
         # every bin's protocol has been seen to work in both directions.
         for edge, direction in zip(edges, (1, -1)):
@@ -355,6 +357,24 @@ class BisectStrategy(Strategy):
             state.verified = True
         state.done = True
         return None
+
+
+#: A verification burns only for exits within this much of its target speed: a pass
+#: that leaves slower (the pump could not reach the target in one pass) is a free trip,
+#: not a check of the bin's edge. Exits slower than MIN_VERIFY_SPEED are hard to aim at
+#: from upright (the pendulum falls off the top faster), so a bin's slow edge is checked there.
+VERIFY_WINDOW = 0.01  # rad/s
+MIN_VERIFY_SPEED = 0.15  # rad/s
+#: A plan whose exit speed the pump has missed this many times in a row is given up
+#: (the bin stays unverified and is reported so) rather than tried forever.
+MAX_FREE_TRIPS_PER_PLAN = 40
+
+
+def _burn_range(plan: TrialPlan) -> tuple[float, float]:
+    """Exit speeds (rad/s) for which the working table fires the plan's (t1, tau)."""
+    if plan.purpose == "verify":
+        return (max(plan.v_low, plan.target_speed - VERIFY_WINDOW), min(plan.v_high, plan.target_speed + VERIFY_WINDOW))
+    return (plan.v_low, plan.v_high)
 
 
 def _search_speed(state: BinState, rng: np.random.Generator) -> float:
@@ -443,6 +463,7 @@ class OnlineLearner:
         self.strategy = strategy or STRATEGY_CLASSES[config.strategy](params, config, self.window)
         self.bins = [BinState(a, b) for a, b in config.bins()]
         self.trials: list[Trial] = []
+        self.abandoned: list[int] = []  # trial counts at which a plan was given up
         self.plan: TrialPlan | None = None
         self.table = self._table_for(None)
         self.table_version = 0
@@ -537,6 +558,8 @@ class OnlineLearner:
             "stuck": sum(1 for t in self.trials if t.stuck),
             "recovered": sum(1 for t in self.trials if t.recovered),
             "bins_covered": sum(1 for b in self.bins if b.protocol is not None),
+            "bins_unverified": sum(1 for b in self.bins if self.strategy.verifies and b.protocol is not None and not b.verified),
+            "plans_given_up": len(self.abandoned),
             "bins": len(self.bins),
             "complete": all(b.protocol is not None for b in self.bins),
         }
@@ -611,7 +634,7 @@ class OnlineLearner:
         """Split a finished bin whose verification failed into two halves, if not too fine."""
         if not self.strategy.verifies or not state.done or state.verified or state.protocol is None:
             return
-        if state.v_high - state.v_low < 2 * self.config.min_bin_width:
+        if state.v_high - state.v_low < 2 * self.config.min_bin_width - 1e-9:
             return
         middle = round(0.5 * (state.v_low + state.v_high), 6)
         index = self.bins.index(state)
@@ -635,17 +658,17 @@ class OnlineLearner:
                 edge = state.v_high
             rows.append((edge, top, 0.0, 0.0))
         else:
-            if plan.v_low > 0:
-                rows.append((0.0, plan.v_low, 0.0, 0.0))
-            rows.append((plan.v_low, plan.v_high, plan.t1, plan.tau))
-            rows.append((plan.v_high, top, 0.0, 0.0))
+            low, high = _burn_range(plan)
+            if low > 0:
+                rows.append((0.0, low, 0.0, 0.0))
+            rows.append((low, high, plan.t1, plan.tau))
+            rows.append((high, top, 0.0, 0.0))
         return _named_table(rows, "learner working table")
 
     def _open_trip(self, m: Measurement, firing: Firing) -> None:
         plan = self.plan
-        if plan is not None and not (
-            plan.v_low <= firing.boundary_speed < plan.v_high and plan.direction in (0, firing.direction)
-        ):
+        low, high = _burn_range(plan) if plan is not None else (0.0, 0.0)
+        if plan is not None and not (low <= firing.boundary_speed < high and plan.direction in (0, firing.direction)):
             plan = None  # left at another speed or the other way than planned: a free trip
         # Overdue = no sample by the dead-reckoned return (or, if the model says it
         # cannot return, by the end of the burn) plus a margin, capped by max_trip_time.
@@ -718,7 +741,24 @@ class OnlineLearner:
                 if state.v_low == trial.v_low and state.v_high == trial.v_high:
                     self.strategy.record(state, trial)
                     break
+        elif self.plan is not None and self._free_trips_in_a_row() >= MAX_FREE_TRIPS_PER_PLAN:
+            # The pump keeps missing this plan's exit speed: give the plan up. Derived
+            # from the stored trials alone, so a resumed learner does the same.
+            for state in self.bins:
+                if (state.v_low, state.v_high) == (self.plan.v_low, self.plan.v_high):
+                    state.done = True
+            self.abandoned.append(len(self.trials))
         self._advance_plan()
+
+    def _free_trips_in_a_row(self) -> int:
+        """Free trips since the last planned trial (or the last plan given up)."""
+        count = 0
+        start = self.abandoned[-1] if self.abandoned else 0
+        for trial in reversed(self.trials[start:]):
+            if trial.purpose != "free":
+                break
+            count += 1
+        return count
 
     def _pump(self, m: Measurement) -> float:
         """In view: steer the energy toward the plan's exit energy; returns the relative command.
