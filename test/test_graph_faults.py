@@ -1,7 +1,6 @@
 """Realtime, sensor denial and faults of the node graph (real processes over DDS)."""
 import json
 import math
-import os
 import signal
 import subprocess
 import time
@@ -77,7 +76,6 @@ def test_killing_feedforward_mid_run_leaves_plant_and_feedback_running(ros_env, 
 def set_parameter(node, target: str, name: str, value):
     from rcl_interfaces.srv import SetParameters
     from rclpy.parameter import Parameter
-    import rclpy
 
     client = node.create_client(SetParameters, f'/{target}/set_parameters')
     assert client.wait_for_service(timeout_sec=30)
@@ -106,9 +104,14 @@ def test_bad_parameter_and_bad_table_are_refused_and_the_old_table_kept(ros_env,
         result = set_parameter(recorder.node, 'plant', 'mass', 2.0)
         assert not result.successful  # physics is read-only while running
         publisher = recorder.node.create_publisher(String, common.TABLE_TOPIC, common.TABLE_QOS)
-        publisher.publish(String(data='protocols: [{name: U0, v_min: 1.0, v_max: 0.5, t1: 0, tau: 0}]'))
         deadline = time.monotonic() + 30
-        while not any('table refused' in e for e in recorder.record.events) and time.monotonic() < deadline:
+        while publisher.get_subscription_count() < 1 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        publisher.publish(String(data='protocols: [{name: U0, v_min: 1.0, v_max: 0.5, t1: 0, tau: 0}]'))
+        # Wait for *this* refusal (the table_file one above is refused too): the topic keeps
+        # only its latest table, so publishing the good one early would replace the bad one.
+        while not any('table refused' in e and "'v_max'" in e for e in recorder.record.events) \
+                and time.monotonic() < deadline:
             time.sleep(0.05)
         publisher.publish(String(data=CATCHING_TABLE.read_text()))
         while not any('table accepted' in e for e in recorder.record.events) and time.monotonic() < deadline:

@@ -15,7 +15,6 @@ from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from graph_harness import CATCHING_TABLE, Recorder, run_graph, start, stop
 from pendulum_ros.core.learning import LearnerConfig, OnlineLearner, OverBleedFirstStrategy

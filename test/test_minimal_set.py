@@ -4,7 +4,7 @@ import pytest
 
 from pendulum_ros.cli import main
 from pendulum_ros.core.minimal_set import (
-    Candidate, build_minimal_set, candidate_pool, greedy_cover, verification_speeds, verify_table,
+    build_minimal_set, candidate_pool, greedy_cover, verification_speeds, verify_table,
 )
 from pendulum_ros.core.optimize import OptimizeSettings
 from pendulum_ros.core.params import PendulumParams

@@ -1,6 +1,5 @@
 """The recording format, without DDS: schemas, the MCAP writer read by independent readers, damage."""
 
-import struct
 from pathlib import Path
 
 import pytest
@@ -11,7 +10,7 @@ from pendulum_ros.cli import main
 from pendulum_ros.recording.bag import RunWriter
 from pendulum_ros.recording.cdr import decoder_for
 from pendulum_ros.recording.mcap import ChunkPolicy
-from pendulum_ros.recording.reader import RecordingError, open_run
+from pendulum_ros.recording.reader import open_run
 from pendulum_ros.recording.schema import DELIMITER, message_definition
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)  # only to make test bytes, independently of rclpy

@@ -1,6 +1,5 @@
 """The recorder and replay over real DDS, against a stand-in publisher process (test/recording_publisher.py)."""
 
-import os
 import signal
 import subprocess
 import sys

@@ -59,7 +59,7 @@ from .feedback import FeedbackController, FeedbackRegion
 from .files import atomic_write_text
 from .params import PendulumParams
 from .protocols import MAX_BOUNDARY_SPEED, Protocol, ProtocolTable
-from .sensing import Measurement, is_visible, predicted_exit_time_ns
+from .sensing import Measurement, is_visible
 
 STATE_FORMAT = "pendulum_ros/learner_state/1"
 STRATEGIES = ("bisect", "paper")

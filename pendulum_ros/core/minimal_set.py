@@ -20,7 +20,7 @@ protocol of the highest speed that still catches it; repeat. Here:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import numpy as np

@@ -21,7 +21,7 @@ from typing import Sequence
 import numpy as np
 
 from .controller import Firing, HybridController, Mode, boundary_state
-from .dynamics import TWO_PI, angle_from_upright, running_cost, rk4_step, wrap_angle
+from .dynamics import TWO_PI, angle_from_upright, running_cost, wrap_angle
 from .feedback import FeedbackRegion
 from .params import PendulumParams
 from .plant import Kick, Plant, steps_for

@@ -40,6 +40,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from ..core.errors import PendulumError
 from ..core.params import PARAMETER_SPECS, PendulumParams, load_params
+from ..core.sensing import Measurement
 from ..paths import default_params_file
 
 JOINT_NAME = "pendulum_joint"
@@ -81,6 +82,18 @@ CLOCK_QOS = reliable(1)  # rclpy's TimeSource subscribes best-effort depth 1: th
 EVENTS_QOS = reliable(100, transient_local=True)  # a late monitor still sees the recent firings
 TABLE_QOS = reliable(1, transient_local=True)  # the latest table, also for a late-starting feedforward node
 KICK_QOS = reliable(10)
+
+
+def read_sample(message) -> Measurement | None:
+    """The core Measurement a sensor JointState carries, or None for a malformed one
+    (not exactly one position and velocity, or a non-finite value): the callback
+    drops and counts it, never acts on it."""
+    if len(message.position) != 1 or len(message.velocity) != 1:
+        return None
+    theta, omega = message.position[0], message.velocity[0]
+    if not (math.isfinite(theta) and math.isfinite(omega)):
+        return None
+    return Measurement(time_to_ns(message.header.stamp), theta, omega)
 
 
 def ns_to_time(t_ns: int) -> Time:

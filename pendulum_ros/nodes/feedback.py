@@ -6,7 +6,6 @@ Subscribes ``/joint_states``; answers every sample on ``/pendulum/command/feedba
 
 from __future__ import annotations
 
-import math
 
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -19,8 +18,8 @@ from .common import (
     command_topic,
     declare_physical_parameters,
     make_command,
+    read_sample,
     run_node,
-    time_to_ns,
 )
 from .participant import ReadyAnnouncer
 
@@ -42,15 +41,12 @@ class FeedbackNode(Node):
         )
 
     def on_sample(self, message: JointState) -> None:
-        if len(message.position) != 1 or len(message.velocity) != 1:
+        m = read_sample(message)
+        if m is None:
             self.dropped += 1
             return
-        theta, omega = message.position[0], message.velocity[0]
-        if not (math.isfinite(theta) and math.isfinite(omega)):
-            self.dropped += 1
-            return
-        torque = self.controller.command(theta, omega)
-        self.command_publisher.publish(make_command(time_to_ns(message.header.stamp), torque))
+        torque = self.controller.command(m.theta, m.omega)
+        self.command_publisher.publish(make_command(m.t_ns, torque))
 
 
 def main() -> int:

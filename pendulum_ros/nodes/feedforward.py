@@ -12,7 +12,6 @@ trigger's torque at its time and the next switch. The table comes from
 
 from __future__ import annotations
 
-import math
 
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -24,7 +23,6 @@ from std_msgs.msg import String
 from ..core.controller import Firing, FeedforwardTrigger
 from ..core.errors import TableError
 from ..core.protocols import ProtocolTable, load_table, table_from_dict
-from ..core.sensing import Measurement
 from ..paths import default_table_file
 from .common import (
     COMMAND_QOS,
@@ -40,8 +38,8 @@ from .common import (
     make_command,
     ns_to_time,
     plain_descriptor,
+    read_sample,
     run_node,
-    time_to_ns,
 )
 from .participant import ReadyAnnouncer
 
@@ -156,15 +154,12 @@ class FeedforwardNode(Node):
         return self.get_clock().now().nanoseconds
 
     def on_sample(self, message: JointState) -> None:
-        if len(message.position) != 1 or len(message.velocity) != 1:
+        m = read_sample(message)
+        if m is None:
             self.dropped += 1
             return
-        theta, omega = message.position[0], message.velocity[0]
-        if not (math.isfinite(theta) and math.isfinite(omega)):
-            self.dropped += 1
-            return
-        sample_ns = time_to_ns(message.header.stamp)
-        outcome = self.trigger.on_sample(Measurement(sample_ns, theta, omega))
+        sample_ns = m.t_ns
+        outcome = self.trigger.on_sample(m)
         if outcome.cancelled is not None:
             self.cancel_timers()
         if outcome.fired is not None:

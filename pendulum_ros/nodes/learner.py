@@ -27,7 +27,6 @@ and (``exit_when_done``) exits.
 from __future__ import annotations
 
 import json
-import math
 import tempfile
 from dataclasses import asdict
 from pathlib import Path
@@ -52,7 +51,6 @@ from ..core.learning import (
     Trial,
 )
 from ..core.protocols import MAX_BOUNDARY_SPEED, ProtocolTable, save_table, table_to_yaml
-from ..core.sensing import Measurement
 from .common import (
     COMMAND_QOS,
     EVENTS_QOS,
@@ -68,8 +66,8 @@ from .common import (
     make_command,
     ns_to_time,
     plain_descriptor,
+    read_sample,
     run_node,
-    time_to_ns,
 )
 from .participant import ReadyAnnouncer
 
@@ -228,18 +226,14 @@ class LearnerNode(Node):
         return self.get_clock().now().nanoseconds
 
     def on_sample(self, message: JointState) -> None:
-        if len(message.position) != 1 or len(message.velocity) != 1:
+        m = read_sample(message)
+        if m is None:
             self.dropped += 1
             return
-        theta, omega = message.position[0], message.velocity[0]
-        if not (math.isfinite(theta) and math.isfinite(omega)):
-            self.dropped += 1
-            return
-        t_ns = time_to_ns(message.header.stamp)
+        t_ns = m.t_ns
         if self.done:
             self.answer(t_ns)
             return
-        m = Measurement(t_ns, theta, omega)
         self.learner.on_sample(m)
         self.store_new_trials()
         if self.learner.finished and self.finished_at_trial is None:

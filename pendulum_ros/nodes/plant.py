@@ -36,7 +36,7 @@ from std_msgs.msg import Float64, Header
 from trajectory_msgs.msg import JointTrajectory
 
 from ..core.errors import ParameterError
-from ..core.lockstep import CommandBook, may_leave_window, tick_at_or_after
+from ..core.lockstep import CommandBook, tick_at_or_after
 from ..core.plant import Kick, Plant, steps_for
 from .common import (
     CLOCK_QOS,

@@ -32,7 +32,7 @@ from ..core.dynamics import wrap_angle
 from ..core.feedback import FeedbackRegion
 from ..core.params import PendulumParams
 from ..core.protocols import ProtocolTable, table_from_dict
-from .run import COMMAND_PREFIX, GROUND_TRUTH_TOPIC, RecordedRun
+from .run import COMMAND_PREFIX, RecordedRun
 
 LEARNER_EVENTS_TOPIC = "/pendulum/learner/events"  # as nodes/learner.py (not imported: rclpy)
 LEARNER_COMMAND_TOPIC = COMMAND_PREFIX + "learner"
