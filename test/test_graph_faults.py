@@ -79,10 +79,17 @@ def set_parameter(node, target: str, name: str, value):
 
     client = node.create_client(SetParameters, f'/{target}/set_parameters')
     assert client.wait_for_service(timeout_sec=30)
-    future = client.call_async(SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()]))
+    request = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
+    # A reply can be lost when the call follows discovery closely (the client's reply
+    # reader not matched yet): send again every 5 s until one arrives.
     deadline = time.monotonic() + 30
+    future = client.call_async(request)
     while not future.done() and time.monotonic() < deadline:
-        time.sleep(0.02)
+        resend = time.monotonic() + 5
+        while not future.done() and time.monotonic() < min(resend, deadline):
+            time.sleep(0.02)
+        if not future.done():
+            future = client.call_async(request)
     node.destroy_client(client)
     return future.result().results[0]
 

@@ -21,7 +21,7 @@ from pendulum_ros.core.learning import LearnerConfig, OnlineLearner, OverBleedFi
 from pendulum_ros.core.learning_session import run_learning_session
 from pendulum_ros.core.params import load_params
 from pendulum_ros.core.protocols import load_table, table_to_yaml
-from pendulum_ros.core.simulator import Kick, simulate, simulate_from_boundary
+from pendulum_ros.core.simulator import simulate_from_boundary
 from pendulum_ros.paths import default_params_file
 
 PARAMS = load_params(default_params_file())
@@ -152,19 +152,19 @@ def test_a_table_update_arriving_during_a_burn_takes_effect_only_after_the_burn(
                                           '{name: U4, v_min: 3.0, v_max: 3.4, t1: 0.42, tau: 0.4}')
     assert longer != table_to_yaml(table)
     published = {}
-    planned = simulate(PARAMS, table, (np.pi, 0.0), 2.0, [Kick(0.5, 3.0)]).firings[0]
 
     def during(processes, recorder: Recorder):
         publisher = recorder.node.create_publisher(String, common.TABLE_TOPIC, common.TABLE_QOS)
         deadline = time.monotonic() + 30
-        while not recorder.record.truth and time.monotonic() < deadline:
+        # Wait for the firing, then for the plant's own stamps to pass the burn's middle:
+        # judged by events, not by the wall clock (a loaded machine lets sim time lag it).
+        while not recorder.record.fired and time.monotonic() < deadline:
             time.sleep(0.001)
-        # The burn's middle on system time: tick 0's stamp + the reference's burn middle
-        # (from the stamps, not from the firing event: its delivery may lag on a loaded machine).
-        middle = recorder.record.truth[0][0] + (planned.burn_start_ns + planned.burn_end_ns) // 2
-        while time.time_ns() < middle:
+        firing = recorder.record.fired[0].firing
+        middle = (firing.burn_start_ns + firing.burn_end_ns) // 2
+        while (not recorder.record.truth or recorder.record.truth[-1][0] < middle) and time.monotonic() < deadline:
             time.sleep(0.0005)
-        published['ns'] = time.time_ns()
+        published['ns'] = recorder.record.truth[-1][0]
         publisher.publish(String(data=longer))
 
     run = run_graph(ros_env, tmp_path, mode='realtime', kicks=[(0.5, 3.0), (4.0, -3.1)], duration=5.5, during=during)

@@ -73,6 +73,7 @@ from .participant import ReadyAnnouncer
 
 SOURCE = "learner"
 LEARNER_EVENTS_TOPIC = "/pendulum/learner/events"
+TABLE_RESEND_PERIOD = 2.0  # s of wall time before a table request without reply is sent again
 TIMER_SLACK_NS = 0.5  # as in the feedforward node: rclpy truncates the period to int ns
 MAX_TRIPS_AFTER_DONE = 3  # free trips after the last trial before the session ends uncaught (in-process it would run on)
 SERVICE_POLL_PERIOD = 0.05  # s, wall clock, while waiting for the feedforward's parameter service
@@ -117,6 +118,7 @@ def read_trial_event(array: DiagnosticArray) -> dict | None:
 class LearnerNode(Node):
     def __init__(self):
         super().__init__("learner")
+        self.wall_clock = Clock(clock_type=ClockType.STEADY_TIME)  # for resends: sim time may stand still
         self.params = declare_physical_parameters(self)
         add_validator(self, {"strategy": self.check_strategy, "state_file": self.check_writable_file, "output_dir": self.check_directory})
         p = self.declare_parameter
@@ -208,9 +210,13 @@ class LearnerNode(Node):
         save_table(table, self.table_file)
         value = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=str(self.table_file))
         request = SetParameters.Request(parameters=[ParameterMessage(name="table_file", value=value)])
-        future = self.set_parameters_client.call_async(request)
+        replied = []
 
         def on_reply(done):
+            if replied:
+                return  # a resent request's second reply
+            replied.append(True)
+            resend_timer.cancel()
             result = done.result()
             if result is None or not result.results or not result.results[0].successful:
                 reason = result.results[0].reason if result and result.results else "no reply"
@@ -218,7 +224,15 @@ class LearnerNode(Node):
             self.pushed_version = version
             then()
 
-        future.add_done_callback(on_reply)
+        def send():
+            if not replied:
+                self.set_parameters_client.call_async(request).add_done_callback(on_reply)
+
+        # A reply can be lost when a call follows discovery closely (the client's reply
+        # reader not matched yet): resend, on wall time, until one arrives. Setting the
+        # same file twice is harmless.
+        resend_timer = self.create_timer(TABLE_RESEND_PERIOD, send, clock=self.wall_clock)
+        send()
 
     # --- samples and wake-ups ------------------------------------------------------------------
 
