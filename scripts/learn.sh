@@ -110,9 +110,9 @@ if [ "$status" -ne 0 ]; then
 fi
 wall=$(( $(date +%s) - started ))
 kill -TERM "$plant" 2>/dev/null || true
-wait "$plant" 2>/dev/null || true
+wait_bounded "$plant" 10 2>/dev/null || true
 kill -TERM "$recorder" 2>/dev/null || true
-wait "$recorder" 2>/dev/null || true
+wait_bounded "$recorder" 10 || true
 grep '^recorder:' "$logs/recorder.log" || true
 
 python -P - "$session" "$cost" "$wall" <<'PY'

@@ -130,19 +130,19 @@ pids+=($!)
 plant=$!; pids+=("$plant")
 
 status=0
-wait "$plant" || status=$?
+wait_for_plant "$plant" "$logs/plant.log" || status=$?
 if [ "$status" -ne 0 ]; then
   echo "start: the plant failed (exit $status); its log:" >&2
   tail -n 20 "$logs/plant.log" >&2
 fi
 sleep 0.3  # the monitor's last messages
 kill -TERM "$monitor" 2>/dev/null || true
-wait "$monitor" 2>/dev/null || true
+wait_bounded "$monitor" 10 2>/dev/null || true
 grep '^PLANT_SUMMARY' "$logs/plant.log" | sed 's/^PLANT_SUMMARY /plant: /' || true
 echo "start: logs in $logs"
 if [ -n "$recorder" ]; then  # it takes what DDS still holds, then writes summary, index, metadata.yaml
   kill -TERM "$recorder" 2>/dev/null || true
-  wait "$recorder" 2>/dev/null || true
+  wait_bounded "$recorder" 10 || true
   recorder_summary
   recorder=""
 fi

@@ -21,3 +21,33 @@ stop_processes() {
   for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null || true; done
   wait 2>/dev/null || true
 }
+
+# wait_bounded PID SECONDS: wait up to SECONDS for PID to exit, SIGKILL it after that;
+# returns its exit status. A node that has done its job but hangs while shutting down
+# its middleware must not hang the script.
+wait_bounded() {
+  local pid=$1 limit=$2 waited=0
+  while kill -0 "$pid" 2>/dev/null && [ "$waited" -lt $((limit * 10)) ]; do
+    sleep 0.1
+    waited=$((waited + 1))
+  done
+  if kill -0 "$pid" 2>/dev/null; then
+    echo "process $pid did not exit within $limit s: killed" >&2
+    kill -KILL "$pid" 2>/dev/null || true
+  fi
+  wait "$pid"
+}
+
+# wait_for_plant PID LOG: wait for the plant to exit; once it has printed its
+# PLANT_SUMMARY line (the run is over) allow it 10 s to exit before killing it.
+wait_for_plant() {
+  local pid=$1 log=$2
+  while kill -0 "$pid" 2>/dev/null; do
+    if grep -q '^PLANT_SUMMARY' "$log" 2>/dev/null; then
+      wait_bounded "$pid" 10
+      return
+    fi
+    sleep 0.1
+  done
+  wait "$pid"
+}
