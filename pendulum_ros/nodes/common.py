@@ -29,6 +29,7 @@ import sys
 from typing import Callable
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from builtin_interfaces.msg import Duration, Time
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.exceptions import ParameterException
@@ -94,6 +95,20 @@ def read_sample(message) -> Measurement | None:
     if not (math.isfinite(theta) and math.isfinite(omega)):
         return None
     return Measurement(time_to_ns(message.header.stamp), theta, omega)
+
+
+def status_array(stamp_ns: int, source: str, level, message: str, values: dict[str, str]) -> DiagnosticArray:
+    """One event as a DiagnosticArray: a readable ``message`` and key/value pairs, named
+    ``pendulum/<source>`` (what Foxglove's diagnostics panels and ``ros2 topic echo`` show)."""
+    array = DiagnosticArray()
+    array.header.stamp = ns_to_time(stamp_ns)
+    array.status.append(
+        DiagnosticStatus(
+            level=level, name=f"pendulum/{source}", hardware_id="pendulum_joint", message=message,
+            values=[KeyValue(key=k, value=v) for k, v in values.items()],
+        )
+    )
+    return array
 
 
 def ns_to_time(t_ns: int) -> Time:

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 
 import yaml
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.msg import ParameterType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -36,10 +36,10 @@ from .common import (
     command_topic,
     declare_physical_parameters,
     make_command,
-    ns_to_time,
     plain_descriptor,
     read_sample,
     run_node,
+    status_array,
 )
 from .participant import ReadyAnnouncer
 
@@ -72,19 +72,9 @@ def firing_event(firing: Firing, event: str, sample_ns: int) -> DiagnosticArray:
             f"{firing.protocol_name} at |theta'0| = {firing.boundary_speed:.3f} rad/s: burn {firing.torque:+g} N m "
             f"for t1 = {firing.t1:.3f} s <= t - t_c < t1 + tau = {firing.t1 + firing.tau:.3f} s"
         )
-    return status_array(sample_ns, DiagnosticStatus.OK, f"{event}: {line}", values)
+    return status_array(sample_ns, "feedforward", DiagnosticStatus.OK, f"{event}: {line}", values)
 
 
-def status_array(stamp_ns: int, level, message: str, values: dict[str, str]) -> DiagnosticArray:
-    array = DiagnosticArray()
-    array.header.stamp = ns_to_time(stamp_ns)
-    array.status.append(
-        DiagnosticStatus(
-            level=level, name="pendulum/feedforward", hardware_id="pendulum_joint", message=message,
-            values=[KeyValue(key=k, value=v) for k, v in values.items()],
-        )
-    )
-    return array
 
 
 class FeedforwardNode(Node):
@@ -118,13 +108,13 @@ class FeedforwardNode(Node):
         self.trigger.set_table(table)
         message = f"table accepted from {origin}: {self.describe_table(table)} (used from the next crossing)"
         self.get_logger().info(message)
-        self.event_publisher.publish(status_array(self.now_ns(), DiagnosticStatus.OK, message, {"event": "table_accepted"}))
+        self.event_publisher.publish(status_array(self.now_ns(), "feedforward", DiagnosticStatus.OK, message, {"event": "table_accepted"}))
 
     def refuse_table(self, reason: str, origin: str) -> None:
         message = f"table refused from {origin}, keeping the old one: {reason}"
         self.get_logger().error(message)
         self.event_publisher.publish(
-            status_array(self.now_ns(), DiagnosticStatus.ERROR, message, {"event": "table_refused", "reason": reason})
+            status_array(self.now_ns(), "feedforward", DiagnosticStatus.ERROR, message, {"event": "table_refused", "reason": reason})
         )
 
     def on_table_file(self, value) -> str | None:

@@ -32,7 +32,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.msg import Parameter as ParameterMessage
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
@@ -64,10 +64,10 @@ from .common import (
     float_descriptor,
     int_descriptor,
     make_command,
-    ns_to_time,
     plain_descriptor,
     read_sample,
     run_node,
+    status_array,
 )
 from .participant import ReadyAnnouncer
 
@@ -90,19 +90,9 @@ def trial_event(trial: Trial, learner: OnlineLearner) -> DiagnosticArray:
         f"t1 = {trial.t1:.4f} s, tau = {trial.tau:.4f} s: {outcome}"
     )
     level = DiagnosticStatus.OK if trial.caught or trial.purpose == "free" else DiagnosticStatus.WARN
-    return _status(int(round(trial.return_time * 1e9)) if trial.return_time else 0, level, line, values)
+    return status_array(int(round(trial.return_time * 1e9)) if trial.return_time else 0, "learner", level, line, values)
 
 
-def _status(stamp_ns: int, level, message: str, values: dict[str, str]) -> DiagnosticArray:
-    array = DiagnosticArray()
-    array.header.stamp = ns_to_time(stamp_ns)
-    array.status.append(
-        DiagnosticStatus(
-            level=level, name="pendulum/learner", hardware_id="pendulum_joint", message=message,
-            values=[KeyValue(key=k, value=v) for k, v in values.items()],
-        )
-    )
-    return array
 
 
 def read_trial_event(array: DiagnosticArray) -> dict | None:
@@ -313,7 +303,7 @@ class LearnerNode(Node):
             atomic_write_text(self.output_dir / "learner_summary.json", json.dumps(summary, indent=1) + "\n")
         text = table_to_yaml(table)
         self.table_publisher.publish(String(data=text))  # latched: late joiners and recorders get it
-        self.event_publisher.publish(_status(t_ns, DiagnosticStatus.OK, "learning finished", {"event": "finished", "summary": json.dumps(summary), "table_yaml": text}))
+        self.event_publisher.publish(status_array(t_ns, "learner", DiagnosticStatus.OK, "learning finished", {"event": "finished", "summary": json.dumps(summary), "table_yaml": text}))
         self.get_logger().info(
             f"learned {self.config.v_min:.2f}-{self.config.v_max:.2f} rad/s in {summary['trials']} trials "
             f"({summary['failed']} failed, {summary['recovered']} recovered); handing the table to the feedforward node"
