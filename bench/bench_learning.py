@@ -6,8 +6,9 @@ Run: source scripts/env.sh && python bench/bench_learning.py [--seeds 10] [--no-
   trial): per strategy and seed over 0..5 rad/s -- designed trials and total
   trips to a complete table, stuck sessions (incomplete or out of time),
   failed trials, recoveries, simulated time;
-* the learned tables' true cost per bin against the bin optimum and the
-  per-speed optimum (``core.learning_report``; ground truth, for judging only);
+* the learned tables' true cost per configured bin against the bin optimum,
+  the per-speed optima and the shipped offline table (``core.learning_report``;
+  ground truth, for judging only);
 * the wall time of one full default session (bisect, seed 1) in the lockstep
   node graph (plant + feedback + feedforward + learner processes), and whether
   its trials equal the in-process run's.
@@ -98,9 +99,13 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--no-graph", action="store_true")
+    parser.add_argument("--no-graph", action="store_true", help="skip the lockstep graph session")
+    parser.add_argument("--graph-only", action="store_true", help="only the lockstep graph session (and its in-process twin)")
     args = parser.parse_args()
     params = PendulumParams()
+    if args.graph_only:
+        report_graph(params)
+        return
     seeds = list(range(1, args.seeds + 1))
     jobs = [(s, seed) for s in ("bisect", "paper") for seed in seeds]
     start = time.perf_counter()
@@ -125,44 +130,53 @@ def main():
     paper_median = np.median([results[("paper", s)]["trials"] for s in seeds])
     print(f"\ntrials ratio paper / bisect (medians): {paper_median / bisect_median:.1f}x")
 
-    from pendulum_ros.core.protocols import table_from_dict
+    from pendulum_ros.core.protocols import load_table, table_from_dict
+    from pendulum_ros.paths import default_table_file
 
     cache: dict = {}
     start = time.perf_counter()
-    print("\ncost of the learned tables, per bin: learned mean J / bin-optimum mean J - 1 (median and worst over seeds);"
-          " in brackets per-speed optimum at the centre")
+    bins = LearnerConfig().bins()
+    shipped = load_table(default_table_file())
+    print("\ncost of the learned tables per bin (mean true J over 5 speeds of the bin): learned / bin optimum - 1,"
+          " median and worst over seeds; in brackets learned / mean per-speed optimum - 1 and learned / shipped offline table - 1")
     for strategy in ("bisect", "paper"):
         per_bin: dict = {}
         misses: dict = {}
         for seed in seeds:
-            for c in cost_against_optimum(table_from_dict(results[(strategy, seed)]["table"]), params, cache=cache):
+            table = table_from_dict(results[(strategy, seed)]["table"])
+            for c in cost_against_optimum(table, params, bins=bins, reference=shipped, cache=cache):
                 key = (c.v_low, c.v_high)
-                per_bin.setdefault(key, []).append((c.bin_excess, c.excess))
-                misses[key] = misses.get(key, 0) + (not c.bin_caught)
+                per_bin.setdefault(key, []).append((c.excess, c.per_speed_excess, c.reference_excess))
+                misses[key] = misses.get(key, 0) + (not c.caught)
         print(f"  {strategy}:")
         for (low, high), values in sorted(per_bin.items()):
-            bins = [b for b, _ in values if b is not None]
-            centre = [c for _, c in values if c is not None]
-            if not bins:
+            excess = [e for e, _, _ in values if e is not None]
+            per_speed = [s for _, s, _ in values if s is not None]
+            offline = [o for _, _, o in values if o is not None]
+            if not excess:
                 print(f"    {low:4.2f}-{high:4.2f}  ({len(values)} tables)  bin optimum infeasible")
                 continue
-            print(f"    {low:4.2f}-{high:4.2f}  ({len(values):2d} tables)  median {100 * np.median(bins):+7.2f} %  worst {100 * max(bins):+7.2f} %"
-                  f"   [centre: median {100 * np.median(centre):+8.2f} %]   tables missing a sampled speed: {misses[(low, high)]}")
+            print(f"    {low:4.2f}-{high:4.2f}  ({len(values):2d} tables)  median {100 * np.median(excess):+7.2f} %  worst {100 * max(excess):+7.2f} %"
+                  f"   [per-speed {100 * np.median(per_speed):+7.2f} %, offline table {100 * np.median(offline):+7.2f} %]"
+                  f"   tables missing a sampled speed: {misses[(low, high)]}")
     print(f"  (cost evaluation {time.perf_counter() - start:.0f} s)")
 
     if not args.no_graph:
-        graph = graph_session(1)
-        reference = results[("bisect", 1)]
-        from pendulum_ros.core.learning_session import run_learning_session as again
+        report_graph(params)
 
-        ref_trials = [asdict(t) for t in again(params, LearnerConfig(seed=1)).learner.trials]
-        simulated = graph["plant"]["simulated_s"] if graph["plant"] else float("nan")
-        print(f"\nlockstep graph, full default session (bisect, seed 1, 0..5 rad/s): {graph['wall_s']:.0f} s wall for "
-              f"{simulated:.0f} s simulated ({simulated / graph['wall_s']:.2f}x real time); in process {reference['wall_s']:.1f} s")
-        print(f"  graph summary: {graph['summary']}")
-        print(f"  trials equal to the in-process session: {graph['trials'] == ref_trials} ({len(graph['trials'])} vs {len(ref_trials)})")
-        print(f"  logs: {graph['work']}")
 
+def report_graph(params) -> None:
+    graph = graph_session(1)
+    start = time.perf_counter()
+    reference = run_learning_session(params, LearnerConfig(seed=1), max_sim_time=MAX_SIM_TIME)
+    in_process = time.perf_counter() - start
+    ref_trials = [asdict(t) for t in reference.learner.trials]
+    simulated = graph["plant"]["simulated_s"] if graph["plant"] else float("nan")
+    print(f"\nlockstep graph, full default session (bisect, seed 1, 0..5 rad/s): {graph['wall_s']:.0f} s wall for "
+          f"{simulated:.0f} s simulated ({simulated / graph['wall_s']:.2f}x real time); in process {in_process:.1f} s")
+    print(f"  graph summary: {graph['summary']}")
+    print(f"  trials equal to the in-process session: {graph['trials'] == ref_trials} ({len(graph['trials'])} vs {len(ref_trials)})")
+    print(f"  logs: {graph['work']}")
 
 if __name__ == "__main__":
     main()

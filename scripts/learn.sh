@@ -21,7 +21,7 @@ the range has a verified protocol.
                   or paper (the paper's t1 x tau grid)
   --seed N        seed of the trial speeds (default 1)
   --name SESSION  folder runs/SESSION (default learn_<strategy>_s<seed>_<date-time>)
-  --no-cost       skip the cost report (it takes about 40 s)
+  --no-cost       skip the cost report (about 50 s for 0-5 rad/s)
 Writes into runs/SESSION/: recording/ (MCAP, rosbag2 folder), learner_state.json,
 learned_table.yaml, minimal_table.yaml, learner_summary.json, cost_report.txt, logs/.
 Figure 5 from it: pendulum-ros plot runs/SESSION/recording --out fig5.png
@@ -119,10 +119,11 @@ python -P - "$session" "$cost" "$wall" <<'PY'
 import json, sys
 from pathlib import Path
 
-from pendulum_ros.core.learning_report import cost_against_optimum, format_row_costs
+from pendulum_ros.core.learning import LearnerConfig
+from pendulum_ros.core.learning_report import cost_against_optimum, format_bin_costs
 from pendulum_ros.core.params import load_params
 from pendulum_ros.core.protocols import load_table
-from pendulum_ros.paths import default_params_file
+from pendulum_ros.paths import default_params_file, default_table_file
 
 session, with_cost, wall = Path(sys.argv[1]), sys.argv[2] == "1", int(sys.argv[3])
 summary = json.loads((session / "learner_summary.json").read_text())
@@ -136,7 +137,9 @@ print(f"learn: learned table {session / 'learned_table.yaml'} ({len(table)} rows
 for p in minimal:
     print(f"  {p.name}: {p.v_min:.2f}-{p.v_max:.2f} rad/s  t1 = {p.t1:.4f} s  tau = {p.tau:.4f} s")
 if with_cost:
-    lines = format_row_costs(cost_against_optimum(table, load_params(default_params_file())))
+    bins = LearnerConfig(v_min=v_min, v_max=v_max).bins()
+    costs = cost_against_optimum(table, load_params(default_params_file()), bins=bins, reference=load_table(default_table_file()))
+    lines = format_bin_costs(costs)
     (session / "cost_report.txt").write_text("\n".join(lines) + "\n")
     print("learn: true cost per bin (ground truth, for the report only) against the offline optimum:")
     print("\n".join(lines))

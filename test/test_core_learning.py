@@ -12,20 +12,25 @@ from pendulum_ros.core.evaluate import evaluate_protocols
 from pendulum_ros.core.learning import (
     BinState,
     BisectStrategy,
+    DESCENT_AIM,
+    VERIFY_WINDOW,
     CatchWindow,
     LearnerConfig,
     LearnerStateError,
     OnlineLearner,
     PaperStrategy,
+    Trial,
     TrialPlan,
     estimate_trial_cost,
 )
+from pendulum_ros.core.learning_report import cost_against_optimum, format_bin_costs
 from pendulum_ros.core.learning_session import run_learning_session
 from pendulum_ros.core.params import PendulumParams
 from pendulum_ros.core.simulator import simulate_from_boundary
 
 PARAMS = PendulumParams()
 SHORT = LearnerConfig(v_min=1.6, v_max=2.8, seed=3)
+_OPTIMA: dict = {}  # optima of bins and speeds, shared by the tests of this module
 
 
 @pytest.fixture(scope="module")
@@ -47,12 +52,88 @@ def test_a_short_session_completes_with_a_table_that_catches_its_whole_range_bot
     assert missed == []
 
 
-def test_every_bin_protocol_was_verified_at_both_edges_in_opposite_directions(short_session):
-    verifies = [t for t in short_session.learner.trials if t.purpose == "verify"]
-    for state in short_session.learner.bins:
-        mine = [t for t in verifies if (t.v_low, t.v_high) == (state.v_low, state.v_high)]
-        assert {int(math.copysign(1, t.boundary_speed)) for t in mine} == {1, -1}
-        assert all(t.caught for t in mine)
+def test_every_bin_protocol_was_seen_to_catch_both_edges_in_opposite_directions(short_session):
+    learner = short_session.learner
+    for state in learner.bins:
+        assert state.verified
+        slow, fast = learner.strategy._edges(state)
+        checks = [
+            t for t in learner.trials
+            if t.purpose in ("verify", "descend") and (t.v_low, t.v_high) == (state.v_low, state.v_high)
+            and (t.t1, t.tau) == state.protocol and t.caught
+        ]
+        assert {(t.target_speed, int(math.copysign(1, t.boundary_speed))) for t in checks} == {(slow, 1), (fast, -1)}
+        assert all(abs(abs(t.boundary_speed) - t.target_speed) <= VERIFY_WINDOW for t in checks)
+
+
+def test_the_learned_table_costs_within_ten_percent_of_the_best_single_protocol_per_bin(short_session):
+    # Ground truth judges the finished table (the learner never saw it): true mean cost
+    # over five speeds of every configured 0.4 rad/s bin, against the best one protocol.
+    costs = cost_against_optimum(short_session.learner.minimal_table(), PARAMS, bins=SHORT.bins(), cache=_OPTIMA)
+    assert [(c.v_low, c.v_high) for c in costs] == [(1.6, 2.0), (2.0, 2.4), (2.4, 2.8)]
+    assert all(c.caught for c in costs)
+    assert max(c.excess for c in costs) <= 0.10, format_bin_costs(costs)
+    # No table beats the per-speed optima (a check of the yardstick itself).
+    assert all(c.cost >= c.per_speed_cost * (1 - 1e-3) for c in costs)
+
+
+def test_a_bin_whose_slow_part_needs_no_burn_is_split_there_and_burns_only_above(short_session):
+    learner = short_session.learner
+    limit = learner.strategy.no_burn_limit()  # rad/s: coasting returns inside the catch window up to here
+    assert 1.6 < limit < 2.0
+    table = learner.minimal_table()
+    for speed in np.arange(1.61, 2.0, 0.01):
+        protocol = table[table.lookup(speed)]
+        assert (protocol.tau == 0.0) == (speed < math.floor(limit * 100) / 100), speed
+    # ... and the no-burn speeds really are caught without a burn, with energy to spare.
+    window = CatchWindow(PARAMS, learner.region, 0.0)
+    assert window.exit_energy(limit) == pytest.approx(learner.window.high)
+    outcome = evaluate_protocols(np.array([1.61, limit - 0.005]), 0.0, 0.0, PARAMS, horizon=6.0)
+    assert outcome.caught.all()
+
+
+def _trial(index, purpose, speed, t1, tau, e0, e1, caught, state, target=None):
+    return Trial(
+        index=index, purpose=purpose, v_low=state.v_low, v_high=state.v_high, boundary_speed=-speed,
+        target_speed=speed if target is None else target, t1=t1, tau=tau, crossing_time=0.0,
+        energy_out=e0, energy_back=e1, return_time=1.5, caught=caught,
+    )
+
+
+def test_cost_descent_shrinks_the_burn_about_its_centre_until_the_fast_edge_returns_just_inside_the_window():
+    config = LearnerConfig(v_min=2.0, v_max=2.4)
+    strategy = BisectStrategy(PARAMS, config, CatchWindow(PARAMS, _region(), config.energy_margin))
+    window = strategy.window
+    state = BinState(2.0, 2.4, protocol=(0.60, 0.08))
+    slow, fast = strategy._edges(state)
+    e0 = window.exit_energy(fast)
+    rng = np.random.default_rng(0)
+    # The search's protocol first meets the fast edge, swinging the negative way.
+    first = strategy._verify_or_finish(state, rng)
+    assert (first.purpose, first.target_speed, first.direction, first.t1, first.tau) == ("verify", fast, -1, 0.60, 0.08)
+    # It removed 1.5 J, returning well below the window's top: descend about the same centre, 0.64 s.
+    state.trials.append(_trial(0, "verify", fast, 0.60, 0.08, e0, e0 - 1.5, True, state))
+    step = strategy._verify_or_finish(state, rng)
+    goal = e0 - (window.high - DESCENT_AIM)
+    assert step.purpose == "descend" and step.target_speed == fast
+    assert step.tau == pytest.approx(0.08 * goal / 1.5, abs=1e-4)  # secant through (0, 0)
+    assert step.t1 + step.tau / 2 == pytest.approx(0.64, abs=1e-4)
+    # That one overshot (too little removed, not caught): the next lies between the two.
+    state.trials.append(_trial(1, "descend", fast, step.t1, step.tau, e0, window.high + 0.2, False, state))
+    again = strategy._verify_or_finish(state, rng)
+    assert again.purpose == "descend" and step.tau < again.tau < 0.08
+    # Landing within DESCENT_BAND of the top ends the descent; the slow edge checks the winner.
+    state.trials.append(_trial(2, "descend", fast, again.t1, again.tau, e0, window.high - 0.02, True, state))
+    slow_check = strategy._verify_or_finish(state, rng)
+    assert (slow_check.purpose, slow_check.target_speed, slow_check.direction) == ("verify", slow, 1)
+    assert (slow_check.t1, slow_check.tau) == (again.t1, again.tau)
+    # If the slow edge fails with it, the search's own protocol is checked there instead.
+    state.trials.append(_trial(3, "verify", slow, again.t1, again.tau, 1.5, window.low - 0.1, False, state, target=slow))
+    fallback = strategy._verify_or_finish(state, rng)
+    assert (fallback.target_speed, fallback.t1, fallback.tau) == (slow, 0.60, 0.08)
+    state.trials.append(_trial(4, "verify", slow, 0.60, 0.08, 1.5, 0.0, True, state, target=slow))
+    assert strategy._verify_or_finish(state, rng) is None
+    assert state.done and state.verified and state.protocol == (0.60, 0.08)
 
 
 def test_a_trial_learns_only_from_the_crossing_and_return_samples(short_session):

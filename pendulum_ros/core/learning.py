@@ -197,9 +197,10 @@ class BinState:
     v_low: float
     v_high: float
     trials: list[Trial] = field(default_factory=list)
-    protocol: tuple[float, float] | None = None  # (t1, tau) found by the search
+    protocol: tuple[float, float] | None = None  # (t1, tau): found by the search, final once done
     verified: bool = False
     done: bool = False
+    split_at: float | None = None  # rad/s: a done bin the strategy wants split here
 
 
 class Strategy:
@@ -273,8 +274,9 @@ class PaperStrategy(Strategy):
 
 class BisectStrategy(Strategy):
     """Centre the burn on the bottom of the swing and solve for tau on the
-    measured energy removed (secant inside a bracket), then verify the bin's
-    edges; split a bin whose edges one protocol cannot both catch."""
+    measured energy removed (secant inside a bracket), then descend in cost at
+    the bin's fast edge and verify both edges; split a bin whose edges one
+    protocol cannot both catch, and a bin whose slow part needs no burn."""
 
     name = "bisect"
     verifies = True
@@ -291,6 +293,13 @@ class BisectStrategy(Strategy):
                 return TrialPlan(state.v_low, state.v_high, _search_speed(state, rng), 0.0, 0.0, "search")
             state.protocol = (0.0, 0.0)
             return self._verify_or_finish(state, rng)
+        split = self._no_burn_split(state)
+        if split is not None and not state.trials:
+            # The bin's slow part comes back into the window with no burn at all:
+            # give it a row of its own, where a burn costs R u_max^2 per second for nothing.
+            state.split_at = split
+            state.done = True
+            return None
         if state.protocol is None:
             speed = _search_speed(state, rng)
             bottom = self.bottom_time(speed)
@@ -304,6 +313,21 @@ class BisectStrategy(Strategy):
                 t1 = max(0.0, bottom - tau / 2.0)
                 return TrialPlan(state.v_low, state.v_high, speed, round(t1, 4), round(tau, 4), "search")
         return self._verify_or_finish(state, rng)
+
+    def no_burn_limit(self) -> float:
+        """The fastest exit (rad/s) that returns inside the catch window without a burn.
+
+        Coasting keeps the energy, so the return energy is the exit energy."""
+        return math.sqrt(2.0 * (self.window.high - self.window.edge) / self.params.inertia)
+
+    def _no_burn_split(self, state: BinState) -> float | None:
+        """Where to split a bin whose slow part needs no burn (None: do not split)."""
+        split = math.floor(self.no_burn_limit() / SPLIT_RESOLUTION) * SPLIT_RESOLUTION
+        split = round(split, 6)
+        width = self.config.min_bin_width
+        if state.v_low + width - 1e-9 <= split <= state.v_high - width + 1e-9:
+            return split
+        return None
 
     def _next_tau(self, searches: list[Trial], target: float, speed: float) -> float | None:
         """tau for the next search trial, or None when the last one hit the target."""
@@ -326,8 +350,7 @@ class BisectStrategy(Strategy):
             bottom_speed = math.sqrt(2.0 * (e0 + 2.0 * self.params.upright_energy) / self.params.inertia)
             guess = target / self.params.max_torque / bottom_speed
         else:
-            (tau_a, e_a), (tau_b, e_b) = _closest_pair(sorted(points), target)
-            guess = tau_b if e_b == e_a else tau_a + (target - e_a) * (tau_b - tau_a) / (e_b - e_a)
+            guess = _secant(points, target)
         if not bracket_low < guess < bracket_high:
             guess = 0.5 * (bracket_low + bracket_high)
         return float(min(max(guess, 0.001), self.TAU_MAX))
@@ -341,22 +364,76 @@ class BisectStrategy(Strategy):
         best = min(caught, key=lambda t: abs(t.energy_removed - target))
         return (best.t1, best.tau)
 
+    def _edges(self, state: BinState) -> tuple[float, float]:
+        """The bin's slow and fast verification speeds (rad/s)."""
+        return (max(state.v_low + self.config.edge_inset, MIN_VERIFY_SPEED), state.v_high - self.config.edge_inset)
+
     def _verify_or_finish(self, state: BinState, rng: np.random.Generator) -> TrialPlan | None:
+        """After the search: descend at the fast edge, then check the slow edge.
+
+        The slow edge is checked swinging one way, the fast edge the other, so that
+        every bin's protocol has been seen to work in both directions.
+        """
         if state.protocol is None:
             state.done = True  # nothing caught: the bin stays uncovered (reported)
             return None
-        t1, tau = state.protocol
-        checks = [t for t in state.trials if t.purpose == "verify" and (t.t1, t.tau) == (t1, tau)]
-        edges = (max(state.v_low + self.config.edge_inset, MIN_VERIFY_SPEED), state.v_high - self.config.edge_inset)
-        # The slow edge is checked swinging one way, the fast edge the other, so that
-        # every bin's protocol has been seen to work in both directions.
-        for edge, direction in zip(edges, (1, -1)):
-            if not any(t.target_speed == edge for t in checks):
-                return TrialPlan(state.v_low, state.v_high, edge, t1, tau, "verify", direction)
-        if all(t.caught for t in checks):
-            state.verified = True
+        found = state.protocol
+        slow, fast = self._edges(state)
+        checks = [t for t in state.trials if t.purpose in ("verify", "descend")]
+        at_fast = [t for t in checks if t.target_speed == fast]
+        candidate, chosen = (found, None) if not at_fast else self._descend(at_fast, fast, found)
+        if candidate is not None:
+            purpose = "verify" if not at_fast else "descend"
+            return TrialPlan(state.v_low, state.v_high, fast, *candidate, purpose, -1)
+        # The cheapest protocol that landed the fast edge, else the search's own if it was
+        # caught there; the first of them the slow edge also catches is the bin's.
+        candidates = [p for p in dict.fromkeys((chosen, found)) if p is not None]
+        for protocol in (p for p in candidates if any(t.caught for t in at_fast if (t.t1, t.tau) == p)):
+            at_slow = [t for t in checks if t.target_speed == slow and (t.t1, t.tau) == protocol]
+            if not at_slow:
+                return TrialPlan(state.v_low, state.v_high, slow, *protocol, "verify", 1)
+            if at_slow[0].caught:
+                state.protocol = protocol
+                state.verified = True
+                break
         state.done = True
         return None
+
+    def _descend(self, at_fast: list[Trial], speed: float, found: tuple[float, float]):
+        """Cost descent at the fast edge: (next (t1, tau) to try, None) or (None, the chosen one).
+
+        Burn time costs R u_max^2 = 900 J/s here, so the cheapest protocol removes no more
+        energy than brings the bin's fast edge back just inside the catch window, the
+        slow edge then landing higher inside it. A secant on the measured energy removed,
+        with the burn kept centred where the search put it (on the bottom, where a second
+        of burn removes the most), aims the fast edge's return DESCENT_AIM J below the
+        window's top and stops once it lands within DESCENT_BAND of it.
+        """
+        if found[1] == 0.0:
+            return None, found  # no burn: nothing to descend
+        e_nominal = self.window.exit_energy(speed)
+        goal = e_nominal - (self.window.high - DESCENT_AIM)  # J to remove at the fast edge
+        measured = [t for t in at_fast if t.energy_removed is not None and not t.stuck]
+        landed = [t for t in measured if t.caught and e_nominal - t.energy_removed <= self.window.high]
+        chosen = min(((t.t1, t.tau) for t in landed), key=lambda p: p[1], default=None)
+        if any(e_nominal - t.energy_removed >= self.window.high - DESCENT_BAND for t in landed):
+            return None, chosen
+        if len(at_fast) > MAX_DESCENT_TRIALS:
+            return None, chosen
+        points = [(0.0, 0.0)] + [(t.tau, t.energy_removed) for t in measured]
+        under = [t.tau for t in measured if e_nominal - t.energy_removed > self.window.high]
+        over = [t.tau for t in at_fast if t.stuck or (t.energy_back is not None and t.energy_back < self.window.low)]
+        over += [t.tau for t in landed]  # landed with room to spare: less burn will do
+        bracket_low, bracket_high = max(under, default=0.0), min(over, default=self.TAU_MAX)
+        tau = _secant(points, goal)
+        if not bracket_low < tau < bracket_high:
+            tau = 0.5 * (bracket_low + bracket_high)
+        centre = found[0] + 0.5 * found[1]
+        tau = round(min(max(tau, 0.001), self.TAU_MAX), 4)
+        candidate = (round(max(0.0, centre - 0.5 * tau), 4), tau)
+        if any((t.t1, t.tau) == candidate for t in at_fast):
+            return None, chosen  # the secant has converged onto a tried protocol
+        return candidate, None
 
 
 #: A verification burns only for exits within this much of its target speed: a pass
@@ -368,11 +445,19 @@ MIN_VERIFY_SPEED = 0.15  # rad/s
 #: A plan whose exit speed the pump has missed this many times in a row is given up
 #: (the bin stays unverified and is reported so) rather than tried forever.
 MAX_FREE_TRIPS_PER_PLAN = 40
+#: Cost descent at a bin's fast edge (BisectStrategy._descend): aim the return this far
+#: below the catch window's top (J), accept a return within DESCENT_BAND of the top, and
+#: try at most MAX_DESCENT_TRIALS protocols there besides the search's own.
+DESCENT_AIM = 0.01  # J
+DESCENT_BAND = 0.03  # J
+MAX_DESCENT_TRIALS = 4
+#: A bin whose slow part needs no burn is split at the no-burn limit rounded down to this.
+SPLIT_RESOLUTION = 0.01  # rad/s
 
 
 def _burn_range(plan: TrialPlan) -> tuple[float, float]:
     """Exit speeds (rad/s) for which the working table fires the plan's (t1, tau)."""
-    if plan.purpose == "verify":
+    if plan.purpose in ("verify", "descend"):
         return (max(plan.v_low, plan.target_speed - VERIFY_WINDOW), min(plan.v_high, plan.target_speed + VERIFY_WINDOW))
     return (plan.v_low, plan.v_high)
 
@@ -385,6 +470,12 @@ def _search_speed(state: BinState, rng: np.random.Generator) -> float:
 
 def _fell_short(trial: Trial, window: CatchWindow) -> bool:
     return trial.energy_back is not None and trial.energy_back < window.low and trial.tau > 0
+
+
+def _secant(points: list[tuple[float, float]], target: float) -> float:
+    """tau (s) at which the line through the two points nearest ``target`` removes ``target`` J."""
+    (tau_a, e_a), (tau_b, e_b) = _closest_pair(sorted(points), target)
+    return tau_b if e_b == e_a else tau_a + (target - e_a) * (tau_b - tau_a) / (e_b - e_a)
 
 
 def _closest_pair(points: list[tuple[float, float]], target: float):
@@ -631,12 +722,18 @@ class OnlineLearner:
             self.trigger.set_table(table)
 
     def _maybe_split(self, state: BinState) -> None:
-        """Split a finished bin whose verification failed into two halves, if not too fine."""
-        if not self.strategy.verifies or not state.done or state.verified or state.protocol is None:
+        """Split a finished bin where its strategy asks, or, if its verification failed, into
+        two halves (not finer than ``min_bin_width``)."""
+        if not state.done:
             return
-        if state.v_high - state.v_low < 2 * self.config.min_bin_width - 1e-9:
+        if state.split_at is not None:
+            middle = state.split_at
+        elif self.strategy.verifies and not state.verified and state.protocol is not None:
+            if state.v_high - state.v_low < 2 * self.config.min_bin_width - 1e-9:
+                return
+            middle = round(0.5 * (state.v_low + state.v_high), 6)
+        else:
             return
-        middle = round(0.5 * (state.v_low + state.v_high), 6)
         index = self.bins.index(state)
         self.bins[index : index + 1] = [BinState(state.v_low, middle), BinState(middle, state.v_high)]
 

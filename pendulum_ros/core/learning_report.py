@@ -1,18 +1,20 @@
-"""How good a learned table is: its true cost per row against two offline optima.
+"""How good a learned table is: its true cost per bin against the offline optima.
 
 Ground truth is fine here: this judges a finished table, it never feeds the
 learner. All costs are true costs from the exact batch evaluator
-(``evaluate_protocols``), J over one trip out of view.
+(``evaluate_protocols``), J over one trip out of view, averaged over the
+``BIN_SPEEDS`` speeds of a bin (its edges inset by 0.02 rad/s, and between).
+A bin is one of the learner's configured bins (the paper's 0.4 rad/s); the
+learned table may cover it with one row or, where the learner split the bin,
+with several, and is judged by what it fires at each speed.
 
-* per-speed optimum: ``optimize_speeds`` at the row's centre speed, against the
-  learned protocol's cost at that speed. A lower bound no single protocol per
-  bin can reach where the optimum changes fast inside the bin (e.g. the bin
-  1.6-2.0 rad/s, whose centre needs no burn but whose top does).
-* bin optimum: the single (t1, tau) that catches every sampled speed of the row
-  (both bin edges included, inset by ``edge_inset``) at the least mean cost --
-  what a one-protocol-per-bin table can achieve at best -- against the learned
-  protocol's mean cost over the same speeds. This is the yardstick of the
-  "within 10 %" target.
+* bin optimum: the single (t1, tau) that catches every one of the bin's speeds
+  at the least mean cost -- what a one-protocol-per-bin table achieves at best.
+  The "within 10 %" target is against this.
+* per-speed optimum: ``optimize_speeds`` at each of the speeds, averaged -- a
+  lower bound no table reaches unless it had a row per speed.
+* reference table (optional, e.g. the shipped offline ``config/protocols.yaml``):
+  what it fires at the same speeds.
 """
 
 from __future__ import annotations
@@ -63,87 +65,116 @@ def bin_optimum(v_low: float, v_high: float, params: PendulumParams) -> tuple[fl
     return best or (0.0, 0.0, float("nan"), False)
 
 
+def table_cost(table: ProtocolTable, speeds: np.ndarray, params: PendulumParams) -> tuple[float, bool, list]:
+    """Mean true cost (J) of what ``table`` fires at ``speeds``, whether it caught them all,
+    and the rows it used; a speed no row covers counts as not caught (cost NaN)."""
+    rows = [table.lookup(v) for v in speeds]
+    if any(r is None for r in rows):
+        return float("nan"), False, sorted({r for r in rows if r is not None})
+    t1 = np.array([table[r].t1 for r in rows])
+    tau = np.array([table[r].tau for r in rows])
+    outcome = evaluate_protocols(speeds, t1, tau, params, horizon=6.0)
+    return float(outcome.cost.mean()), bool(outcome.caught.all()), sorted(set(rows))
+
+
 @dataclass(frozen=True)
-class RowCost:
+class BinCost:
+    """One bin: the learned table's mean cost over the bin's speeds beside the optima."""
+
     v_low: float  # rad/s
     v_high: float
-    speed: float  # rad/s, the row's centre, where both are evaluated
-    t1: float  # s, learned
-    tau: float  # s
-    cost: float  # J, true cost of the learned protocol over the trip
-    caught: bool
-    optimum_t1: float  # s
+    protocols: tuple[tuple[float, float], ...]  # (t1, tau) s of the learned rows used in the bin
+    cost: float  # J, mean over bin_speeds of the learned table
+    caught: bool  # ... and whether it caught every one of them
+    optimum_t1: float  # s: the bin optimum, one protocol for the bin
     optimum_tau: float
-    optimum_cost: float  # J
-    optimum_caught: bool
-    bin_cost: float  # J, learned protocol's mean cost over bin_speeds
-    bin_caught: bool  # ... and whether it caught all of them
-    bin_optimum_t1: float
-    bin_optimum_tau: float
-    bin_optimum_cost: float  # J, mean over bin_speeds
-    bin_optimum_feasible: bool
-
-    @property
-    def bin_excess(self) -> float | None:
-        """learned / bin optimum - 1, mean costs over the row's speeds (None if infeasible)."""
-        if not self.bin_optimum_feasible or self.bin_optimum_cost <= 0:
-            return None
-        return self.bin_cost / self.bin_optimum_cost - 1.0
+    optimum_cost: float  # J, mean over bin_speeds
+    optimum_feasible: bool
+    per_speed_cost: float  # J, mean of the per-speed optima over bin_speeds (a lower bound)
+    reference_cost: float | None = None  # J, mean of the reference table over bin_speeds
+    reference_caught: bool | None = None
 
     @property
     def excess(self) -> float | None:
-        """cost / optimum - 1 (None where the optimum does not catch)."""
-        return self.cost / self.optimum_cost - 1.0 if self.optimum_caught and self.optimum_cost > 0 else None
+        """learned / bin optimum - 1 (None where no single protocol catches the bin)."""
+        if not self.optimum_feasible or self.optimum_cost <= 0:
+            return None
+        return self.cost / self.optimum_cost - 1.0
+
+    @property
+    def per_speed_excess(self) -> float | None:
+        return self.cost / self.per_speed_cost - 1.0 if self.per_speed_cost > 0 else None
+
+    @property
+    def reference_excess(self) -> float | None:
+        if self.reference_cost is None or not self.reference_cost > 0:
+            return None
+        return self.cost / self.reference_cost - 1.0
 
 
 def cost_against_optimum(
-    table: ProtocolTable, params: PendulumParams, seed: int = 0, cache: dict | None = None
-) -> list[RowCost]:
-    """True cost of every row of ``table`` beside both optima (see the module docstring).
+    table: ProtocolTable,
+    params: PendulumParams,
+    bins: list[tuple[float, float]] | None = None,
+    reference: ProtocolTable | None = None,
+    seed: int = 0,
+    cache: dict | None = None,
+) -> list[BinCost]:
+    """True cost of ``table`` over every bin beside the optima (see the module docstring).
 
-    ``cache`` (a dict the caller keeps) saves the optima of rows seen before:
-    judging many tables of the same bins then costs one evaluation per row.
+    ``bins`` defaults to the table's own rows. ``cache`` (a dict the caller keeps)
+    saves the optima of bins and speeds seen before: judging many tables of the same
+    bins then costs one evaluation per bin.
     """
     cache = {} if cache is None else cache
-    rows = [p for p in table.protocols if p.v_max > p.v_min]
-    speeds = np.array([max(0.5 * (p.v_min + p.v_max), 1e-3) for p in rows])
-    learned = evaluate_protocols(speeds, np.array([p.t1 for p in rows]), np.array([p.tau for p in rows]), params, horizon=6.0)
-    new_speeds = [float(v) for v in speeds if ("speed", float(v)) not in cache]
+    if bins is None:
+        bins = [(p.v_min, p.v_max) for p in table.protocols if p.v_max > p.v_min]
+    all_speeds = sorted({float(v) for low, high in bins for v in bin_speeds(low, high)})
+    new_speeds = [v for v in all_speeds if ("speed", v) not in cache]
     if new_speeds:
         for row in optimize_speeds(new_speeds, params, seed=seed).rows:
-            cache[("speed", row.speed)] = row
+            cache[("speed", row.speed)] = row.cost
     result = []
-    for i, (p, v) in enumerate(zip(rows, speeds)):
-        o = cache[("speed", float(v))]
-        key = ("bin", p.v_min, p.v_max)
+    for low, high in bins:
+        speeds = bin_speeds(low, high)
+        key = ("bin", low, high)
         if key not in cache:
-            cache[key] = bin_optimum(p.v_min, p.v_max, params)
-        bin_cost, bin_caught = _mean_cost(bin_speeds(p.v_min, p.v_max), np.array([p.t1]), np.array([p.tau]), params)
-        result.append(RowCost(
-            p.v_min, p.v_max, float(v), p.t1, p.tau, float(learned.cost[i]), bool(learned.caught[i]),
-            o.t1, o.tau, o.cost, o.caught, float(bin_cost[0]), bool(bin_caught[0]), *cache[key],
+            cache[key] = bin_optimum(low, high, params)
+        cost, caught, used = table_cost(table, speeds, params)
+        reference_cost, reference_caught = (None, None)
+        if reference is not None:
+            reference_cost, reference_caught, _ = table_cost(reference, speeds, params)
+        per_speed = float(np.mean([cache[("speed", float(v))] for v in speeds]))
+        result.append(BinCost(
+            low, high, tuple((table[r].t1, table[r].tau) for r in used), cost, caught, *cache[key],
+            per_speed, reference_cost, reference_caught,
         ))
     return result
 
 
-def format_row_costs(costs: list[RowCost]) -> list[str]:
-    """A printable table, one line per row, and a closing line with the worst excess."""
+def format_bin_costs(costs: list[BinCost]) -> list[str]:
+    """A printable table, one line per bin, and a closing line with the worst excess."""
     def pct(x):
-        return "    n/a" if x is None else f"{100 * x:+7.2f}%"
+        return "      n/a" if x is None else f"{100 * x:+8.2f}%"
 
-    lines = [
-        "  bin rad/s   learned t1    tau  | bin mean J: learned  optimum (t1, tau)        excess | centre J: learned  per-speed opt  excess",
-    ]
+    with_reference = any(c.reference_cost is not None for c in costs)
+    header = "  bin rad/s  learned (t1, tau) s                | mean J: learned   bin optimum (t1, tau)      excess | per-speed opt    excess"
+    lines = [header + (" | offline table    excess" if with_reference else "")]
     for c in costs:
-        lines.append(
-            f"  {c.v_low:4.2f}-{c.v_high:4.2f}  {c.t1:7.4f} {c.tau:7.4f}  | {c.bin_cost:16.3f}{'' if c.bin_caught else '!'} "
-            f"{c.bin_optimum_cost:8.3f} ({c.bin_optimum_t1:.3f}, {c.bin_optimum_tau:.3f}) {pct(c.bin_excess)} "
-            f"| {c.cost:15.3f}  {c.optimum_cost:13.3f}  {pct(c.excess)}"
+        used = " + ".join(f"({t1:.3f}, {tau:.3f})" for t1, tau in c.protocols) or "none"
+        line = (
+            f"  {c.v_low:4.2f}-{c.v_high:4.2f}  {used:<34s} | {c.cost:14.3f}{' ' if c.caught else '!'} "
+            f"{c.optimum_cost:8.3f} ({c.optimum_t1:.3f}, {c.optimum_tau:.3f}) {pct(c.excess)} "
+            f"| {c.per_speed_cost:13.3f} {pct(c.per_speed_excess)}"
         )
-    feasible = [c.bin_excess for c in costs if c.bin_excess is not None]
+        if with_reference:
+            mark = "" if c.reference_caught in (None, True) else "!"
+            line += f" | {c.reference_cost:12.3f}{mark:1s} {pct(c.reference_excess)}"
+        lines.append(line)
+    feasible = [c.excess for c in costs if c.excess is not None]
     if feasible:
         lines.append(
             f"  worst excess over the bin optimum: {100 * max(feasible):+.2f} % ({len(feasible)} bins with a feasible optimum; "
-            "'!' = the learned protocol misses a sampled speed)"
+            "'!' = the table misses a sampled speed)"
         )
     return lines
