@@ -77,13 +77,14 @@ trap cleanup EXIT
 
 echo "learn: $strategy over ${v_min}-${v_max} rad/s, seed $seed, lockstep; session $session (ROS_DOMAIN_ID=$ROS_DOMAIN_ID)"
 sim=(--ros-args -p use_sim_time:=true)
+recorded=(-p wait_for_recorders:=1)  # controllers report ready once the recorder is matched
 "$bin/recorder" "${sim[@]}" -p output:="$session/recording" >"$logs/recorder.log" 2>&1 &
 recorder=$!; pids+=("$recorder")
-"$bin/feedback" "${sim[@]}" >"$logs/feedback.log" 2>&1 &
+"$bin/feedback" "${sim[@]}" "${recorded[@]}" >"$logs/feedback.log" 2>&1 &
 pids+=($!)
-"$bin/feedforward" "${sim[@]}" >"$logs/feedforward.log" 2>&1 &
+"$bin/feedforward" "${sim[@]}" "${recorded[@]}" >"$logs/feedforward.log" 2>&1 &
 pids+=($!)
-"$bin/learner" "${sim[@]}" -p v_min:="$v_min" -p v_max:="$v_max" -p strategy:="$strategy" -p seed:="$seed" \
+"$bin/learner" "${sim[@]}" "${recorded[@]}" -p v_min:="$v_min" -p v_max:="$v_max" -p strategy:="$strategy" -p seed:="$seed" \
     -p state_file:="$session/learner_state.json" -p output_dir:="$session" >"$logs/learner.log" 2>&1 &
 learner=$!; pids+=("$learner")
 "$bin/plant" --ros-args -p clock_mode:=lockstep -p "command_sources:=[feedback,feedforward,learner]" \

@@ -74,7 +74,8 @@ if [ "$record" = 1 ]; then
   fi
 fi
 # Typed topics: the recorder subscribes at once, before any publisher exists, and the
-# plant (wait_for_recorders) starts only when it is matched, so nothing is missed.
+# plant and controllers (wait_for_recorders) report ready only when it is matched, so
+# nothing is missed.
 # Anything else that appears in the graph is recorded too (discovery).
 topics="'/joint_states:sensor_msgs/msg/JointState','/pendulum/ground_truth:sensor_msgs/msg/JointState'"
 topics+=",'/pendulum/command/feedback:trajectory_msgs/msg/JointTrajectory'"
@@ -112,18 +113,21 @@ echo "start: $mode graph, kick ${kick} rad/s at ${kick_time} s, ${duration} s, t
 logs="$ROS_LOG_DIR/start-$$"
 mkdir -p "$logs"
 recorders=1  # the monitor subscribes the sensor and ground truth too
+recorded=0   # recorders the controllers wait for on their command and event topics
 if [ "$record" = 1 ]; then
   echo "start: recording to $run_dir"
   "$bin/recorder" --ros-args -p use_sim_time:=$sim -p output:="$run_dir" -p "topics:=[$topics]" \
       >"$logs/recorder.log" 2>&1 &
   recorder=$!; pids+=("$recorder")
   recorders=2
+  recorded=1
 fi
 "$bin/monitor" --ros-args -p use_sim_time:=$sim -p table_file:="$table" 2>"$logs/monitor.err" &
 monitor=$!; pids+=("$monitor")
-"$bin/feedback" --ros-args -p use_sim_time:=$sim >"$logs/feedback.log" 2>&1 &
+"$bin/feedback" --ros-args -p use_sim_time:=$sim -p wait_for_recorders:=$recorded >"$logs/feedback.log" 2>&1 &
 pids+=($!)
-"$bin/feedforward" --ros-args -p use_sim_time:=$sim -p table_file:="$table" >"$logs/feedforward.log" 2>&1 &
+"$bin/feedforward" --ros-args -p use_sim_time:=$sim -p table_file:="$table" -p wait_for_recorders:=$recorded \
+    >"$logs/feedforward.log" 2>&1 &
 pids+=($!)
 "$bin/plant" --ros-args -p clock_mode:=$mode -p duration:="$duration" -p wait_for_recorders:=$recorders \
     -p "kick_times:=[$kick_time]" -p "kick_sizes:=[$kick]" >"$logs/plant.log" 2>&1 &

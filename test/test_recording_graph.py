@@ -49,9 +49,13 @@ class CommandWatcher:
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = rclpy.create_node("command_watcher", context=self.context)
+        from diagnostic_msgs.msg import DiagnosticArray
+
         for source in self.latest:
             self.node.create_subscription(JointTrajectory, common.command_topic(source),
                                           lambda m, s=source: self.on_command(s, m), common.COMMAND_QOS)
+        # Subscribed like the recorder, so that the controllers wait for both (wait_for_recorders:=2).
+        self.node.create_subscription(DiagnosticArray, common.EVENTS_TOPIC, lambda m: None, common.EVENTS_QOS)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.running = True
@@ -74,23 +78,6 @@ class CommandWatcher:
         while self.latest["feedforward"] < self.latest["feedback"] and time.monotonic() < deadline:
             time.sleep(0.02)
 
-    def wait_until_recorder_sees_the_commands(self, timeout: float = 30.0) -> None:
-        """The plant waits for recorders on the sensor and ground-truth topics only: before it
-        starts, let discovery pair each controller's command publisher with the recorder (this
-        watcher and the recorder subscribe; the plant does not exist yet), then allow the
-        reliable handshake a moment to finish both ways."""
-        from pendulum_ros.nodes import common
-
-        deadline = time.monotonic() + timeout
-        for source in self.latest:
-            topic = common.command_topic(source)
-            while time.monotonic() < deadline and (
-                len(self.node.get_publishers_info_by_topic(topic)) < 1
-                or len(self.node.get_subscriptions_info_by_topic(topic)) < 2
-            ):
-                time.sleep(0.05)
-        time.sleep(1.0)
-
     def close(self):
         import rclpy
         self.running = False
@@ -111,9 +98,10 @@ def lockstep_run(tmp_path_factory, isolated_ros_world):
     folder = tmp_path_factory.mktemp("graph") / "run"
     watcher = CommandWatcher(domain_id)
     recorder = node("recorder", ros_env, f"output:={folder}", f"topics:={TOPICS}", "use_sim_time:=true")
-    controllers = [node(name, ros_env, "use_sim_time:=true") for name in ("feedback", "feedforward")]
+    # The controllers report ready only once matched to the recorder and this watcher, so the
+    # recording has their first answers too.
+    controllers = [node(name, ros_env, "use_sim_time:=true", "wait_for_recorders:=2") for name in ("feedback", "feedforward")]
     try:
-        watcher.wait_until_recorder_sees_the_commands()
         plant = subprocess.run(
             [sys.executable, "-m", "pendulum_ros.nodes.plant", "--ros-args", "-p", "clock_mode:=lockstep",
              "-p", "kick_times:=[0.5]", "-p", f"kick_sizes:=[{KICK}]", "-p", f"duration:={DURATION}",

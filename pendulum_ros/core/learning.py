@@ -38,8 +38,10 @@ Strategies (see docs/learning.md for measurements):
 * ``bisect`` (default) -- uses the problem's structure: a burn of torque u
   removes the work u * (angle swept), most per second at the bottom of the
   swing; so centre the burn on the bottom (time measured from free trips) and
-  solve for tau with a secant/bisection on the measured energy removed, then
-  verify both bin edges.
+  solve for tau with a secant/bisection on the measured energy removed; then
+  descend in cost at the bin's fast edge (the least burn that still brings it
+  back inside the catch window) and verify the slow edge with the winner. A
+  bin whose slow part needs no burn is first split at the no-burn limit.
 """
 
 from __future__ import annotations
@@ -425,8 +427,16 @@ class BisectStrategy(Strategy):
         over = [t.tau for t in at_fast if t.stuck or (t.energy_back is not None and t.energy_back < self.window.low)]
         over += [t.tau for t in landed]  # landed with room to spare: less burn will do
         bracket_low, bracket_high = max(under, default=0.0), min(over, default=self.TAU_MAX)
+        # The plant holds each command for a control period, so a burn lasts whole periods
+        # (which ones depends on where the crossing falls between two ticks): tau only
+        # matters to about one period, and the secant is kept at least that far inside the bracket.
+        step = self.params.control_period
+        if chosen is not None and bracket_high - bracket_low <= 1.5 * step:
+            return None, chosen
         tau = _secant(points, goal)
-        if not bracket_low < tau < bracket_high:
+        if bracket_high - bracket_low > 2.0 * step:
+            tau = min(max(tau, bracket_low + step), bracket_high - step)
+        elif not bracket_low < tau < bracket_high:
             tau = 0.5 * (bracket_low + bracket_high)
         centre = found[0] + 0.5 * found[1]
         tau = round(min(max(tau, 0.001), self.TAU_MAX), 4)

@@ -94,7 +94,7 @@ class FeedforwardNode(Node):
         add_validator(self, {"table_file": self.on_table_file})
         self.create_subscription(JointState, JOINT_STATES_TOPIC, self.on_sample, SENSOR_QOS)
         self.create_subscription(String, TABLE_TOPIC, self.on_table_message, TABLE_QOS)
-        self.ready = ReadyAnnouncer(self, self.command_publisher)
+        self.ready = ReadyAnnouncer(self, self.command_publisher, [self.event_publisher])
         self.get_logger().info(f"protocol table {table_file}: {self.describe_table(self.trigger.table)}")
 
     # --- tables ---------------------------------------------------------------------

@@ -69,7 +69,7 @@ from .common import (
     run_node,
     status_array,
 )
-from .participant import ReadyAnnouncer
+from .participant import ReadyAnnouncer, declare_recorder_wait
 
 SOURCE = "learner"
 LEARNER_EVENTS_TOPIC = "/pendulum/learner/events"
@@ -143,6 +143,7 @@ class LearnerNode(Node):
         self.command_publisher = self.create_publisher(type(make_command(0, 0.0)), command_topic(SOURCE), COMMAND_QOS)
         self.event_publisher = self.create_publisher(DiagnosticArray, LEARNER_EVENTS_TOPIC, EVENTS_QOS)
         self.table_publisher = self.create_publisher(String, TABLE_TOPIC, TABLE_QOS)
+        declare_recorder_wait(self)  # read by the ready announcer, once the first table is in place
         self.set_parameters_client = self.create_client(SetParameters, f"{value('feedforward_node').rstrip('/')}/set_parameters")
         self.create_subscription(JointState, JOINT_STATES_TOPIC, self.on_sample, SENSOR_QOS)
         # Ready only once the feedforward node uses our table: the first sample must meet it.
@@ -193,7 +194,7 @@ class LearnerNode(Node):
         self.push_table(self.learner.table, self.learner.table_version, self.become_ready)
 
     def become_ready(self) -> None:
-        self.ready = ReadyAnnouncer(self, self.command_publisher)
+        self.ready = ReadyAnnouncer(self, self.command_publisher, [self.event_publisher])
 
     def push_table(self, table: ProtocolTable, version: int, then) -> None:
         """Make the feedforward node load ``table``; call ``then()`` once it has replied."""

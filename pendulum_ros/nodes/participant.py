@@ -7,7 +7,11 @@ wall-clock timer (sim time stands still during the handshake) and publishes one
 
 * its clock is live: realtime, or sim time with a ``/clock`` message seen and the
   node's clock at or past it, and
-* its command publisher is matched to a subscriber (the plant is there).
+* its command publisher is matched to the plant and to ``wait_for_recorders``
+  more subscribers, and every other publisher it was given (its event topics)
+  to ``wait_for_recorders`` subscribers: a recorder started beside the graph
+  then records the node's first answers too (the plant, which starts the run,
+  only waits for recorders on its own sensor and ground-truth topics).
 
 The plant counts a first answer from a source as its ready signal. After that the
 announcer's timer is destroyed; a plant that restarts is not supported.
@@ -19,15 +23,28 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMessage
 
-from .common import make_command, time_to_ns
+from .common import int_descriptor, make_command, time_to_ns
 
 POLL_PERIOD = 0.02  # s, wall clock
+RECORDER_WAIT_PARAMETER = "wait_for_recorders"
+
+
+def declare_recorder_wait(node: Node) -> int:
+    """Declare (once) and read the participant's ``wait_for_recorders`` parameter."""
+    if not node.has_parameter(RECORDER_WAIT_PARAMETER):
+        node.declare_parameter(
+            RECORDER_WAIT_PARAMETER, 0,
+            int_descriptor("report ready only once this many recorders (beyond the plant) subscribe the node's command and event topics", 0, 100),
+        )
+    return int(node.get_parameter(RECORDER_WAIT_PARAMETER).value)
 
 
 class ReadyAnnouncer:
-    def __init__(self, node: Node, command_publisher):
+    def __init__(self, node: Node, command_publisher, recorded_publishers=()):
         self.node = node
         self.publisher = command_publisher
+        self.recorded_publishers = tuple(recorded_publishers)
+        self.recorders = declare_recorder_wait(node)
         self.sim_time = bool(node.get_parameter("use_sim_time").value)
         self.first_clock_ns: int | None = None
         self.done = False
@@ -45,8 +62,14 @@ class ReadyAnnouncer:
             return True
         return self.first_clock_ns is not None and self.node.get_clock().now().nanoseconds >= self.first_clock_ns
 
+    def matched(self) -> bool:
+        """The plant and the recorders are matched to the node's publishers."""
+        if self.publisher.get_subscription_count() < 1 + self.recorders:
+            return False
+        return all(p.get_subscription_count() >= self.recorders for p in self.recorded_publishers)
+
     def poll(self) -> None:
-        if self.done or not self.clock_live() or self.publisher.get_subscription_count() == 0:
+        if self.done or not self.clock_live() or not self.matched():
             return
         self.done = True
         self.publisher.publish(make_command(self.node.get_clock().now().nanoseconds, 0.0))
