@@ -90,6 +90,19 @@ def graph_session(seed: int) -> dict:
     }
 
 
+def missed_speeds(table, speeds, params) -> list[float]:
+    """Signed boundary speeds (rad/s) the table fires a protocol for that does not catch them."""
+    from pendulum_ros.core.evaluate import evaluate_protocols
+
+    rows = [table.lookup(v) for v in speeds]
+    missed = [float(v) for v, r in zip(speeds, rows) if r is None]
+    known = [(float(v), table[r]) for v, r in zip(speeds, rows) if r is not None]
+    outcome = evaluate_protocols(
+        np.array([v for v, _ in known]), np.array([p.t1 for _, p in known]), np.array([p.tau for _, p in known]), params, horizon=6.0
+    )
+    return missed + [v for (v, _), caught in zip(known, outcome.caught) if not caught]
+
+
 def describe(values) -> str:
     a = np.asarray(values, dtype=float)
     return f"median {np.median(a):7.1f}  min {a.min():6.0f}  max {a.max():6.0f}"
@@ -160,6 +173,14 @@ def main():
                   f"   [per-speed {100 * np.median(per_speed):+7.2f} %, offline table {100 * np.median(offline):+7.2f} %]"
                   f"   tables missing a sampled speed: {misses[(low, high)]}")
     print(f"  (cost evaluation {time.perf_counter() - start:.0f} s)")
+
+    print("\nspeeds missed by the learned tables on a 0.025 rad/s grid over 0..5 rad/s, both directions (exact evaluator):")
+    grid = np.round(0.025 * np.arange(1, 201), 6)  # rad/s, 0.025 ... 5.0
+    speeds = np.concatenate([grid, -grid])
+    for strategy in ("bisect", "paper"):
+        missed = [missed_speeds(table_from_dict(results[(strategy, seed)]["table"]), speeds, params) for seed in seeds]
+        print(f"  {strategy}: tables missing none: {sum(not m for m in missed)} of {len(missed)}; "
+              f"missed per table: median {np.median([len(m) for m in missed]):.0f} of {speeds.size}")
 
     if not args.no_graph:
         report_graph(params)

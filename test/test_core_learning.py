@@ -136,6 +136,16 @@ def test_cost_descent_shrinks_the_burn_about_its_centre_until_the_fast_edge_retu
     assert state.done and state.verified and state.protocol == (0.60, 0.08)
 
 
+def test_from_rest_upright_the_first_slow_trial_starts_within_seconds():
+    # A slow exit has less energy than resting upright; the pump must still push off
+    # (the upright equilibrium does not tip over by itself: once it took 190 s of drift).
+    config = LearnerConfig(v_min=0.0, v_max=0.8, seed=1)
+    result = run_learning_session(PARAMS, config, max_sim_time=30.0, stop=lambda l: len(l.trials) >= 1)
+    first = result.learner.trials[0]
+    assert first.purpose == "search" and abs(first.boundary_speed) < 0.4
+    assert first.crossing_time < 5.0
+
+
 def test_a_trial_learns_only_from_the_crossing_and_return_samples(short_session):
     # Each trial's energies are those of real visible samples: e0 is the energy of the
     # last sample, at most one control step (|theta'| dt rad) inside the edge, where the

@@ -891,9 +891,12 @@ class OnlineLearner:
             if abs(offset) < 0.05 and abs(m.omega) < 0.1:
                 return direction * u_max - feedback_command
             return 0.0
-        if abs(m.omega) < 0.05 and work > 0.0:
+        if abs(m.omega) < 0.05 and (work > 0.0 or abs(offset) < 0.1):
             # Nearly at rest (held by feedback): push off -- the planned way when
             # near the top, else toward the far edge, where there is room to gain energy.
+            # Near the top it pushes even when the planned exit has less energy than
+            # resting upright (a slow exit, below the homoclinic speed): upright is an
+            # equilibrium, and waiting for it to tip over by itself took minutes.
             push = (direction or 1) if abs(offset) < 0.1 else -math.copysign(1.0, offset)
             pump = push * u_max
         elif abs(work) <= self.config.pump_tolerance or m.omega == 0.0:
