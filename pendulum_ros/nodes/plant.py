@@ -26,6 +26,8 @@ import numpy as np
 import rclpy
 from rcl_interfaces.msg import ParameterType
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
+from rclpy.exceptions import InvalidHandle
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.event_handler import SubscriptionEventCallbacks
@@ -65,6 +67,7 @@ from .common import (
 DISTURBANCE_TOPIC = "/pendulum/disturbance"
 CLOCK_PERIOD_NS = 10_000_000  # ns of sim time between /clock messages while integrating freely
 REPUBLISH_PERIOD = 0.1  # s wall: /clock is re-sent while waiting (rclpy subscribes it best-effort)
+FLUSH_TIMEOUT = 2.0  # s (wall) per publisher: readers acknowledge the last samples
 SPIN_EVERY_TICKS = 20  # ticks: kicks and parameter services are served this often in lockstep
 
 
@@ -389,6 +392,20 @@ class PlantNode(Node):
 
     # --- summary ------------------------------------------------------------------------------
 
+    def flush(self, timeout: float = FLUSH_TIMEOUT) -> None:
+        """Let the readers acknowledge the last samples before the plant exits.
+
+        A reliable writer that goes away takes its unacknowledged samples with it, so a
+        recorder could miss the last ticks of a run. Bounded per publisher: a reader
+        that died is not waited for long. After an interrupt the context may be gone;
+        then there is nothing left to flush.
+        """
+        for publisher in (self.sample_publisher, self.truth_publisher, self.disturbance_publisher):
+            try:
+                publisher.wait_for_all_acked(Duration(seconds=timeout))
+            except (InvalidHandle, _rclpy.RCLError):
+                return
+
     def summary(self) -> dict:
         wall = time.monotonic() - self.started_wall if self.started_wall else 0.0
         simulated = self.plant.t_ns * 1e-9
@@ -428,6 +445,7 @@ def spin_plant(node: PlantNode) -> None:
         else:
             node.run_realtime(executor)
     finally:
+        node.flush()
         summary = node.summary()
         node.get_logger().info(
             f"stopped at t = {summary['simulated_s']:.3f} s after {summary['ticks']} ticks, "
