@@ -1,6 +1,6 @@
 """`pendulum-ros plot RUN` on a recorded learning session draws the paper's Fig. 5.
 
-One session per module (1.6-2.4 rad/s, seed 1: 8 designed trials, about 20 s wall):
+One session per module (1.6-2.4 rad/s, seed 1: about 20 s wall):
 recorder, feedback, feedforward, learner and plant as real processes in lockstep,
 the way scripts/learn.sh starts them, recorded as MCAP.
 """
@@ -39,9 +39,9 @@ def learning_session(tmp_path_factory):
     logs.mkdir()
     processes = {
         "recorder": start("recorder", env, logs, use_sim_time=True, output=str(folder / "recording")),
-        "feedback": start("feedback", env, logs, use_sim_time=True),
-        "feedforward": start("feedforward", env, logs, use_sim_time=True),
-        "learner": start("learner", env, logs, use_sim_time=True, v_min=V_MIN, v_max=V_MAX, seed=1,
+        "feedback": start("feedback", env, logs, use_sim_time=True, wait_for_recorders=1),
+        "feedforward": start("feedforward", env, logs, use_sim_time=True, wait_for_recorders=1),
+        "learner": start("learner", env, logs, use_sim_time=True, v_min=V_MIN, v_max=V_MAX, seed=1, wait_for_recorders=1,
                          state_file=str(folder / "learner_state.json"), output_dir=str(folder)),
         "plant": start("plant", env, logs, clock_mode="lockstep", command_sources=["feedback", "feedforward", "learner"],
                        stale_timeout=30.0, wait_for_recorders=1),
@@ -60,7 +60,7 @@ def test_a_learning_recording_is_plotted_as_fig5_in_png_and_svg(learning_session
         out = tmp_path / f"fig5{suffix}"
         assert main(["plot", str(learning_session / "recording"), "--out", str(out), "--json"]) == 0
         info = json.loads(capsys.readouterr().out)
-        assert info["figure"] == "fig5" and info["learned_rows"] == 2
+        assert info["figure"] == "fig5" and info["learned_rows"] == len(load_table(learning_session / "learned_table.yaml"))
         assert out.stat().st_size > 20_000
     assert (tmp_path / "fig5.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert b"<svg" in (tmp_path / "fig5.svg").read_bytes()[:1000]
@@ -107,8 +107,11 @@ def test_fig5_can_show_the_offline_optimum_at_the_row_centres(learning_session, 
     run = load_run(learning_session / "recording")
     data = plot_learning(run, tmp_path / "fig5.pdf", PARAMS, None, optimum=True)
     speeds, t1, tau, caught = data["optimum"]
-    assert speeds == pytest.approx([1.8, 2.2]) and all(caught)
-    assert tau[0] == 0.0 and tau[1] > 0.0  # no burn needed at 1.8 rad/s, a short one at 2.2
+    # The learner split 1.6-2.0 at its no-burn limit (1.85 rad/s): rows 1.6-1.85, 1.85-2.0, 2.0-2.4.
+    learned = load_table(learning_session / "learned_table.yaml")
+    assert [(r.v_min, r.v_max) for r in learned] == [(1.6, 1.85), (1.85, 2.0), (2.0, 2.4)]
+    assert speeds == pytest.approx([1.725, 1.925, 2.2]) and all(caught)
+    assert tau[0] == 0.0 and tau[1] > 0.0 and tau[2] > tau[1]  # no burn needed at 1.725 rad/s, longer ones above 1.88
     assert (tmp_path / "fig5.pdf").read_bytes()[:5] == b"%PDF-"
 
 
