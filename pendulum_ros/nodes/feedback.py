@@ -21,7 +21,7 @@ from .common import (
     read_sample,
     run_node,
 )
-from .participant import ReadyAnnouncer
+from .participant import ReadyAnnouncer, spin_with_sample_fast_path
 
 SOURCE = "feedback"
 
@@ -33,7 +33,7 @@ class FeedbackNode(Node):
         self.controller = FeedbackController(self.params)
         self.dropped = 0  # non-finite or malformed samples, never acted on
         self.command_publisher = self.create_publisher(type(make_command(0, 0.0)), command_topic(SOURCE), COMMAND_QOS)
-        self.create_subscription(JointState, JOINT_STATES_TOPIC, self.on_sample, SENSOR_QOS)
+        self.samples = self.create_subscription(JointState, JOINT_STATES_TOPIC, self.on_sample, SENSOR_QOS)
         self.ready = ReadyAnnouncer(self, self.command_publisher)
         self.get_logger().info(
             f"feedback K = [{self.params.feedback_gain_angle:g}, {self.params.feedback_gain_rate:g}], "
@@ -49,8 +49,12 @@ class FeedbackNode(Node):
         self.command_publisher.publish(make_command(m.t_ns, torque))
 
 
+def spin_feedback(node: FeedbackNode) -> None:
+    spin_with_sample_fast_path(node, node.samples, lambda: not node.ready.done)
+
+
 def main() -> int:
-    return run_node(FeedbackNode)
+    return run_node(FeedbackNode, spin_feedback)
 
 
 if __name__ == "__main__":

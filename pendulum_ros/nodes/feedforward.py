@@ -41,7 +41,7 @@ from .common import (
     run_node,
     status_array,
 )
-from .participant import ReadyAnnouncer
+from .participant import ReadyAnnouncer, spin_with_sample_fast_path
 
 SOURCE = "feedforward"
 TIMER_SLACK_NS = 0.5  # rclpy truncates period * 1e9 to int: +0.5 ns keeps it from landing 1 ns early
@@ -92,7 +92,7 @@ class FeedforwardNode(Node):
         self.command_publisher = self.create_publisher(type(make_command(0, 0.0)), command_topic(SOURCE), COMMAND_QOS)
         self.event_publisher = self.create_publisher(DiagnosticArray, EVENTS_TOPIC, EVENTS_QOS)
         add_validator(self, {"table_file": self.on_table_file})
-        self.create_subscription(JointState, JOINT_STATES_TOPIC, self.on_sample, SENSOR_QOS)
+        self.samples = self.create_subscription(JointState, JOINT_STATES_TOPIC, self.on_sample, SENSOR_QOS)
         self.create_subscription(String, TABLE_TOPIC, self.on_table_message, TABLE_QOS)
         self.ready = ReadyAnnouncer(self, self.command_publisher, [self.event_publisher])
         self.get_logger().info(f"protocol table {table_file}: {self.describe_table(self.trigger.table)}")
@@ -216,8 +216,14 @@ def read_firing_event(array: DiagnosticArray):
     return int(values["sample_time_ns"]), firing
 
 
+def spin_feedforward(node: FeedforwardNode) -> None:
+    # The burn's timers fire on /clock, which only the executor serves: it spins while
+    # a firing's timers are in force (out of view, where no samples come anyway).
+    spin_with_sample_fast_path(node, node.samples, lambda: not node.ready.done or bool(node.timers_in_force))
+
+
 def main() -> int:
-    return run_node(FeedforwardNode)
+    return run_node(FeedforwardNode, spin_feedforward)
 
 
 if __name__ == "__main__":

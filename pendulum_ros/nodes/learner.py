@@ -37,7 +37,6 @@ from rcl_interfaces.msg import Parameter as ParameterMessage
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
@@ -69,7 +68,7 @@ from .common import (
     run_node,
     status_array,
 )
-from .participant import ReadyAnnouncer, declare_recorder_wait
+from .participant import ReadyAnnouncer, declare_recorder_wait, spin_with_sample_fast_path
 
 SOURCE = "learner"
 LEARNER_EVENTS_TOPIC = "/pendulum/learner/events"
@@ -139,13 +138,14 @@ class LearnerNode(Node):
         self.finished_at_trial: int | None = None  # trips stored when every bin was done
         self.dropped = 0
         self.wake_timer = None
+        self.tables_in_flight = 0  # set_parameters calls not yet answered
 
         self.command_publisher = self.create_publisher(type(make_command(0, 0.0)), command_topic(SOURCE), COMMAND_QOS)
         self.event_publisher = self.create_publisher(DiagnosticArray, LEARNER_EVENTS_TOPIC, EVENTS_QOS)
         self.table_publisher = self.create_publisher(String, TABLE_TOPIC, TABLE_QOS)
         declare_recorder_wait(self)  # read by the ready announcer, once the first table is in place
         self.set_parameters_client = self.create_client(SetParameters, f"{value('feedforward_node').rstrip('/')}/set_parameters")
-        self.create_subscription(JointState, JOINT_STATES_TOPIC, self.on_sample, SENSOR_QOS)
+        self.samples = self.create_subscription(JointState, JOINT_STATES_TOPIC, self.on_sample, SENSOR_QOS)
         # Ready only once the feedforward node uses our table: the first sample must meet it.
         self.ready = None
         self.service_timer = self.create_timer(SERVICE_POLL_PERIOD, self.push_first_table, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -207,6 +207,7 @@ class LearnerNode(Node):
             if replied:
                 return  # a resent request's second reply
             replied.append(True)
+            self.tables_in_flight -= 1
             resend_timer.cancel()
             result = done.result()
             if result is None or not result.results or not result.results[0].successful:
@@ -222,6 +223,7 @@ class LearnerNode(Node):
         # A reply can be lost when a call follows discovery closely (the client's reply
         # reader not matched yet): resend, on wall time, until one arrives. Setting the
         # same file twice is harmless.
+        self.tables_in_flight += 1
         resend_timer = self.create_timer(TABLE_RESEND_PERIOD, send, clock=self.wall_clock)
         send()
 
@@ -319,11 +321,12 @@ class LearnerNode(Node):
 
 
 def spin_learner(node: LearnerNode) -> None:
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    while rclpy.ok() and not node.exit_requested:
-        executor.spin_once(timeout_sec=0.1)
-    executor.remove_node(node)
+    # The executor serves the start-up, the wake-up timers of a trip out of view and
+    # the table handshake's replies; samples in view take the fast path.
+    def needs_executor() -> bool:
+        return node.ready is None or not node.ready.done or node.wake_timer is not None or node.tables_in_flight > 0
+
+    spin_with_sample_fast_path(node, node.samples, needs_executor, stop=lambda: node.exit_requested)
 
 
 def main() -> int:

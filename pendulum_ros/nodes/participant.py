@@ -19,13 +19,20 @@ announcer's timer is destroyed; a plant that restarts is not supported.
 
 from __future__ import annotations
 
+from typing import Callable
+
+import rclpy
 from rclpy.clock import Clock, ClockType
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMessage
 
 from .common import int_descriptor, make_command, time_to_ns
 
 POLL_PERIOD = 0.02  # s, wall clock
+IDLE_WAIT_NS = 10_000_000  # ns (wall): with no sample for this long, the executor serves the rest
+SERVE_EVERY = 50  # samples: parameter services and the rest are served at least this often
 RECORDER_WAIT_PARAMETER = "wait_for_recorders"
 
 
@@ -76,3 +83,46 @@ class ReadyAnnouncer:
         self.node.destroy_timer(self.timer)
         if self.clock_subscription is not None:
             self.node.destroy_subscription(self.clock_subscription)
+
+
+def spin_with_sample_fast_path(
+    node: Node, samples, needs_executor: Callable[[], bool], stop: Callable[[], bool] = lambda: False
+) -> None:
+    """Spin ``node``, taking the sensor samples of subscription ``samples`` on a fast path.
+
+    In lockstep the plant waits for the answer to every in-view sample, and the
+    executor's wait over every entity of the node (parameter services, the clock,
+    events), rebuilt for each message, is most of that round trip. So whenever
+    ``needs_executor()`` is false, samples are taken straight from their
+    subscription, waiting on one reusable wait set; the executor serves everything
+    else when samples pause (IDLE_WAIT_NS) or a service request comes, and every
+    SERVE_EVERY samples. While it
+    is true (before the node is ready; while timers or service calls are pending,
+    which only the executor serves) the executor spins as usual. Either way the
+    samples reach the same callback, in order. Returns on shutdown or once ``stop()``.
+    """
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    services = list(node.services)  # a service request (e.g. set_parameters) wakes the wait at once
+    waiter = _rclpy.WaitSet(1, 0, 0, 0, len(services), 0, node.context.handle)
+    served = 0
+    while rclpy.ok() and not stop():
+        if needs_executor():
+            executor.spin_once(timeout_sec=IDLE_WAIT_NS * 1e-9)
+            continue
+        taken = samples.handle.take_message(samples.msg_type, samples.raw)
+        if taken is not None:
+            samples.callback(taken[0])
+            served += 1
+            if served < SERVE_EVERY:
+                continue
+        else:
+            waiter.clear_entities()
+            waiter.add_subscription(samples.handle)
+            for service in services:
+                waiter.add_service(service.handle)
+            waiter.wait(IDLE_WAIT_NS)
+            if waiter.get_ready_entities("subscription"):
+                continue  # a sample came: take it first
+        served = 0
+        executor.spin_once(timeout_sec=0.0)
