@@ -55,6 +55,7 @@ class ReadyAnnouncer:
         self.sim_time = bool(node.get_parameter("use_sim_time").value)
         self.first_clock_ns: int | None = None
         self.done = False
+        self.said_waiting = False
         self.clock_subscription = (
             node.create_subscription(ClockMessage, "/clock", self.on_clock, 1) if self.sim_time else None
         )
@@ -76,7 +77,14 @@ class ReadyAnnouncer:
         return all(p.get_subscription_count() >= self.recorders for p in self.recorded_publishers)
 
     def poll(self) -> None:
-        if self.done or not self.clock_live() or not self.matched():
+        if self.done or not self.clock_live():
+            return
+        if not self.matched():
+            if self.recorders and not self.said_waiting and self.publisher.get_subscription_count() >= 1:
+                self.said_waiting = True  # the plant is there: say once what else is awaited
+                self.node.get_logger().info(
+                    f"waiting for {self.recorders} recorder(s) on {self.publisher.topic_name} before reporting ready"
+                )
             return
         self.done = True
         self.publisher.publish(make_command(self.node.get_clock().now().nanoseconds, 0.0))
