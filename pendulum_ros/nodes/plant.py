@@ -67,7 +67,7 @@ from .common import (
 DISTURBANCE_TOPIC = "/pendulum/disturbance"
 CLOCK_PERIOD_NS = 10_000_000  # ns of sim time between /clock messages while integrating freely
 REPUBLISH_PERIOD = 0.1  # s wall: /clock is re-sent while waiting (rclpy subscribes it best-effort)
-FLUSH_TIMEOUT = 2.0  # s (wall) per publisher: readers acknowledge the last samples
+FLUSH_BUDGET = 3.5  # s (wall): readers acknowledge the last samples (Fast DDS heartbeat: 3 s)
 SPIN_EVERY_TICKS = 20  # ticks: kicks and parameter services are served this often in lockstep
 
 
@@ -392,19 +392,27 @@ class PlantNode(Node):
 
     # --- summary ------------------------------------------------------------------------------
 
-    def flush(self, timeout: float = FLUSH_TIMEOUT) -> None:
-        """Let the readers acknowledge the last samples before the plant exits.
+    def flush(self, budget: float = FLUSH_BUDGET) -> float:
+        """Let the readers acknowledge the last samples before the plant exits (s waited).
 
         A reliable writer that goes away takes its unacknowledged samples with it, so a
-        recorder could miss the last ticks of a run. Bounded per publisher: a reader
-        that died is not waited for long. After an interrupt the context may be gone;
-        then there is nothing left to flush.
+        recorder could miss the last ticks of a run. Readers acknowledge on the writer's
+        heartbeat, every 3 s with Fast DDS's defaults, so this takes up to that long; the
+        publishers' heartbeats run concurrently, hence one budget for all of them. Only
+        done when recorders were asked for (``wait_for_recorders``); after an interrupt the
+        context may be gone, and then there is nothing left to flush.
         """
-        for publisher in (self.sample_publisher, self.truth_publisher, self.disturbance_publisher):
+        if self.get_parameter("wait_for_recorders").value <= 0:
+            return 0.0
+        start = time.monotonic()
+        for publisher in (self.truth_publisher, self.sample_publisher, self.disturbance_publisher):
+            left = budget - (time.monotonic() - start)
             try:
-                publisher.wait_for_all_acked(Duration(seconds=timeout))
+                if left <= 0 or not publisher.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                    break
             except (InvalidHandle, _rclpy.RCLError):
-                return
+                break
+        return time.monotonic() - start
 
     def summary(self) -> dict:
         wall = time.monotonic() - self.started_wall if self.started_wall else 0.0
@@ -445,11 +453,12 @@ def spin_plant(node: PlantNode) -> None:
         else:
             node.run_realtime(executor)
     finally:
-        node.flush()
-        summary = node.summary()
+        summary = node.summary()  # the run's wall time, not the exit's
+        flushed = node.flush()
         node.get_logger().info(
             f"stopped at t = {summary['simulated_s']:.3f} s after {summary['ticks']} ticks, "
-            f"{summary['samples']} samples, {len(summary['stale'])} stale source(s)"
+            f"{summary['samples']} samples, {len(summary['stale'])} stale source(s); "
+            f"{flushed:.1f} s waiting for the readers to acknowledge the last samples"
         )
         print(f"PLANT_SUMMARY {json.dumps(summary)}", flush=True)
         executor.remove_node(node)
