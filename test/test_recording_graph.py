@@ -205,17 +205,12 @@ def test_fast_path_agrees_with_the_reference_decoder_on_every_message(lockstep_r
 def test_a_controller_told_to_wait_for_a_recorder_holds_the_start_until_one_subscribes(ros_env, tmp_path):
     """A controller started with wait_for_recorders:=1 does not report ready while only the
     plant subscribes its commands, so the plant (which waits for every source) does not start;
-    once a recorder subscribes, the run goes ahead."""
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from trajectory_msgs.msg import JointTrajectory
-
+    once a recorder (here the command watcher) subscribes, the run goes ahead."""
     from graph_harness import start, stop
-    from pendulum_ros.nodes import common
 
     feedback = start("feedback", ros_env, tmp_path, use_sim_time=True, wait_for_recorders=1)
     plant = start("plant", ros_env, tmp_path, clock_mode="lockstep", duration=0.5, command_sources=["feedback"])
-    context = rclpy.Context()
+    watcher = None
     try:
         deadline = time.monotonic() + 30.0
         while "waiting for 1 recorder(s)" not in (tmp_path / "feedback.log").read_text() and time.monotonic() < deadline:
@@ -223,21 +218,12 @@ def test_a_controller_told_to_wait_for_a_recorder_holds_the_start_until_one_subs
         assert "waiting for 1 recorder(s) on /pendulum/command/feedback" in (tmp_path / "feedback.log").read_text()
         time.sleep(1.0)  # well over the announcer's 20 ms poll: it would have reported ready by now
         assert plant.poll() is None and "all sources ready" not in (tmp_path / "plant.log").read_text()
-        rclpy.init(context=context, domain_id=int(ros_env["ROS_DOMAIN_ID"]))
-        node = rclpy.create_node("late_recorder", context=context)
-        received = []
-        node.create_subscription(JointTrajectory, common.command_topic("feedback"), received.append, common.COMMAND_QOS)
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(node)
-        deadline = time.monotonic() + 60.0
-        while plant.poll() is None and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
+        watcher = CommandWatcher(int(ros_env["ROS_DOMAIN_ID"]))
+        plant.wait(timeout=60)
         assert plant.returncode == 0 and "all sources ready" in (tmp_path / "plant.log").read_text()
-        assert received  # the recorder got the controller's answers, its ready command first
-        executor.shutdown()
-        node.destroy_node()
+        assert watcher.latest["feedback"] >= 0  # the recorder got the controller's answers
     finally:
         stop(plant)
         stop(feedback)
-        if context.ok():
-            rclpy.shutdown(context=context)
+        if watcher is not None:
+            watcher.close()
