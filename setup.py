@@ -29,8 +29,9 @@ setup(
         # The ament index marker: how get_package_prefix() and ros2 find the package.
         ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE_NAME}']),
         (f'share/{PACKAGE_NAME}', ['package.xml']),
-        # Parameter files and protocol tables; a new file needs a rebuild to show up.
-        (f'share/{PACKAGE_NAME}/config', sorted(glob('config/*.yaml'))),
+        # Parameter files, protocol tables and the Fast DDS profile; a new file needs a
+        # rebuild to show up.
+        (f'share/{PACKAGE_NAME}/config', sorted(glob('config/*.yaml')) + ['config/fastdds.xml']),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 PACKAGE_NAME = "pendulum_ros"
@@ -32,3 +33,20 @@ def default_params_file() -> Path:
 def default_table_file() -> Path:
     """``config/protocols.yaml``: the protocol table the controllers use by default."""
     return config_dir() / "protocols.yaml"
+
+
+def fastdds_profile_file() -> Path:
+    """``config/fastdds.xml``: the Fast DDS profile (a 0.1 s writer heartbeat)."""
+    return config_dir() / "fastdds.xml"
+
+
+FASTDDS_PROFILE_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"  # the name Fast DDS 2.x (Jazzy) reads
+
+
+def use_fastdds_profile() -> None:
+    """Point Fast DDS at :func:`fastdds_profile_file` unless the caller chose a profile.
+
+    Must run before the process's first DDS participant (``rclpy.init``): Fast DDS
+    reads the variable once, when it loads its profiles.
+    """
+    os.environ.setdefault(FASTDDS_PROFILE_VARIABLE, str(fastdds_profile_file()))

@@ -64,6 +64,9 @@ export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( $$ % 101 + 1 ))}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 export ROS_LOG_DIR="${ROS_LOG_DIR:-$PENDULUM_ROS_ROOT/log/ros}"
+# Fast DDS profile: reliable writers heartbeat every 0.1 s, not 3 s (config/fastdds.xml
+# says why). Every node also sets it itself; a profile the caller chose is kept.
+export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE:-$PENDULUM_ROS_ROOT/config/fastdds.xml}"
 
 # The command-line tool, as `ros2 run pendulum_ros pendulum-ros` would find it (a function,
 # so the node executables next to it stay off PATH).

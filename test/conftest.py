@@ -10,6 +10,8 @@ import os
 
 import pytest
 
+from pendulum_ros.paths import FASTDDS_PROFILE_VARIABLE, fastdds_profile_file
+
 ROS_SAFE_DOMAIN_IDS = range(1, 102)  # 0 is everybody's default; > 101 may collide with ports on Linux
 
 
@@ -20,11 +22,14 @@ def session_domain_id() -> int:
 
 @pytest.fixture(scope='session', autouse=True)
 def isolated_ros_world(tmp_path_factory):
-    """Set ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE and ROS_LOG_DIR for the session."""
+    """Set ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE, ROS_LOG_DIR and the Fast DDS
+    profile for the session."""
     with pytest.MonkeyPatch.context() as patch:
         patch.setenv('ROS_DOMAIN_ID', str(session_domain_id()))
         patch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
         patch.setenv('ROS_LOG_DIR', str(tmp_path_factory.mktemp('ros_log')))
+        # The nodes' Fast DDS profile (0.1 s heartbeat) for rclpy in this process too.
+        patch.setenv(FASTDDS_PROFILE_VARIABLE, os.environ.get(FASTDDS_PROFILE_VARIABLE, str(fastdds_profile_file())))
         yield
 
 

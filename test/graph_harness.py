@@ -1,8 +1,9 @@
 """Start the real node processes over DDS and record what the graph publishes.
 
 Not a test module: the ROS graph tests import it. The recorder is a plain rclpy
-subscriber in the test process (its own context, spun in a thread); the plant is
-told to wait for it (``wait_for_recorders``) so nothing is missed at t = 0.
+subscriber in the test process (its own context, spun in a thread) of the topics a
+real recorder would record; plant and controllers are told to wait for it
+(``wait_for_recorders``), so nothing is missed at t = 0.
 """
 from __future__ import annotations
 
@@ -20,6 +21,7 @@ from ament_index_python.packages import get_package_prefix
 TEST_DIR = Path(__file__).resolve().parent
 CATCHING_TABLE = TEST_DIR / 'data' / 'catching_table.yaml'
 EXECUTABLES = Path(get_package_prefix('pendulum_ros')) / 'lib' / 'pendulum_ros'
+COMMAND_SOURCES = ('feedback', 'feedforward')  # the controllers run_graph starts
 
 
 def node_command(name: str, **parameters) -> list[str]:
@@ -95,6 +97,11 @@ class Recorder:
         if with_ground_truth:
             self.node.create_subscription(JointState, common.GROUND_TRUTH_TOPIC, on_truth, common.GROUND_TRUTH_QOS)
         self.events = self.node.create_subscription(DiagnosticArray, common.EVENTS_TOPIC, on_event, common.EVENTS_QOS)
+        # Commands are subscribed because the controllers count this recorder on their
+        # command topics before they report ready; their content is on ground truth.
+        command_type = type(common.make_command(0, 0.0))
+        for source in COMMAND_SOURCES:
+            self.node.create_subscription(command_type, common.command_topic(source), lambda m: None, common.COMMAND_QOS)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.running = True
@@ -104,14 +111,6 @@ class Recorder:
     def _spin(self):
         while self.running:
             self.executor.spin_once(timeout_sec=0.05)
-
-    def wait_for_event_publisher(self, timeout: float = 30.0) -> None:
-        """The plant waits for the sensor and ground-truth readers, not for the events
-        topic: a fast run can end (and the harness stop the feedforward node) before
-        its event writer has discovered this reader. So wait for that match first."""
-        deadline = time.monotonic() + timeout
-        while self.events.get_publisher_count() == 0 and time.monotonic() < deadline:
-            time.sleep(0.02)
 
     def drain(self, expected_truth: int | None, timeout: float = 10.0):
         deadline = time.monotonic() + timeout
@@ -143,11 +142,12 @@ def run_graph(env: dict, log_dir: Path, *, mode: str = 'lockstep', kicks=((0.5, 
     log_dir.mkdir(parents=True, exist_ok=True)
     sim = mode == 'lockstep'
     recorder = Recorder()
+    # Each controller reports ready only once its publishers are matched to the recorder
+    # (a reader that sees a writer is not yet seen by it: discovery runs both ways).
     processes = {
-        'feedback': start('feedback', env, log_dir, use_sim_time=sim),
-        'feedforward': start('feedforward', env, log_dir, use_sim_time=sim, table_file=str(table)),
+        'feedback': start('feedback', env, log_dir, use_sim_time=sim, wait_for_recorders=1),
+        'feedforward': start('feedforward', env, log_dir, use_sim_time=sim, table_file=str(table), wait_for_recorders=1),
     }
-    recorder.wait_for_event_publisher()
     plant_parameters = dict(
         clock_mode=mode, duration=duration, wait_for_recorders=1,
         kick_times=[float(t) for t, _ in kicks] or [0.0], kick_sizes=[float(v) for _, v in kicks] or [0.0],

@@ -25,24 +25,28 @@ topics is ever assumed (DDS gives none).
 from __future__ import annotations
 
 import math
+import signal
 import sys
-from typing import Callable
+import time
+from typing import Callable, Iterable
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from builtin_interfaces.msg import Duration, Time
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
-from rclpy.exceptions import ParameterException
+from rclpy.exceptions import InvalidHandle, ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.duration import Duration as RclpyDuration
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from ..core.errors import PendulumError
 from ..core.params import PARAMETER_SPECS, PendulumParams, load_params
 from ..core.sensing import Measurement
-from ..paths import default_params_file
+from ..paths import default_params_file, use_fastdds_profile
 
 JOINT_NAME = "pendulum_joint"
 
@@ -234,14 +238,65 @@ def add_validator(node: Node, validators: dict[str, Callable[[object], str | Non
 # --- main ----------------------------------------------------------------------------
 
 
-def run_node(factory: Callable[[], Node], spin: Callable[[Node], None] | None = None) -> int:
-    """Init rclpy (its handlers turn SIGINT/SIGTERM into a clean shutdown), make the
-    node, spin it (or run ``spin(node)``), always destroy it; no traceback on Ctrl-C."""
-    rclpy.init(args=sys.argv)
+FLUSH_BUDGET = 3.5  # s (wall) for all of a node's publishers together, see wait_for_acks
+
+
+def wait_for_acks(publishers: Iterable, budget: float = FLUSH_BUDGET) -> float:
+    """Wait until every reader has acknowledged what ``publishers`` sent (s waited).
+
+    A reliable writer that goes away takes its unacknowledged samples with it, so a
+    recorder could miss the last messages of a run. Readers acknowledge in answer to
+    the writer's heartbeat: every 0.1 s with config/fastdds.xml, every 3 s with Fast
+    DDS's defaults. The heartbeats of the publishers run concurrently, hence one
+    budget for all. Stops early, without error, once the context is gone.
+    """
+    start = time.monotonic()
+    for publisher in publishers:
+        left = budget - (time.monotonic() - start)
+        try:
+            if left <= 0 or not publisher.wait_for_all_acked(RclpyDuration(nanoseconds=int(left * 1e9))):
+                break
+        except (InvalidHandle, _rclpy.RCLError):
+            break
+    return time.monotonic() - start
+
+
+_stop_signals: list[int] = []
+
+
+def stop_requested() -> bool:
+    """A SIGINT or SIGTERM arrived (only for nodes run with ``run_node(finish=...)``)."""
+    return bool(_stop_signals)
+
+
+def run_node(
+    factory: Callable[[], Node],
+    spin: Callable[[Node], None] | None = None,
+    finish: Callable[[Node], None] | None = None,
+) -> int:
+    """Init rclpy, make the node, spin it (or run ``spin(node)``), always destroy it;
+    no traceback on Ctrl-C. Fast DDS gets the package's profile (config/fastdds.xml)
+    unless one was chosen.
+
+    Without ``finish``, rclpy's own handlers turn SIGINT/SIGTERM into a shutdown of
+    the context. With it, a signal only sets :func:`stop_requested`, on which
+    ``spin`` must return (within a few ms), and ``finish(node)`` then runs while the
+    context is still up: there a node lets its readers acknowledge its last messages,
+    which is impossible once rclpy has shut down.
+    """
+    use_fastdds_profile()
+    if finish is None:
+        rclpy.init(args=sys.argv)
+    else:
+        rclpy.init(args=sys.argv, signal_handler_options=SignalHandlerOptions.NO)
+        for number in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(number, lambda received, _frame: _stop_signals.append(received))
     node = None
     try:
         node = factory()
         (spin or rclpy.spin)(node)
+        if finish is not None:
+            finish(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (PendulumError, ParameterException) as error:  # a bad start-up value: one line, no traceback
@@ -252,4 +307,3 @@ def run_node(factory: Callable[[], Node], spin: Callable[[Node], None] | None = 
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
-

@@ -21,7 +21,7 @@ from .common import (
     read_sample,
     run_node,
 )
-from .participant import ReadyAnnouncer, spin_with_sample_fast_path
+from .participant import ReadyAnnouncer, finish_participant, spin_with_sample_fast_path
 
 SOURCE = "feedback"
 
@@ -54,7 +54,7 @@ def spin_feedback(node: FeedbackNode) -> None:
 
 
 def main() -> int:
-    return run_node(FeedbackNode, spin_feedback)
+    return run_node(FeedbackNode, spin_feedback, finish=finish_participant)
 
 
 if __name__ == "__main__":

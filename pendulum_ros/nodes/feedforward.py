@@ -41,7 +41,7 @@ from .common import (
     run_node,
     status_array,
 )
-from .participant import ReadyAnnouncer, spin_with_sample_fast_path
+from .participant import ReadyAnnouncer, finish_participant, spin_with_sample_fast_path
 
 SOURCE = "feedforward"
 TIMER_SLACK_NS = 0.5  # rclpy truncates period * 1e9 to int: +0.5 ns keeps it from landing 1 ns early
@@ -223,7 +223,7 @@ def spin_feedforward(node: FeedforwardNode) -> None:
 
 
 def main() -> int:
-    return run_node(FeedforwardNode, spin_feedforward)
+    return run_node(FeedforwardNode, spin_feedforward, finish=finish_participant)
 
 
 if __name__ == "__main__":

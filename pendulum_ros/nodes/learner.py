@@ -68,7 +68,7 @@ from .common import (
     run_node,
     status_array,
 )
-from .participant import ReadyAnnouncer, declare_recorder_wait, spin_with_sample_fast_path
+from .participant import ReadyAnnouncer, declare_recorder_wait, finish_participant, spin_with_sample_fast_path
 
 SOURCE = "learner"
 LEARNER_EVENTS_TOPIC = "/pendulum/learner/events"
@@ -330,7 +330,7 @@ def spin_learner(node: LearnerNode) -> None:
 
 
 def main() -> int:
-    return run_node(LearnerNode, spin_learner)
+    return run_node(LearnerNode, spin_learner, finish=finish_participant)
 
 
 if __name__ == "__main__":

@@ -15,6 +15,11 @@ wall-clock timer (sim time stands still during the handshake) and publishes one
 
 The plant counts a first answer from a source as its ready signal. After that the
 announcer's timer is destroyed; a plant that restarts is not supported.
+
+At the end the same count matters again: a participant run with
+``run_node(..., finish=finish_participant)`` stops on SIGINT/SIGTERM without rclpy
+shutting the context down first, and, when it waited for recorders, lets them
+acknowledge its last commands and events before it exits (:func:`finish_participant`).
 """
 
 from __future__ import annotations
@@ -28,7 +33,7 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMessage
 
-from .common import int_descriptor, make_command, time_to_ns
+from .common import int_descriptor, make_command, stop_requested, time_to_ns, wait_for_acks
 
 POLL_PERIOD = 0.02  # s, wall clock
 IDLE_WAIT_NS = 10_000_000  # ns (wall): with no sample for this long, the executor serves the rest
@@ -92,6 +97,20 @@ class ReadyAnnouncer:
         if self.clock_subscription is not None:
             self.node.destroy_subscription(self.clock_subscription)
 
+    def flush(self) -> float:
+        """Wait (s) until the readers have acknowledged the last commands and events;
+        only when recorders were asked for: nobody else needs the tail of a run."""
+        if self.recorders <= 0:
+            return 0.0
+        return wait_for_acks((self.publisher, *self.recorded_publishers))
+
+
+def finish_participant(node: Node) -> None:
+    """``run_node``'s ``finish`` for a participant whose announcer is ``node.ready``."""
+    announcer = getattr(node, "ready", None)
+    if announcer is not None:
+        announcer.flush()
+
 
 def spin_with_sample_fast_path(
     node: Node, samples, needs_executor: Callable[[], bool], stop: Callable[[], bool] = lambda: False
@@ -107,14 +126,15 @@ def spin_with_sample_fast_path(
     SERVE_EVERY samples. While it
     is true (before the node is ready; while timers or service calls are pending,
     which only the executor serves) the executor spins as usual. Either way the
-    samples reach the same callback, in order. Returns on shutdown or once ``stop()``.
+    samples reach the same callback, in order. Returns on shutdown, on a stop signal
+    (:func:`~pendulum_ros.nodes.common.stop_requested`) or once ``stop()``.
     """
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     services = list(node.services)  # a service request (e.g. set_parameters) wakes the wait at once
     waiter = _rclpy.WaitSet(1, 0, 0, 0, len(services), 0, node.context.handle)
     served = 0
-    while rclpy.ok() and not stop():
+    while rclpy.ok() and not stop() and not stop_requested():
         if needs_executor():
             executor.spin_once(timeout_sec=IDLE_WAIT_NS * 1e-9)
             continue

@@ -26,8 +26,6 @@ import numpy as np
 import rclpy
 from rcl_interfaces.msg import ParameterType
 from rclpy.clock import Clock, ClockType
-from rclpy.duration import Duration
-from rclpy.exceptions import InvalidHandle
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.event_handler import SubscriptionEventCallbacks
@@ -62,12 +60,12 @@ from .common import (
     read_command,
     read_next_effort,
     run_node,
+    wait_for_acks,
 )
 
 DISTURBANCE_TOPIC = "/pendulum/disturbance"
 CLOCK_PERIOD_NS = 10_000_000  # ns of sim time between /clock messages while integrating freely
 REPUBLISH_PERIOD = 0.1  # s wall: /clock is re-sent while waiting (rclpy subscribes it best-effort)
-FLUSH_BUDGET = 3.5  # s (wall): readers acknowledge the last samples (Fast DDS heartbeat: 3 s)
 SPIN_EVERY_TICKS = 20  # ticks: kicks and parameter services are served this often in lockstep
 
 
@@ -392,27 +390,12 @@ class PlantNode(Node):
 
     # --- summary ------------------------------------------------------------------------------
 
-    def flush(self, budget: float = FLUSH_BUDGET) -> float:
-        """Let the readers acknowledge the last samples before the plant exits (s waited).
-
-        A reliable writer that goes away takes its unacknowledged samples with it, so a
-        recorder could miss the last ticks of a run. Readers acknowledge on the writer's
-        heartbeat, every 3 s with Fast DDS's defaults, so this takes up to that long; the
-        publishers' heartbeats run concurrently, hence one budget for all of them. Only
-        done when recorders were asked for (``wait_for_recorders``); after an interrupt the
-        context may be gone, and then there is nothing left to flush.
-        """
+    def flush(self) -> float:
+        """Let the readers acknowledge the last ticks before the plant exits (s waited);
+        only when recorders were asked for (``wait_for_recorders``)."""
         if self.get_parameter("wait_for_recorders").value <= 0:
             return 0.0
-        start = time.monotonic()
-        for publisher in (self.truth_publisher, self.sample_publisher, self.disturbance_publisher):
-            left = budget - (time.monotonic() - start)
-            try:
-                if left <= 0 or not publisher.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
-                    break
-            except (InvalidHandle, _rclpy.RCLError):
-                break
-        return time.monotonic() - start
+        return wait_for_acks((self.truth_publisher, self.sample_publisher, self.disturbance_publisher))
 
     def summary(self) -> dict:
         wall = time.monotonic() - self.started_wall if self.started_wall else 0.0

@@ -37,6 +37,7 @@ from rclpy.signals import SignalHandlerOptions
 from ..recording.bag import OfferedQos, RunWriter, default_run_name
 from ..recording.mcap import ChunkPolicy
 from ..recording.schema import SchemaError, message_definition, split_type_name
+from ..paths import use_fastdds_profile
 
 DEFAULT_EXCLUDE = (r"^/rosout$", r"^/parameter_events$", r"/_action/", r"^/.*/transition_event$")
 HISTORY_DEPTH = 10000  # messages per topic the middleware may hold for us: 10 s at 1 kHz
@@ -193,6 +194,7 @@ def main() -> int:
     # Own signal handling: on SIGINT/SIGTERM stop spinning, drain what DDS still
     # holds for us, then close the file -- rclpy's default handler would shut the
     # context down first and the queued messages could no longer be taken.
+    use_fastdds_profile()
     rclpy.init(args=sys.argv, signal_handler_options=SignalHandlerOptions.NO)
     stop = []
     signal.signal(signal.SIGINT, lambda *_: stop.append(1))

@@ -13,6 +13,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 
 from ..recording.schema import split_type_name
+from ..paths import use_fastdds_profile
 
 REPLAY_DEPTH = 1000  # publisher history: a listener that lags a little still gets everything
 
@@ -36,6 +37,7 @@ def qos_from_channel(metadata: dict) -> QoSProfile:
 
 class Replayer:
     def __init__(self, mcap, topics: set[str]):
+        use_fastdds_profile()
         rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
         self.stopped = False
         signal.signal(signal.SIGINT, self._stop)

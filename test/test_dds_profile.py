@@ -1,0 +1,71 @@
+"""The Fast DDS profile every pendulum_ros process loads, and how a participant stops.
+
+config/fastdds.xml shortens the reliable writers' heartbeat (repairs and the acks
+before exit take 0.1 s instead of 3 s). Fast DDS reports a profile it cannot parse
+and carries on with its defaults, so a typo in the file would only make things
+slow; these tests catch that, and that the variable named is the one Fast DDS reads.
+"""
+import os
+import signal
+import subprocess
+import sys
+import time
+
+from graph_harness import start, stop
+from pendulum_ros.paths import FASTDDS_PROFILE_VARIABLE, fastdds_profile_file
+
+PROBE = """
+import rclpy
+from std_msgs.msg import String
+rclpy.init()
+node = rclpy.create_node('profile_probe')
+node.create_publisher(String, '/profile_probe', 10)
+node.destroy_node()
+rclpy.shutdown()
+print('participant made')
+"""
+
+
+def participant_output(env: dict, profile) -> str:
+    done = subprocess.run([sys.executable, '-c', PROBE], env={**env, FASTDDS_PROFILE_VARIABLE: str(profile)},
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert 'participant made' in done.stdout
+    return done.stdout + done.stderr
+
+
+def test_fast_dds_loads_the_shipped_profile_without_a_parse_error(ros_env, tmp_path):
+    shipped = fastdds_profile_file()
+    assert 'XMLPARSER' not in participant_output(ros_env, shipped)
+    # The same variable with a broken copy: Fast DDS does read it, and says so.
+    broken = tmp_path / 'broken.xml'
+    broken.write_text(shipped.read_text().replace('<sec>0</sec>', '<sec>zero</sec>'))
+    output = participant_output(ros_env, broken)
+    assert 'XMLPARSER' in output and 'heartbeatPeriod' in output
+
+
+def test_a_node_sets_the_profile_unless_the_caller_chose_one(monkeypatch, tmp_path):
+    from pendulum_ros.paths import use_fastdds_profile
+
+    monkeypatch.delenv(FASTDDS_PROFILE_VARIABLE, raising=False)
+    use_fastdds_profile()
+    assert os.environ[FASTDDS_PROFILE_VARIABLE] == str(fastdds_profile_file())
+    own = tmp_path / 'mine.xml'
+    monkeypatch.setenv(FASTDDS_PROFILE_VARIABLE, str(own))
+    use_fastdds_profile()
+    assert os.environ[FASTDDS_PROFILE_VARIABLE] == str(own)
+
+
+def test_a_controller_stopped_by_sigterm_or_sigint_exits_cleanly_while_it_waits_for_recorders(ros_env, tmp_path):
+    """Controllers take SIGINT/SIGTERM themselves (to flush what their recorders have not
+    acknowledged): a signal must still end them promptly, with exit code 0, whether
+    they are waiting for their start or running."""
+    for number in (signal.SIGTERM, signal.SIGINT):
+        feedback = start('feedback', ros_env, tmp_path, use_sim_time=True, wait_for_recorders=1)
+        deadline = time.monotonic() + 30
+        log = tmp_path / 'feedback.log'
+        while 'feedback K' not in log.read_text() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert 'feedback K' in log.read_text(), log.read_text()
+        assert stop(feedback, number, timeout=10.0) == 0, log.read_text()
+        assert 'Traceback' not in log.read_text()
