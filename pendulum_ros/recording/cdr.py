@@ -39,13 +39,22 @@ def _parse_field_type(field_type: str) -> tuple[str, int | None, bool]:
     return field_type.split("<=")[0], None, False
 
 
-def build_decoders(sections: dict[str, str]) -> dict[str, Callable]:
-    """{pkg/Type: fn(buffer, position, little) -> (dict, position)} for every section."""
-    compiled: dict[str, Callable] = {}
+FieldPlan = list  # [(name, primitive type or None, nested FieldPlan or None, fixed length or None, is_array)]
 
-    def compile_type(key: str, stack: tuple = ()) -> Callable:
-        if key in compiled:
-            return compiled[key]
+
+def field_plans(sections: dict[str, str]) -> dict[str, FieldPlan]:
+    """{pkg/Type: its wire fields in order} for every section of a split definition.
+
+    Constants are left out (not on the wire); a nested message's entry holds that
+    message's own plan (the same list object wherever the type recurs). An empty
+    message gets rosidl's one placeholder byte. Both decoders, this module's and
+    :mod:`.columns`, walk these plans.
+    """
+    plans: dict[str, FieldPlan] = {}
+
+    def plan(key: str, stack: tuple = ()) -> FieldPlan:
+        if key in plans:
+            return plans[key]
         if key in stack:
             raise SchemaError(f"recursive message type {key}")
         if key not in sections:
@@ -63,9 +72,28 @@ def build_decoders(sections: dict[str, str]) -> dict[str, Callable]:
             else:
                 dep = element if "/" in element else f"{package}/{element}"
                 dep_package, dep_name = split_type_name(dep)
-                fields.append((name, None, compile_type(f"{dep_package}/{dep_name}", stack + (key,)), length, is_array))
+                fields.append((name, None, plan(f"{dep_package}/{dep_name}", stack + (key,)), length, is_array))
         if not fields:  # an empty message still carries one placeholder byte (rosidl)
             fields.append(("structure_needs_at_least_one_member", "uint8", None, None, False))
+        plans[key] = fields
+        return fields
+
+    for key in sections:
+        plan(key)
+    return plans
+
+
+def build_decoders(sections: dict[str, str]) -> dict[str, Callable]:
+    """{pkg/Type: fn(buffer, position, little) -> (dict, position)} for every section."""
+    compiled: dict[int, Callable] = {}  # id(plan): its decoder
+
+    def compile_plan(plan: FieldPlan) -> Callable:
+        if id(plan) in compiled:
+            return compiled[id(plan)]
+        fields = [
+            (name, primitive, None if nested is None else compile_plan(nested), length, is_array)
+            for name, primitive, nested, length, is_array in plan
+        ]
 
         def decode(buffer, position: int, little: bool):
             order = "<" if little else ">"
@@ -103,12 +131,10 @@ def build_decoders(sections: dict[str, str]) -> dict[str, Callable]:
                     value[name] = items if is_array else items[0]
             return value, position
 
-        compiled[key] = decode
+        compiled[id(plan)] = decode
         return decode
 
-    for key in sections:
-        compile_type(key)
-    return compiled
+    return {key: compile_plan(plan) for key, plan in field_plans(sections).items()}
 
 
 @lru_cache(maxsize=64)

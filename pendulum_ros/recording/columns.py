@@ -35,8 +35,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from .cdr import CdrError, _parse_field_type
-from .schema import PRIMITIVE_TYPES, SchemaError, field_lines, split_definition, split_type_name
+from .cdr import CdrError, field_plans
+from .schema import split_definition, split_type_name
 
 _DTYPES = {  # type: (numpy code without byte order, size)
     "bool": ("?", 1), "byte": ("u1", 1), "char": ("u1", 1), "int8": ("i1", 1), "uint8": ("u1", 1),
@@ -58,47 +58,13 @@ class Layout:
     structure: list[int] = field(default_factory=list)  # offsets of the uint32 lengths that decide the layout
 
 
-def _plans(sections: dict[str, str]) -> dict[str, list]:
-    plans: dict[str, list] = {}
-
-    def plan(key: str, stack: tuple = ()) -> list:
-        if key in plans:
-            return plans[key]
-        if key in stack:
-            raise SchemaError(f"recursive message type {key}")
-        if key not in sections:
-            raise SchemaError(f"schema has no section for {key}")
-        package = key.split("/")[0]
-        fields = []
-        for field_type, name, rest in field_lines(sections[key]):
-            if "=" in name or rest.startswith("="):
-                continue
-            element, length, is_array = _parse_field_type(field_type)
-            if element == "wstring":
-                raise SchemaError(f"{key}.{name}: wstring is not supported")
-            if element in PRIMITIVE_TYPES:
-                fields.append((name, element, None, length, is_array))
-            else:
-                dep = element if "/" in element else f"{package}/{element}"
-                dep_package, dep_name = split_type_name(dep)
-                fields.append((name, None, plan(f"{dep_package}/{dep_name}", stack + (key,)), length, is_array))
-        if not fields:
-            fields.append(("structure_needs_at_least_one_member", "uint8", None, None, False))
-        plans[key] = fields
-        return fields
-
-    for key in sections:
-        plan(key)
-    return plans
-
-
 class ColumnDecoder:
     """Decodes lists of serialized messages of one type into :class:`Columns`."""
 
     def __init__(self, type_name: str, definition: str):
         package, name = split_type_name(type_name)
         self.type_name = type_name
-        self.root = _plans(split_definition(definition, type_name))[f"{package}/{name}"]
+        self.root = field_plans(split_definition(definition, type_name))[f"{package}/{name}"]
 
     # -- one message ----------------------------------------------------------------
 
