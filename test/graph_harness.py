@@ -97,11 +97,16 @@ class Recorder:
         if with_ground_truth:
             self.node.create_subscription(JointState, common.GROUND_TRUTH_TOPIC, on_truth, common.GROUND_TRUTH_QOS)
         self.events = self.node.create_subscription(DiagnosticArray, common.EVENTS_TOPIC, on_event, common.EVENTS_QOS)
-        # Commands are subscribed because the controllers count this recorder on their
-        # command topics before they report ready; their content is on ground truth.
+        # The controllers count this recorder on their command topics before they report
+        # ready, so it subscribes them too, but on a node of its own that is never spun:
+        # their effect is on ground truth already, and taking 2000 commands/s in this
+        # thread made it lag behind a realtime run. Unread, each keeps its last 100.
+        self.command_node = rclpy.create_node('test_recorder_commands', context=self.context)
         command_type = type(common.make_command(0, 0.0))
         for source in COMMAND_SOURCES:
-            self.node.create_subscription(command_type, common.command_topic(source), lambda m: None, common.COMMAND_QOS)
+            self.command_node.create_subscription(
+                command_type, common.command_topic(source), lambda _message: None, common.COMMAND_QOS
+            )
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.running = True
@@ -123,6 +128,7 @@ class Recorder:
         self.running = False
         self.thread.join(timeout=5)
         self.executor.shutdown()
+        self.command_node.destroy_node()
         self.node.destroy_node()
         rclpy.shutdown(context=self.context)
 

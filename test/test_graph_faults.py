@@ -194,11 +194,14 @@ def test_realtime_plant_zeroes_the_command_of_a_feedforward_node_that_died(ros_e
     its announced burn) forever; the command topics' liveliness lease tells the plant."""
     from pendulum_ros.nodes.common import COMMAND_LEASE_S
 
+    killed_at = []
+
     def kill_at_first_firing(processes, recorder):
         deadline = time.monotonic() + 60
         while not recorder.record.fired and time.monotonic() < deadline:
             time.sleep(0.002)
         processes['feedforward'].kill()  # SIGKILL: no goodbye on the wire
+        killed_at.append(time.time_ns())  # system time, the realtime plant's ROS time
 
     # kick 3 rad/s: U4 fires at ~0.6 s and burns from ~1.02 s for 0.2 s
     run = run_graph(ros_env, tmp_path, mode='realtime', kicks=[(0.5, 3.0)], duration=3.0, during=kill_at_first_firing)
@@ -206,8 +209,10 @@ def test_realtime_plant_zeroes_the_command_of_a_feedforward_node_that_died(ros_e
     stale = [s for s in run.summary['stale'] if s['source'] == 'feedforward']
     assert stale and stale[0]['reason'] == 'liveliness lost', run.summary['stale']
     assert "command source 'feedforward' is stale: its command publisher lost liveliness" in run.logs['plant']
-    fired_at = run.record.fired[0].sample_ns - run.summary['origin_ns']
-    assert stale[0]['t'] * 1e9 - fired_at < (COMMAND_LEASE_S + 1.0) * 1e9  # noticed within the lease (+ load)
+    # Noticed after the kill, within the lease (+ 2 s for a loaded machine), both on the
+    # plant's clock: when this process saw the firing (and killed) is load, not the plant.
+    kill_t = (killed_at[0] - run.summary['origin_ns']) * 1e-9
+    assert kill_t < stale[0]['t'] < kill_t + COMMAND_LEASE_S + 2.0, (kill_t, stale)
     # From then on nothing but feedback acts, and feedback is silent out of view: zero torque there.
     after = stale[0]['t'] * 1e9 + 5e6
     out_of_view = [torque for t, theta, _, torque in run.record.truth

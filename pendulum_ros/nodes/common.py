@@ -265,7 +265,7 @@ _stop_signals: list[int] = []
 
 
 def stop_requested() -> bool:
-    """A SIGINT or SIGTERM arrived (only for nodes run with ``run_node(finish=...)``)."""
+    """A SIGINT or SIGTERM arrived (only for nodes run with ``run_node(own_signals=True)``)."""
     return bool(_stop_signals)
 
 
@@ -273,24 +273,30 @@ def run_node(
     factory: Callable[[], Node],
     spin: Callable[[Node], None] | None = None,
     finish: Callable[[Node], None] | None = None,
+    own_signals: bool | None = None,
 ) -> int:
     """Init rclpy, make the node, spin it (or run ``spin(node)``), always destroy it;
     no traceback on Ctrl-C. Fast DDS gets the package's profile (config/fastdds.xml)
     unless one was chosen.
 
-    Without ``finish``, rclpy's own handlers turn SIGINT/SIGTERM into a shutdown of
-    the context. With it, a signal only sets :func:`stop_requested`, on which
-    ``spin`` must return (within a few ms), and ``finish(node)`` then runs while the
-    context is still up: there a node lets its readers acknowledge its last messages,
-    which is impossible once rclpy has shut down.
+    By default rclpy's own handlers turn SIGINT/SIGTERM into a shutdown of the
+    context, at any point of the node's work. With ``own_signals`` (implied by a
+    ``finish``) a signal only sets :func:`stop_requested`, on which ``spin`` must
+    return or raise ``ExternalShutdownException`` within a few ms; the context stays
+    up until the node is destroyed. So ``finish(node)`` (run when ``spin`` returned)
+    can still let the readers acknowledge the node's last messages, which is
+    impossible once rclpy has shut down, and no publish or wait of the node ever
+    meets a context shut down under it.
     """
     use_fastdds_profile()
-    if finish is None:
-        rclpy.init(args=sys.argv)
-    else:
+    if own_signals is None:
+        own_signals = finish is not None
+    if own_signals:
         rclpy.init(args=sys.argv, signal_handler_options=SignalHandlerOptions.NO)
         for number in (signal.SIGINT, signal.SIGTERM):
             signal.signal(number, lambda received, _frame: _stop_signals.append(received))
+    else:
+        rclpy.init(args=sys.argv)
     node = None
     try:
         node = factory()

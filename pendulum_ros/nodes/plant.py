@@ -60,6 +60,7 @@ from .common import (
     read_command,
     read_next_effort,
     run_node,
+    stop_requested,
     wait_for_acks,
 )
 
@@ -230,6 +231,8 @@ class PlantNode(Node):
                     f"ground-truth subscribers, {now - start:.0f} s)"
                 )
                 last_log = now
+            if stop_requested():
+                raise ExternalShutdownException()
             executor.spin_once(timeout_sec=0.02)
         self.get_logger().info(f"all sources ready after {time.monotonic() - start:.2f} s: starting")
 
@@ -259,7 +262,7 @@ class PlantNode(Node):
             missing = self.book.waiting_for(sources, mark, t_ns)
             if not missing:
                 return
-            if not rclpy.ok(context=self.context):
+            if not rclpy.ok(context=self.context) or stop_requested():
                 raise ExternalShutdownException()
             now = time.monotonic()
             if now - start >= timeout:
@@ -283,7 +286,7 @@ class PlantNode(Node):
     def run_lockstep(self, executor) -> None:
         self.handshake(executor)
         self.started_wall = time.monotonic()
-        while rclpy.ok() and not self.done():
+        while rclpy.ok() and not self.done() and not stop_requested():
             t_ns = self.plant.t_ns
             measurement, stamp = self.begin()
             wakers = self.book.due_wakeups(t_ns)
@@ -329,7 +332,7 @@ class PlantNode(Node):
         self.waiter = _rclpy.WaitSet(len(self.command_subscriptions), 0, 0, 0, 0, 0, self.context.handle)
         waiter = self.waiter
         subscriptions = list(self.command_subscriptions.values())
-        while rclpy.ok() and not self.done():
+        while rclpy.ok() and not self.done() and not stop_requested():
             self.take_commands()
             elapsed = self.wall.now().nanoseconds - wall_origin
             due = elapsed // dt_ns
@@ -448,7 +451,7 @@ def spin_plant(node: PlantNode) -> None:
 
 
 def main() -> int:
-    return run_node(PlantNode, spin_plant)
+    return run_node(PlantNode, spin_plant, own_signals=True)  # an interrupted run still flushes
 
 
 if __name__ == "__main__":
