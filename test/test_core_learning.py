@@ -170,7 +170,7 @@ class OverBleedFirst(BisectStrategy):
 
 def test_an_over_bleeding_trial_is_detected_recovered_and_learning_goes_on():
     config = LearnerConfig(v_min=2.0, v_max=2.4, seed=1)
-    learner = OnlineLearner(PARAMS, config, strategy=OverBleedFirst(PARAMS, config, CatchWindow(PARAMS, _region(), config.energy_margin)))
+    learner = _over_bleed_learner(config)
     result = run_learning_session(PARAMS, config, max_sim_time=200.0, learner=learner)
     first = next(t for t in result.learner.trials if t.tau == 0.8)
     assert first.stuck and first.recovered and not first.caught
@@ -201,6 +201,53 @@ def test_a_killed_learner_resumes_from_its_file_without_repeating_a_stored_trial
     assert [t.__dict__ for t in finished.trials[:6]] == stored
     assert finished.finished and finished.summary()["complete"]
     assert len(json.loads(state.read_text())["trials"]) == len(finished.trials)
+
+
+def _over_bleed_learner(config):
+    return OnlineLearner(PARAMS, config, strategy=OverBleedFirst(PARAMS, config, CatchWindow(PARAMS, _region(), config.energy_margin)))
+
+
+@pytest.mark.parametrize("moment", ["out of view, before the deadline", "during the recovery"])
+def test_a_learner_restarted_out_of_view_recovers_the_trip_as_if_never_stopped(moment):
+    """Killed while the over-bleeding trip is out of view (the pendulum never comes back by
+    itself): the restarted learner, knowing only its state document, still recovers it, and
+    the session is the uninterrupted one trial for trial."""
+    config = LearnerConfig(v_min=2.0, v_max=2.4, seed=1)
+    reference = run_learning_session(PARAMS, config, max_sim_time=200.0, learner=_over_bleed_learner(config)).learner
+    restarts = []
+
+    def restart(learner, t_ns):
+        trip = learner.trip
+        if restarts or trip is None or trip.firing.tau != 0.8:
+            return False
+        due = trip.recovery_from_ns is not None if moment == "during the recovery" else t_ns > trip.exit_sample.t_ns + 50_000_000
+        if due and (moment == "during the recovery" or trip.recovery_from_ns is None):
+            restarts.append((t_ns, json.loads(json.dumps(learner.state_document()))["trip"]))
+            return True
+        return False
+
+    restarted = run_learning_session(PARAMS, config, max_sim_time=200.0, learner=_over_bleed_learner(config), restart=restart).learner
+    assert len(restarts) == 1
+    kept = restarts[0][1]
+    assert kept is not None and kept["firing"]["tau"] == 0.8
+    assert (kept["recovery_from_ns"] is not None) == (moment == "during the recovery")
+    assert [t.__dict__ for t in restarted.trials] == [t.__dict__ for t in reference.trials]
+    first = next(t for t in restarted.trials if t.tau == 0.8)
+    assert first.stuck and first.recovered and restarted.finished
+
+
+def test_a_state_document_without_the_trip_record_still_loads_and_a_broken_one_is_refused(tmp_path):
+    config = LearnerConfig(v_min=2.0, v_max=2.4, seed=1)
+    stopped = run_learning_session(PARAMS, config, max_sim_time=200.0, learner=_over_bleed_learner(config),
+                                   stop=lambda l: len(l.trials) >= 1).learner
+    document = json.loads(json.dumps(stopped.state_document()))
+    del document["trip"]  # a file from before trips were kept
+    assert len(OnlineLearner.from_document(document, PARAMS, config).trials) == 1
+    document["trip"] = {"exit_sample": {"t_ns": 1, "theta": 3.0}, "firing": {}, "recovery_from_ns": None}
+    state = tmp_path / "learner.json"
+    state.write_text(json.dumps(document))
+    with pytest.raises(LearnerStateError, match="corrupt record of the trip in progress"):
+        OnlineLearner.resume(state, PARAMS, config)
 
 
 def test_a_corrupt_or_mismatched_state_file_is_refused_and_left_untouched(tmp_path):

@@ -5,7 +5,8 @@
   range both ways, and the learner never subscribes to the ground truth;
 * a forced over-bleeding trial is detected, recovered (out of view, on the
   learner's own wake-ups), and learning goes on -- again equal to in process;
-* a learner killed with SIGKILL and restarted resumes from its file and finishes;
+* a learner killed with SIGKILL and restarted resumes from its file and finishes, also
+  when killed out of view in the middle of an over-bleeding trip;
 * a table update arriving during a burn takes effect only after it.
 """
 import json
@@ -137,6 +138,43 @@ def test_a_killed_learner_resumes_from_its_file_without_repeating_a_stored_trial
     assert [t['index'] for t in final] == list(range(len(final)))
     assert len(final) > len(stored) and result['summary']['complete']
     assert result['summary']['trips'] == len(final)
+
+
+def test_a_learner_killed_out_of_view_mid_trip_is_restarted_and_the_session_goes_on_as_if_never_stopped(ros_env, tmp_path):
+    """SIGKILL right after the over-bleeding trip left the window (the pendulum will not come
+    back by itself), restart: the new learner takes the trip from its file, answers the tick
+    the plant is still waiting at, recovers the pendulum, and the stored trials are those of
+    the uninterrupted in-process session."""
+    overbleed_tau = OverBleedFirstStrategy.OVERBLEED[1]
+    state = tmp_path / 'learner.json'
+    parameters = dict(v_min=2.0, v_max=2.4, seed=1, state_file=str(state), force_overbleed=True)
+    processes = start_graph(ros_env, tmp_path, parameters)
+
+    def trip_in_progress():
+        try:
+            trip = json.loads(state.read_text()).get('trip')
+        except (OSError, ValueError):
+            return None
+        return trip if trip is not None and trip['firing']['tau'] == overbleed_tau else None
+
+    deadline = time.monotonic() + 90
+    while time.monotonic() < deadline and trip_in_progress() is None:
+        time.sleep(0.005)
+    processes['learner'].send_signal(signal.SIGKILL)
+    processes['learner'].wait()
+    kept = trip_in_progress()
+    assert kept is not None, 'the learner never stored the over-bleeding trip'
+    (tmp_path / 'learner.log').rename(tmp_path / 'learner-killed.log')
+    processes['learner'] = start('learner', ros_env, tmp_path, use_sim_time=True, **parameters)
+    result = finish_graph(processes, tmp_path)
+    assert result['summary'] is not None, result['logs']['learner'][-3000:]
+    assert 'and the trip out of view in progress' in result['logs']['learner']
+    config = LearnerConfig(v_min=2.0, v_max=2.4, seed=1)
+    window = OnlineLearner(PARAMS, config).window
+    reference = run_learning_session(PARAMS, config, learner=OnlineLearner(PARAMS, config, strategy=OverBleedFirstStrategy(PARAMS, config, window)))
+    assert stored_trials(state) == [asdict(t) for t in reference.learner.trials]
+    assert result['summary']['recovered'] == 1 and result['summary']['complete']
+    assert result['codes']['plant'] == 0 and not json.loads(state.read_text())['trip']
 
 
 def test_a_table_update_arriving_during_a_burn_takes_effect_only_after_the_burn(ros_env, tmp_path):

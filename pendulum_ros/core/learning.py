@@ -535,6 +535,7 @@ class _Trip:
     energy_out: float
     plan: TrialPlan | None
     deadline_ns: int
+    recovery_from_ns: int | None = None  # when the recovery was planned (it is a function of this)
 
 
 class OnlineLearner:
@@ -574,6 +575,7 @@ class OnlineLearner:
         self.command = 0.0  # N m, held by the plant between messages
         self.pump_direction = 1
         self._last_sample: Measurement | None = None
+        self.state_version = 0  # grows whenever state_document() changes: a node saves then
         self._advance_plan()
 
     # ------------------------------------------------------------- public API
@@ -668,15 +670,27 @@ class OnlineLearner:
     # ------------------------------------------------------------- persistence
 
     def state_document(self) -> dict[str, Any]:
+        """Everything a restarted learner needs: every trial, and the trip out of view in
+        progress (its exit sample and firing, and when its recovery was planned), from
+        which the deadline and the recovery are recomputed exactly."""
+        trip = None
+        if self.trip is not None:
+            m = self.trip.exit_sample
+            trip = {
+                "exit_sample": {"t_ns": m.t_ns, "theta": m.theta, "omega": m.omega},
+                "firing": asdict(self.trip.firing),
+                "recovery_from_ns": self.trip.recovery_from_ns,
+            }
         return {
             "format": STATE_FORMAT,
             "params": self.params.to_dict(),
             "config": asdict(self.config),
             "trials": [asdict(t) for t in self.trials],
+            "trip": trip,
         }
 
     def save(self, path: str | Path) -> None:
-        """Write every trial so far, atomically (JSON)."""
+        """Write :meth:`state_document`, atomically (JSON)."""
         atomic_write_text(path, json.dumps(self.state_document(), indent=1) + "\n")
 
     @classmethod
@@ -691,19 +705,44 @@ class OnlineLearner:
             raise LearnerStateError(f"{path}: cannot read learner state ({error.strerror})") from None
         except json.JSONDecodeError as error:
             raise LearnerStateError(f"{path}: corrupt learner state, not JSON ({error.msg} at line {error.lineno})") from None
+        return cls.from_document(document, params, config, strategy, origin=str(path))
+
+    @classmethod
+    def from_document(
+        cls, document: Any, params: PendulumParams, config: LearnerConfig, strategy: Strategy | None = None,
+        origin: str = "learner state",
+    ) -> "OnlineLearner":
+        """A learner that continues from a :meth:`state_document` (``origin`` names it in errors)."""
         if not isinstance(document, dict) or document.get("format") != STATE_FORMAT:
-            raise LearnerStateError(f"{path}: not a learner state file (format must be {STATE_FORMAT!r})")
+            raise LearnerStateError(f"{origin}: not a learner state file (format must be {STATE_FORMAT!r})")
         if document.get("params") != params.to_dict():
-            raise LearnerStateError(f"{path}: learner state was made with other physical parameters; refusing to mix")
+            raise LearnerStateError(f"{origin}: learner state was made with other physical parameters; refusing to mix")
         if document.get("config") != asdict(config):
-            raise LearnerStateError(f"{path}: learner state was made with another learner configuration; refusing to mix")
+            raise LearnerStateError(f"{origin}: learner state was made with another learner configuration; refusing to mix")
         learner = cls(params, config, strategy=strategy)
         try:
             trials = [Trial(**t) for t in document["trials"]]
         except (KeyError, TypeError) as error:
-            raise LearnerStateError(f"{path}: corrupt trial record ({error})") from None
+            raise LearnerStateError(f"{origin}: corrupt trial record ({error})") from None
+        trip = document.get("trip")  # absent in files written before trips were kept
+        try:
+            if trip is not None:
+                sample = trip["exit_sample"]
+                exit_sample = Measurement(int(sample["t_ns"]), float(sample["theta"]), float(sample["omega"]))
+                firing = Firing(**trip["firing"])
+                recovery_from = trip["recovery_from_ns"]
+                recovery_from = None if recovery_from is None else int(recovery_from)
+        except (KeyError, TypeError, ValueError) as error:
+            raise LearnerStateError(f"{origin}: corrupt record of the trip in progress ({error})") from None
         for trial in trials:
             learner._record(trial)
+        if trip is not None:  # the same trip, deadline and recovery as before the restart
+            learner.trigger.firing = firing
+            learner._open_trip(exit_sample, firing)
+            learner._last_sample = exit_sample
+            if recovery_from is not None:
+                learner._start_recovery(recovery_from)
+        learner.state_version = 0
         return learner
 
     # ------------------------------------------------------------- internals
@@ -785,6 +824,7 @@ class OnlineLearner:
         expected = min(expected, int(self.config.max_trip_time * 1e9))
         deadline = firing.crossing_time_ns + expected + int(round(self.config.overdue_margin * 1e9))
         self.trip = _Trip(firing, m, float(energy_error(m.theta, m.omega, self.params)), plan, deadline)
+        self.state_version += 1
 
     def _expected_trip_ns(self, m: Measurement, firing: Firing) -> int | None:
         """Dead-reckoned return time from the exit sample (None if it cannot return)."""
@@ -841,6 +881,7 @@ class OnlineLearner:
     def _record(self, trial: Trial) -> None:
         """Store a trial, tell the strategy, and plan the next one."""
         self.trials.append(trial)
+        self.state_version += 1
         if trial.tau == 0.0 and trial.energy_back is not None and not trial.stuck:
             self.strategy.observe_free_trip(trial.boundary_speed, trial.trip_time)
         if trial.purpose != "free":
@@ -938,6 +979,8 @@ class OnlineLearner:
             k_ns += dt_ns
         schedule.append((k_ns, 0.0))
         self.recovery = schedule
+        trip.recovery_from_ns = t_ns
+        self.state_version += 1
 
 
 def _named_table(rows, source: str) -> ProtocolTable:

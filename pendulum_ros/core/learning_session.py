@@ -10,6 +10,7 @@ of the held commands.
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -44,13 +45,16 @@ def run_learning_session(
     stop: Callable[[OnlineLearner], bool] | None = None,
     record_every: int = 0,
     initial_state: tuple[float, float] = (math.pi, 0.0),
+    restart: Callable[[OnlineLearner, int], bool] | None = None,
 ) -> LearningSessionResult:
     """Learn from rest upright until every bin is done (or ``max_sim_time`` s).
 
     ``learner`` continues an existing (e.g. resumed) learner; ``state_path``
     saves the learner after every trial; ``stop(learner)`` ends the session
     early when it returns True (checked after each trial); ``record_every`` > 0
-    keeps every n-th step of the trajectory.
+    keeps every n-th step of the trajectory. ``restart(learner, t_ns)``, asked
+    before each step: when True the learner is replaced by one resumed from its
+    own state document, as a learner node killed and restarted there would be.
     """
     learner = learner or OnlineLearner(params, config)
     feedback = FeedbackController(params, learner.region)
@@ -66,6 +70,10 @@ def run_learning_session(
     k = 0
     for k in range(steps):
         t_ns = k * dt_ns
+        if restart is not None and restart(learner, t_ns):
+            strategy = type(learner.strategy)(params, config, learner.window)
+            document = json.loads(json.dumps(learner.state_document()))  # through the file's format
+            learner = OnlineLearner.from_document(document, params, config, strategy)
         m = observe(t_ns, theta, omega, params)
         if m is not None:
             feedback_command = feedback.command(m.theta, m.omega)

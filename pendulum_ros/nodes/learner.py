@@ -15,9 +15,11 @@ always decides the next crossing with the table the reference would use
 (docs/learning.md, "Determinism").
 
 Learns only from ``/joint_states`` (and its own mirror of the other
-controllers); never subscribes to the ground truth. Per trial it saves its
-state file (JSON, atomic) and publishes a DiagnosticArray on
-``/pendulum/learner/events``; when every bin is done and the pendulum is back
+controllers); never subscribes to the ground truth. It saves its state file
+(JSON, atomic) whenever that changes -- the pendulum left the window, a trial
+ended, a recovery was planned -- before it answers the tick, so a learner
+restarted even out of view goes on with the same trip; per trial it publishes a
+DiagnosticArray on ``/pendulum/learner/events``; when every bin is done and the pendulum is back
 in the feedback region it hands the learned table to the feedforward node,
 writes ``learned_table.yaml``, ``minimal_table.yaml`` and
 ``learner_summary.json`` into ``output_dir``, prints ``LEARNER_SUMMARY {json}``
@@ -133,6 +135,7 @@ class LearnerNode(Node):
         self.table_file = self.work_dir / "working_table.yaml"  # what the feedforward node is told to load
         self.pushed_version: int | None = None
         self.trials_saved = len(self.learner.trials)
+        self.saved_version = self.learner.state_version
         self.done = False
         self.exit_requested = False
         self.finished_at_trial: int | None = None  # trips stored when every bin was done
@@ -153,7 +156,9 @@ class LearnerNode(Node):
         self.get_logger().info(
             f"learning {self.config.v_min:.2f}-{self.config.v_max:.2f} rad/s in {summary['bins']} bins of {self.config.bin_width:g} rad/s, "
             f"strategy {self.config.strategy}, seed {self.config.seed}"
-            + (f", resumed {len(self.learner.trials)} trials from {self.state_file}" if self.learner.trials else "")
+            + (f", resumed {len(self.learner.trials)} trials"
+               + (" and the trip out of view in progress" if self.learner.trip is not None else "")
+               + f" from {self.state_file}" if self.learner.trials or self.learner.trip is not None else "")
         )
 
     # --- parameters ---------------------------------------------------------------------
@@ -194,7 +199,16 @@ class LearnerNode(Node):
         self.push_table(self.learner.table, self.learner.table_version, self.become_ready)
 
     def become_ready(self) -> None:
-        self.ready = ReadyAnnouncer(self, self.command_publisher, [self.event_publisher])
+        self.ready = ReadyAnnouncer(self, self.command_publisher, [self.event_publisher], self.answer_ready)
+
+    def answer_ready(self, now_ns: int) -> None:
+        """The first answer. A learner resumed in the middle of a trip out of view has a
+        wake-up to announce (the overdue deadline, or its recovery's next switch), or is
+        already overdue; in lockstep the plant is still waiting for the killed learner's
+        answer at exactly that tick, so the trip goes on as if nothing had happened."""
+        self.learner.on_time(now_ns)
+        self.store_state()
+        self.answer(now_ns)
 
     def push_table(self, table: ProtocolTable, version: int, then) -> None:
         """Make the feedforward node load ``table``; call ``then()`` once it has replied."""
@@ -242,7 +256,7 @@ class LearnerNode(Node):
             self.answer(t_ns)
             return
         self.learner.on_sample(m)
-        self.store_new_trials()
+        self.store_state()
         if self.learner.finished and self.finished_at_trial is None:
             self.finished_at_trial = len(self.learner.trials)
         caught = self.learner.feedback.in_region(m.theta, m.omega)
@@ -262,6 +276,7 @@ class LearnerNode(Node):
             self.arm_wakeup(deadline_ns, now)
             return
         self.learner.on_time(now)
+        self.store_state()  # a recovery planned now is kept before it is announced
         self.answer(now)
 
     def arm_wakeup(self, deadline_ns: int | None, now_ns: int) -> None:
@@ -283,12 +298,16 @@ class LearnerNode(Node):
 
     # --- trials and the end ------------------------------------------------------------------
 
-    def store_new_trials(self) -> None:
-        trials = self.learner.trials
-        if len(trials) == self.trials_saved:
+    def store_state(self) -> None:
+        """Save the state file if the learner's state changed (a trip left or ended, a trial,
+        a recovery planned) and announce new trials. Called before the answer: a kill after
+        it loses nothing the answer depended on."""
+        if self.learner.state_version == self.saved_version:
             return
+        self.saved_version = self.learner.state_version
         if self.state_file is not None:
-            self.learner.save(self.state_file)  # before the answer: a kill after it loses nothing stored
+            self.learner.save(self.state_file)
+        trials = self.learner.trials
         for trial in trials[self.trials_saved:]:
             event = trial_event(trial, self.learner)
             self.event_publisher.publish(event)

@@ -52,10 +52,16 @@ def declare_recorder_wait(node: Node) -> int:
 
 
 class ReadyAnnouncer:
-    def __init__(self, node: Node, command_publisher, recorded_publishers=()):
+    """``first_answer(now_ns)``, if given, publishes the ready command itself (a node that
+    may have a wake-up due already, e.g. a learner resumed mid-trip, announces it there);
+    by default it is a zero command with no wake-up."""
+
+    def __init__(self, node: Node, command_publisher, recorded_publishers=(),
+                 first_answer: Callable[[int], None] | None = None):
         self.node = node
         self.publisher = command_publisher
         self.recorded_publishers = tuple(recorded_publishers)
+        self.first_answer = first_answer
         self.recorders = declare_recorder_wait(node)
         self.sim_time = bool(node.get_parameter("use_sim_time").value)
         self.first_clock_ns: int | None = None
@@ -92,7 +98,11 @@ class ReadyAnnouncer:
                 )
             return
         self.done = True
-        self.publisher.publish(make_command(self.node.get_clock().now().nanoseconds, 0.0))
+        now_ns = self.node.get_clock().now().nanoseconds
+        if self.first_answer is not None:
+            self.first_answer(now_ns)
+        else:
+            self.publisher.publish(make_command(now_ns, 0.0))
         self.node.destroy_timer(self.timer)
         if self.clock_subscription is not None:
             self.node.destroy_subscription(self.clock_subscription)
