@@ -6,7 +6,7 @@ import pytest
 import numpy as np
 
 from pendulum_ros.core.dynamics import rk4_step
-from pendulum_ros.core.lockstep import SYNC_EVERY, CommandBook, may_leave_window, tick_at_or_after
+from pendulum_ros.core.lockstep import SYNC_EVERY, CommandBook, may_leave_window, near_edge_answer_owed, tick_at_or_after
 from pendulum_ros.core.sensing import is_visible, predicted_exit_time_ns, Measurement
 from pendulum_ros.core.params import PendulumParams
 from pendulum_ros.core.plant import Kick, Plant, kick_schedule
@@ -100,21 +100,92 @@ def test_a_near_edge_source_is_awaited_only_near_the_edge_or_while_it_holds_some
     for source in book.sources:
         book.receive(source, 0, 0.0, None, near_edge_only=(source == 'feedforward'))
     # upright, nothing held: the near-edge source is skipped, the others (default) awaited
-    assert book.awaited_on_sample(math.pi, 0.0) == ['feedback', 'learner']
-    assert book.awaited_on_sample(math.pi + 0.2999, 1.0) == ['feedback', 'feedforward', 'learner']
+    assert book.awaited_on_sample(math.pi, 0.0, MS) == ['feedback', 'learner']
+    assert book.awaited_on_sample(math.pi + 0.2999, 1.0, MS) == ['feedback', 'feedforward', 'learner']
     book.receive('feedforward', MS, 0.0, 400 * MS, near_edge_only=True)  # a pending wake-up: awaited
-    assert 'feedforward' in book.awaited_on_sample(math.pi, 0.0)
+    assert 'feedforward' in book.awaited_on_sample(math.pi, 0.0, MS)
     book.receive('feedforward', 2 * MS, -3.0, None, near_edge_only=True)  # a held burn: awaited
-    assert 'feedforward' in book.awaited_on_sample(math.pi, 0.0)
+    assert 'feedforward' in book.awaited_on_sample(math.pi, 0.0, MS)
     book.receive('feedforward', 3 * MS, 0.0, None, near_edge_only=True)
     book.mark_stale('learner')
-    assert book.awaited_on_sample(math.pi, 0.0) == ['feedback']
-    # ...but at least every SYNC_EVERY samples, so its backlog stays bounded
-    waits = [('feedforward' in book.awaited_on_sample(math.pi, 0.0)) for _ in range(3 * SYNC_EVERY)]
-    assert sum(waits) == 3 and all(waits[k] for k in range(SYNC_EVERY - 2, 3 * SYNC_EVERY, SYNC_EVERY))
+    assert book.awaited_on_sample(math.pi, 0.0, MS) == ['feedback']
+    # ...but on every sync sample (tick index a multiple of SYNC_EVERY), so its backlog stays bounded
+    waits = [k for k in range(1, 3 * SYNC_EVERY + 1) if 'feedforward' in book.awaited_on_sample(math.pi, 0.0, k * MS)]
+    assert waits == [SYNC_EVERY, 2 * SYNC_EVERY, 3 * SYNC_EVERY]
+
+
+@pytest.mark.parametrize('late_burn', [False, True], ids=['catching table', 'U2 burns after the return'])
+def test_a_near_edge_source_that_answers_only_owed_samples_never_leaves_the_plant_waiting(late_burn):
+    """The feedforward source answers only the samples it owes (near_edge_answer_owed) and
+    its wake-ups; answers the plant does not wait for reach it as late as possible (only
+    when it next waits). Over kicks both ways (U1, U2, U4, U6, U7), and with a U2 whose burn
+    is still pending when the pendulum comes back (cancelled on a sample), the plant never
+    waits on a sample the source does not answer, and holds the torque of the reference
+    simulation every tick."""
+    import dataclasses
+
+    from graph_harness import CATCHING_TABLE
+    from pendulum_ros.core.controller import FeedforwardTrigger
+    from pendulum_ros.core.feedback import FeedbackController
+    from pendulum_ros.core.protocols import load_table
+    from pendulum_ros.core.sensing import observe
+    from pendulum_ros.core.simulator import Kick as SimKick, simulate
+
+    table = load_table(CATCHING_TABLE)
+    if late_burn:
+        rows = tuple(dataclasses.replace(p, t1=2.5, tau=0.1) if p.name == 'U2' else p for p in table.protocols)
+        table = dataclasses.replace(table, protocols=rows)
+    kicks = [SimKick(0.5 + 2.5 * i, size) for i, size in enumerate([3.0, -2.2, 3.8, -4.4, 1.9, -3.0])]
+    reference = simulate(PARAMS, table, (math.pi, 0.0), 16.0, kicks)
+    trigger, feedback = FeedforwardTrigger(PARAMS, table), FeedbackController(PARAMS)
+    book = CommandBook(['feedback', 'feedforward'], PARAMS)
+    book.receive('feedback', 0, 0.0, None)
+    book.receive('feedforward', 0, 0.0, None, near_edge_only=True)
+    in_flight = []  # feedforward answers sent but not yet delivered to the plant
+    held = cancelled = False
+    awaited_samples = skipped_answers = 0
+
+    def send(t_ns):
+        nonlocal held
+        switch = trigger.next_switch_ns(t_ns)
+        in_flight.append((t_ns, trigger.torque_at(t_ns), switch))
+        held = trigger.torque_at(t_ns) != 0.0 or switch is not None
+
+    def deliver():
+        for stamp, torque, switch in in_flight:
+            book.receive('feedforward', stamp, torque, switch, near_edge_only=True)
+        in_flight.clear()
+
+    traj = reference.trajectory
+    for k, t in enumerate(traj.t):
+        t_ns = int(round(t * 1e9))
+        if 'feedforward' in book.due_wakeups(t_ns):
+            send(t_ns)
+            deliver()
+        m = observe(t_ns, float(traj.theta[k]), float(traj.omega[k]), PARAMS)
+        if m is not None:
+            awaited = book.awaited_on_sample(m.theta, m.omega, t_ns)
+            cancelled |= trigger.on_sample(m).cancelled is not None and trigger.firing is None and held
+            holds = trigger.torque_at(t_ns) != 0.0 or trigger.next_switch_ns(t_ns) is not None
+            owed = near_edge_answer_owed(m.theta, m.omega, t_ns, PARAMS, holds, held)
+            if 'feedforward' in awaited:
+                assert owed, f'the plant waits at t = {t:.3f} s for an answer the source leaves out'
+                awaited_samples += 1
+            if owed:
+                send(t_ns)
+            else:
+                skipped_answers += 1
+            if 'feedforward' in awaited:
+                deliver()
+            book.receive('feedback', t_ns, feedback.command(m.theta, m.omega), None)
+        assert book.torque() == traj.torque[k], f'torque differs at t = {t:.3f} s'
+    fired = {f.protocol_name for f in reference.firings}
+    assert fired == {'U1', 'U2', 'U4', 'U6', 'U7'} if not late_burn else 'U2' in fired
+    assert cancelled == late_burn  # the late U2 burn was pending at the return: cancelled there
+    assert awaited_samples > 0 and skipped_answers > 10 * awaited_samples
 
 
 def test_a_source_that_does_not_declare_itself_is_awaited_on_every_sample():
     book = CommandBook(['learner'], PARAMS)
     book.receive('learner', 0, 0.0, None)
-    assert all(book.awaited_on_sample(math.pi, 0.0) == ['learner'] for _ in range(3 * SYNC_EVERY))
+    assert all(book.awaited_on_sample(math.pi, 0.0, k * MS) == ['learner'] for k in range(3 * SYNC_EVERY))

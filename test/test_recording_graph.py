@@ -15,9 +15,12 @@ from pendulum_ros.core.params import load_params
 from pendulum_ros.core.protocols import load_table, save_table
 from pendulum_ros.core.simulator import Kick, simulate
 from pendulum_ros.paths import default_params_file, default_table_file
+from pendulum_ros.recording.check import owed_but_unanswered
 from pendulum_ros.recording.run import load_run
 
 pytest.importorskip("pendulum_ros.nodes.plant")
+PARAMS = load_params(default_params_file())
+TABLE = load_table(default_table_file())
 
 TOPICS = ("['/joint_states:sensor_msgs/msg/JointState','/pendulum/ground_truth:sensor_msgs/msg/JointState',"
           "'/pendulum/command/feedback:trajectory_msgs/msg/JointTrajectory',"
@@ -70,14 +73,6 @@ class CommandWatcher:
         while self.running:
             self.executor.spin_once(timeout_sec=0.05)
 
-    def wait_until_feedforward_caught_up(self, timeout: float = 30.0) -> None:
-        """The plant waits for feedback's answer to every sample but for feedforward's only near the
-        window edge (its ``AWAIT_NEAR_EDGE`` rule), so when the plant exits feedforward may still be
-        answering the last samples. Wait until it has answered the last sample feedback answered."""
-        deadline = time.monotonic() + timeout
-        while self.latest["feedforward"] < self.latest["feedback"] and time.monotonic() < deadline:
-            time.sleep(0.02)
-
     def close(self):
         import rclpy
         self.running = False
@@ -109,7 +104,8 @@ def lockstep_run(tmp_path_factory, isolated_ros_world):
             env=ros_env, capture_output=True, text=True, timeout=90)
         assert plant.returncode == 0, plant.stderr[-2000:]
         summary = json.loads(next(l for l in plant.stdout.splitlines() if l.startswith("PLANT_SUMMARY"))[14:])
-        watcher.wait_until_feedforward_caught_up()
+        # Nothing to wait for: every answer a controller owes the plant waited for, and
+        # stopped, each one lets the recorder acknowledge its last messages first.
     finally:
         watcher.close()
         for process in controllers + [recorder]:
@@ -125,10 +121,34 @@ def test_recorded_lockstep_run_has_exactly_what_the_plant_published(lockstep_run
     assert run.mcap.recovery.complete
     assert len(run.sample_ns) == summary["samples"]
     assert len(run.truth_ns) == summary["ticks"]
-    # the plant waits for an answer to every sample from each controller: all of them are in the file
-    for source in ("feedback", "feedforward"):
-        assert set(run.sample_ns.tolist()) <= set(run.commands[source].stamp_ns.tolist())
+    # feedback answers every sample; feedforward (near-edge only) every sample it owes
+    # and few others: all of them are in the file
+    samples = set(run.sample_ns.tolist())
+    assert samples <= set(run.commands["feedback"].stamp_ns.tolist())
+    answered = samples & set(run.commands["feedforward"].stamp_ns.tolist())
+    missing, owed = owed_but_unanswered(recorded_samples(run), recorded_answers(run, "feedforward"), PARAMS, TABLE)
+    assert missing == [] and 0 < owed == len(answered) < len(samples) / 10
     assert len(run.kicks) == 1
+
+
+def test_the_check_finds_a_feedforward_answer_left_out_that_was_owed(lockstep_run):
+    run = load_run(lockstep_run[0])
+    answers = recorded_answers(run, "feedforward")
+    samples = recorded_samples(run)
+    by_stamp = {t: (theta, omega) for t, theta, omega in samples}
+    # the answer to the sample the protocol fired on (near the edge, so owed) goes missing
+    dropped = next(a for a in answers if a[0] in by_stamp and a[2] >= 0)
+    missing, _ = owed_but_unanswered(samples, [a for a in answers if a is not dropped], PARAMS, TABLE)
+    assert missing == [dropped[0]]
+
+
+def recorded_samples(run):
+    return list(zip(run.sample_ns.tolist(), run.theta.tolist(), run.omega.tolist()))
+
+
+def recorded_answers(run, source):
+    c = run.commands[source]
+    return sorted(zip(c.stamp_ns.tolist(), c.effort.tolist(), c.next_switch_ns.tolist()))
 
 
 def test_recorded_samples_equal_the_reference_simulator(lockstep_run):

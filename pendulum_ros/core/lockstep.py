@@ -18,12 +18,21 @@ are unit-testable:
   to a sample can differ from (0 N m, no wake-up) only on a sample from which
   the pendulum may leave the window within one step (:func:`may_leave_window`,
   a bound that holds for any torque), or while it holds a non-zero command or a
-  wake-up. On other samples the plant need not wait for it: the answer, whenever
-  it arrives, is (0, no wake-up), which is what the plant holds already. So the
-  applied torques, and the run, are the same as if it had waited. The source
-  still gets and processes every sample in order; every ``SYNC_EVERY`` skipped
-  samples the plant waits anyway, so its backlog stays far below the sensor
-  topic's depth (nothing is ever dropped). Default: awaited on every sample.
+  wake-up. On other samples the plant need not wait for it: the answer, if
+  any, is (0, no wake-up), which is what the plant holds already. So the
+  applied torques, and the run, are the same as if it had waited. On a *sync
+  sample* (:func:`is_sync_sample`, every ``SYNC_EVERY``-th tick) the plant waits
+  anyway, so the source's backlog stays far below the sensor topic's depth
+  (nothing is ever dropped). Default: awaited on every sample.
+* Such a source still processes every sample in order, but need only answer the
+  samples the plant may wait on (:func:`near_edge_answer_owed`: near the edge,
+  sync samples, and while it holds something or its last answer did); leaving
+  the rest out saves a message per sample on both sides. The plant's view of
+  whether the source holds something is its last answer received, and it never
+  lags at a decision: every answer that changes it is one the plant waited for
+  (a firing is on a near-edge sample, a burn's start and end on announced
+  wake-ups, a cancellation on a sample while the plant saw it holding), and a
+  topic delivers in order.
 * A source that does not answer within the plant's wall-clock timeout is
   declared stale: its command is zeroed and nobody waits for it, until it
   speaks again.
@@ -37,7 +46,7 @@ from dataclasses import dataclass
 from .dynamics import angle_from_upright, saturate
 from .params import PendulumParams
 
-SYNC_EVERY = 200  # samples: a near-edge source is waited for at least this often (sensor depth is 1000)
+SYNC_EVERY = 200  # ticks: a near-edge source is waited for on every sample at a multiple of this (sensor depth is 1000)
 ROUNDING_MARGIN = 1e-9  # rad: the reach bound is widened by this much against floating-point rounding
 
 
@@ -52,7 +61,6 @@ class SourceState:
     stale: bool = False
     near_edge_only: bool = False  # declared by the source in its latest answer (see the module docstring)
     next_command: float | None = None  # N m from next_wake_ns on, as announced (points[1]), if known
-    skipped_since_sync: int = 0  # samples not waited for since it was last waited for
 
     def holds_action(self) -> bool:
         """A non-zero command or an announced wake-up: its next answer may change things."""
@@ -72,6 +80,23 @@ def may_leave_window(theta: float, omega: float, params: PendulumParams) -> bool
     reach = abs(params.gravity_over_length) + params.max_torque / params.inertia
     bound = abs(angle_from_upright(theta)) + abs(omega) * dt + 0.5 * reach * dt * dt
     return bound + ROUNDING_MARGIN >= params.visible_half_width
+
+
+def is_sync_sample(t_ns: int, dt_ns: int) -> bool:
+    """Is a sample at ``t_ns`` one on which every near-edge source is awaited (tick index a
+    multiple of SYNC_EVERY)? A function of the time alone, so that plant and source agree
+    without a message; an in-view stretch has one every SYNC_EVERY samples."""
+    return (t_ns // dt_ns) % SYNC_EVERY == 0
+
+
+def near_edge_answer_owed(theta: float, omega: float, t_ns: int, params: PendulumParams, holds: bool, held: bool) -> bool:
+    """Must a near-edge-only source answer its sample (theta rad, omega rad/s, t_ns)?
+
+    ``holds``: its answer to it carries a non-zero command or a wake-up; ``held``: its
+    previous answer did. True on every sample the plant may wait on it (see the module
+    docstring), so a source that answers exactly these never leaves the plant waiting.
+    """
+    return holds or held or is_sync_sample(t_ns, params.control_period_ns) or may_leave_window(theta, omega, params)
 
 
 def tick_at_or_after(t_ns: int, dt_ns: int) -> int:
@@ -129,22 +154,20 @@ class CommandBook:
                 state.command, state.next_wake_ns, state.next_command = state.next_command, None, None
         return applied
 
-    def awaited_on_sample(self, theta: float, omega: float) -> list[str]:
-        """The live sources the plant must wait for on a sample (theta, omega): all,
-        except near-edge-only sources while the pendulum cannot leave the window within
-        one step and they hold nothing (see the module docstring). Counts the skips."""
+    def awaited_on_sample(self, theta: float, omega: float, t_ns: int) -> list[str]:
+        """The live sources the plant must wait for on a sample (theta, omega) at t_ns:
+        all, except near-edge-only sources while the pendulum cannot leave the window
+        within one step, they hold nothing and it is not a sync sample (module docstring)."""
         near_edge = None
         awaited = []
         for name, state in self.sources.items():
             if state.stale:
                 continue
-            if state.near_edge_only and not state.holds_action() and state.skipped_since_sync + 1 < SYNC_EVERY:
+            if state.near_edge_only and not state.holds_action():
                 if near_edge is None:
-                    near_edge = may_leave_window(theta, omega, self.params)
+                    near_edge = is_sync_sample(t_ns, self.dt_ns) or may_leave_window(theta, omega, self.params)
                 if not near_edge:
-                    state.skipped_since_sync += 1
                     continue
-            state.skipped_since_sync = 0
             awaited.append(name)
         return awaited
 

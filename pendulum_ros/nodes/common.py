@@ -18,8 +18,10 @@ topics is ever assumed (DDS gives none).
   :data:`AWAIT_NEAR_EDGE`: "my answer to a sample can differ from (0 N m, no
   wake-up) only on a sample from which the pendulum may leave the window within
   one step, or while I hold a non-zero command or a wake-up"; the plant then waits
-  for it only on such samples (``core.lockstep.CommandBook.awaited_on_sample``).
-  The source must still process every sample, in order.
+  for it only on such samples and on sync samples (every ``SYNC_EVERY``-th tick;
+  ``core.lockstep.CommandBook.awaited_on_sample``). The source must still process
+  every sample, in order, and answer at least those
+  (``core.lockstep.near_edge_answer_owed``); it may leave out the others.
 """
 
 from __future__ import annotations

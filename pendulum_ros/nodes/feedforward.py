@@ -22,6 +22,7 @@ from std_msgs.msg import String
 
 from ..core.controller import Firing, FeedforwardTrigger
 from ..core.errors import TableError
+from ..core.lockstep import near_edge_answer_owed
 from ..core.protocols import ProtocolTable, load_table, table_from_dict
 from ..paths import default_table_file
 from .common import (
@@ -88,6 +89,7 @@ class FeedforwardNode(Node):
         table_file = self.get_parameter("table_file").value or str(default_table_file())
         self.trigger = FeedforwardTrigger(self.params, load_table(table_file))
         self.timers_in_force: list = []
+        self.last_answer_held = False  # the last answer carried a non-zero torque or a switch (the ready one: no)
         self.dropped = 0
         self.command_publisher = self.create_publisher(type(make_command(0, 0.0)), command_topic(SOURCE), COMMAND_QOS)
         self.event_publisher = self.create_publisher(DiagnosticArray, EVENTS_TOPIC, EVENTS_QOS)
@@ -159,7 +161,11 @@ class FeedforwardNode(Node):
                 for deadline in (outcome.fired.burn_start_ns, outcome.fired.burn_end_ns):
                     if deadline > sample_ns:
                         self.start_timer(deadline, now)
-        self.answer(sample_ns)
+        # Answers that say "0 N m, no wake-up" on samples the plant does not wait on are
+        # left out (core.lockstep.near_edge_answer_owed): one message per sample less.
+        holds = self.trigger.torque_at(sample_ns) != 0.0 or self.trigger.next_switch_ns(sample_ns) is not None
+        if near_edge_answer_owed(m.theta, m.omega, sample_ns, self.params, holds, self.last_answer_held):
+            self.answer(sample_ns)
 
     def start_timer(self, deadline_ns: int, now_ns: int) -> None:
         holder = {}
@@ -187,6 +193,7 @@ class FeedforwardNode(Node):
         """Publish the torque in force at ``t_ns`` and the next switch the node knows of."""
         next_switch = self.trigger.next_switch_ns(t_ns)
         next_effort = self.trigger.torque_at(next_switch) if next_switch is not None else 0.0
+        self.last_answer_held = self.trigger.torque_at(t_ns) != 0.0 or next_switch is not None
         # Near-edge only: the trigger fires only on a sample whose next step leaves the
         # window, and otherwise answers 0 N m / no wake-up unless a firing is held.
         self.command_publisher.publish(

@@ -300,7 +300,7 @@ class PlantNode(Node):
                 mark = self.book.mark()
                 self.publish_sample(measurement, stamp)
                 live = self.book.live()
-                awaited = self.book.awaited_on_sample(measurement.theta, measurement.omega)
+                awaited = self.book.awaited_on_sample(measurement.theta, measurement.omega, t_ns)
                 for source in live:
                     if source in awaited:
                         self.awaited[source] += 1

@@ -10,7 +10,10 @@ every recorded command is compared with what the core says for its stamp:
 * feedforward: an answer stamped t (a sample's time or a timer deadline) must
   equal ``torque_at(t)`` after every sample stamped <= t, and its announced next
   switch must equal ``next_switch_ns(t)``;
-* recorded firing events must match the core's firings (protocol, crossing, burn).
+* recorded firing events must match the core's firings (protocol, crossing, burn);
+* feedforward answers only the samples it owes (it is near-edge only,
+  :func:`~pendulum_ros.core.lockstep.near_edge_answer_owed`); each owed sample
+  without an answer is a difference: the plant could have waited for it forever.
 
 Commands of sources other than these two are counted, not checked.
 """
@@ -21,6 +24,7 @@ from dataclasses import dataclass, field
 
 from ..core.controller import FeedforwardTrigger
 from ..core.feedback import FeedbackController
+from ..core.lockstep import near_edge_answer_owed
 from ..core.params import PendulumParams
 from ..core.protocols import ProtocolTable
 from ..core.sensing import Measurement
@@ -108,7 +112,36 @@ def check_run(run: RecordedRun, params: PendulumParams, table: ProtocolTable, to
         if recorded and len(recorded) != len(fired):
             report.differences.append(f"{len(recorded)} firings recorded, the core fires {len(fired)} on these samples")
         report.checked["firings"] = min(len(recorded), len(fired))
+        if c is not None:
+            missing = owed_but_unanswered(samples, answers, params, table)
+            report.checked["owed feedforward answers"] = missing[1]
+            report.differences += [f"feedforward left out the answer it owed to the sample at t = {t * 1e-9:.6f} s"
+                                   for t in missing[0]]
     for source in run.commands:
         if source not in ("feedback", "feedforward"):
             report.skipped[source] = len(run.commands[source].stamp_ns)
     return report
+
+
+def owed_but_unanswered(samples, answers, params: PendulumParams, table: ProtocolTable) -> tuple[list[int], int]:
+    """([sample ns the feedforward node owed an answer and gave none], number owed).
+
+    ``samples``: (t ns, theta, omega) in stamp order; ``answers``: the node's recorded
+    (stamp ns, effort, next switch ns or -1), sorted. Whether it "held" something
+    before a sample is read from its last answer stamped earlier, as the plant sees it.
+    """
+    trigger = FeedforwardTrigger(params, table)
+    answered = {stamp for stamp, _, _ in answers}
+    held, index, owed, missing = False, 0, 0, []
+    for t, theta, omega in samples:
+        while index < len(answers) and answers[index][0] < t:
+            _, effort, next_ns = answers[index]
+            held = effort != 0.0 or next_ns >= 0
+            index += 1
+        trigger.on_sample(Measurement(t, theta, omega))
+        holds = trigger.torque_at(t) != 0.0 or trigger.next_switch_ns(t) is not None
+        if near_edge_answer_owed(theta, omega, t, params, holds, held):
+            owed += 1
+            if t not in answered:
+                missing.append(t)
+    return missing, owed
