@@ -185,6 +185,25 @@ def test_a_near_edge_source_that_answers_only_owed_samples_never_leaves_the_plan
     assert awaited_samples > 0 and skipped_answers > 10 * awaited_samples
 
 
+def test_a_near_edge_source_revived_with_an_old_answer_is_dropped_from_a_wait_its_newer_answer_ends():
+    """A source that was stale speaks again with an answer from before (a wake-up the plant
+    has passed): the plant awaits it on the next sample. Once its newer answer, stamped
+    before that sample, says it holds nothing, a sample that is neither near the edge nor
+    a sync sample no longer waits for it; near the edge, or on a sync sample, it still does."""
+    book = CommandBook(['feedback', 'feedforward'], PARAMS)
+    book.receive('feedback', 0, 0.0, None)
+    book.receive('feedforward', 0, 0.0, None, near_edge_only=True)
+    book.mark_stale('feedforward')
+    book.receive('feedforward', 5 * MS, 0.0, 9 * MS, near_edge_only=True)  # revived: a wake-up now past
+    t = 21 * MS
+    awaited = book.awaited_on_sample(math.pi, 0.0, t)
+    assert awaited == ['feedback', 'feedforward']
+    book.receive('feedforward', 9 * MS, 0.0, None, near_edge_only=True)  # its answer at that wake-up
+    assert book.still_awaited_on_sample(awaited, math.pi, 0.0, t) == ['feedback']
+    assert book.still_awaited_on_sample(awaited, math.pi + 0.2999, 1.0, t) == awaited  # near the edge
+    assert book.still_awaited_on_sample(awaited, math.pi, 0.0, SYNC_EVERY * MS) == awaited  # a sync sample
+
+
 def test_a_source_that_does_not_declare_itself_is_awaited_on_every_sample():
     book = CommandBook(['learner'], PARAMS)
     book.receive('learner', 0, 0.0, None)

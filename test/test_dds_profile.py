@@ -58,8 +58,8 @@ def test_a_node_sets_the_profile_unless_the_caller_chose_one(monkeypatch, tmp_pa
 
 def test_a_controller_stopped_by_sigterm_or_sigint_exits_cleanly_while_it_waits_for_recorders(ros_env, tmp_path):
     """Controllers take SIGINT/SIGTERM themselves (to flush what their recorders have not
-    acknowledged): a signal must still end them promptly, with exit code 0, whether
-    they are waiting for their start or running."""
+    acknowledged): a signal must still end one promptly, with exit code 0, while it waits
+    for its start (the graph tests stop running ones the same way, and check their codes)."""
     for number in (signal.SIGTERM, signal.SIGINT):
         feedback = start('feedback', ros_env, tmp_path, use_sim_time=True, wait_for_recorders=1)
         deadline = time.monotonic() + 30

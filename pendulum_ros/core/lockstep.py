@@ -171,6 +171,19 @@ class CommandBook:
             awaited.append(name)
         return awaited
 
+    def still_awaited_on_sample(self, sources: list[str], theta: float, omega: float, t_ns: int) -> list[str]:
+        """Of ``sources`` (awaited on the sample at t_ns when it went out), those still to
+        be waited for after the answers received since. A near-edge source awaited only
+        because it held something, whose latest answer now holds nothing, is dropped
+        when the sample is neither near the edge nor a sync sample: its answer to it, if
+        any, is (0, no wake-up). In a healthy run the view never changes while the plant
+        waits (module docstring); this keeps a source revived with an old answer (one
+        that was stale, then spoke again) from stalling the plant a second time."""
+        if not any(self.sources[name].near_edge_only for name in sources):
+            return sources
+        now = set(self.awaited_on_sample(theta, omega, t_ns))
+        return [name for name in sources if name in now or self.sources[name].stale]
+
     def live(self) -> list[str]:
         return [name for name, state in self.sources.items() if not state.stale]
 

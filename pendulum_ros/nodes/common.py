@@ -284,19 +284,21 @@ def run_node(
     By default rclpy's own handlers turn SIGINT/SIGTERM into a shutdown of the
     context, at any point of the node's work. With ``own_signals`` (implied by a
     ``finish``) a signal only sets :func:`stop_requested`, on which ``spin`` must
-    return or raise ``ExternalShutdownException`` within a few ms; the context stays
+    return or raise ``ExternalShutdownException`` soon (the participants' loops look
+    every 10 ms, the plant's at least every 0.1 s of waiting); the context stays
     up until the node is destroyed. So ``finish(node)`` (run when ``spin`` returned)
     can still let the readers acknowledge the node's last messages, which is
     impossible once rclpy has shut down, and no publish or wait of the node ever
     meets a context shut down under it.
     """
-    use_fastdds_profile()
     if own_signals is None:
         own_signals = finish is not None
-    if own_signals:
-        rclpy.init(args=sys.argv, signal_handler_options=SignalHandlerOptions.NO)
+    if own_signals:  # first: a signal during rclpy.init or the node's construction is kept too
         for number in (signal.SIGINT, signal.SIGTERM):
             signal.signal(number, lambda received, _frame: _stop_signals.append(received))
+    use_fastdds_profile()
+    if own_signals:
+        rclpy.init(args=sys.argv, signal_handler_options=SignalHandlerOptions.NO)
     else:
         rclpy.init(args=sys.argv)
     node = None

@@ -96,7 +96,9 @@ class FeedforwardNode(Node):
         add_validator(self, {"table_file": self.on_table_file})
         self.samples = self.create_subscription(JointState, JOINT_STATES_TOPIC, self.on_sample, SENSOR_QOS)
         self.create_subscription(String, TABLE_TOPIC, self.on_table_message, TABLE_QOS)
-        self.ready = ReadyAnnouncer(self, self.command_publisher, [self.event_publisher])
+        # Its first answer already declares the near-edge rule: a plant that took a plain
+        # "ready" from it would wait for it on every sample, which it no longer answers.
+        self.ready = ReadyAnnouncer(self, self.command_publisher, [self.event_publisher], self.answer)
         self.get_logger().info(f"protocol table {table_file}: {self.describe_table(self.trigger.table)}")
 
     # --- tables ---------------------------------------------------------------------

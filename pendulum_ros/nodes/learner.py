@@ -1,7 +1,7 @@
 """learner node: online exploration that fills the protocol table (core ``OnlineLearner``).
 
-A lockstep participant like feedback and feedforward: it answers every sample
-and each of its own wake-ups (overdue deadline, recovery switch points) on
+A lockstep participant like feedback (feedforward answers only the samples it
+owes, see core.lockstep): it answers every sample and each of its own wake-ups (overdue deadline, recovery switch points) on
 ``/pendulum/command/learner`` with its command and its next wake-up. The plant
 must list it in ``command_sources`` (``[feedback, feedforward, learner]``, that
 order: the reference sums the commands in it).
@@ -118,7 +118,7 @@ class LearnerNode(Node):
         p("bin_width", 0.4, float_descriptor("velocity bin of one protocol (the paper's 0.4)", "rad/s", 0.05, 2.0, read_only=True))
         p("strategy", "bisect", plain_descriptor(ParameterType.PARAMETER_STRING, f"exploration strategy: {' | '.join(STRATEGIES)}", read_only=True))
         p("seed", 0, int_descriptor("seed of the trial speeds (one numpy Generator per trial index)", 0, 2**31 - 1))
-        p("state_file", "", plain_descriptor(ParameterType.PARAMETER_STRING, "learner state (JSON), saved after every trial and resumed from if it exists; empty: not kept", read_only=True))
+        p("state_file", "", plain_descriptor(ParameterType.PARAMETER_STRING, "learner state (JSON), saved whenever it changes (exit, trial, recovery) and resumed from if it exists; empty: not kept", read_only=True))
         p("output_dir", "", plain_descriptor(ParameterType.PARAMETER_STRING, "folder for learned_table.yaml, minimal_table.yaml, learner_summary.json; empty: beside state_file (or none)", read_only=True))
         p("feedforward_node", "/feedforward", plain_descriptor(ParameterType.PARAMETER_STRING, "node whose table_file parameter the learner sets", read_only=True))
         p("exit_when_done", True, plain_descriptor(ParameterType.PARAMETER_BOOL, "exit once every bin is learned and the pendulum is caught"))

@@ -13,7 +13,10 @@ wall-clock timer (sim time stands still during the handshake) and publishes one
   then records the node's first answers too (the plant, which starts the run,
   only waits for recorders on its own sensor and ground-truth topics).
 
-The plant counts a first answer from a source as its ready signal. After that the
+The plant counts a first answer from a source as its ready signal: a zero
+command with no wake-up, or what the node's ``first_answer`` publishes (the
+feedforward node's declares its waiting rule; a learner resumed mid-trip
+announces its wake-up). After that the
 announcer's timer is destroyed; a plant that restarts is not supported.
 
 At the end the same count matters again: a participant run with
@@ -127,8 +130,8 @@ def spin_with_sample_fast_path(
 ) -> None:
     """Spin ``node``, taking the sensor samples of subscription ``samples`` on a fast path.
 
-    In lockstep the plant waits for the answer to every in-view sample, and the
-    executor's wait over every entity of the node (parameter services, the clock,
+    In lockstep the plant waits for the answer to the in-view samples (feedback and
+    learner: all of them; feedforward: those it owes), and the executor's wait over every entity of the node (parameter services, the clock,
     events), rebuilt for each message, is most of that round trip. So whenever
     ``needs_executor()`` is false, samples are taken straight from their
     subscription, waiting on one reusable wait set; the executor serves everything

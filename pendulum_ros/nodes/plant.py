@@ -119,7 +119,6 @@ class PlantNode(Node):
         self.stats = {"samples": 0, "stale": [], "kicks": [], "switches": []}
         self.awaited = {source: 0 for source in self.book.sources}  # sample answers waited for, per source
         self.skipped = {source: 0 for source in self.book.sources}  # samples a near-edge source was not waited on
-        self.since_sync = {source: 0 for source in self.book.sources}
         self.pending_switch: dict[str, tuple[int, int, float]] = {}  # answered before applied: intended, arrival ns, effort
         self.open_switch: dict[str, dict] = {}  # applied as announced, its answer not yet arrived
         self.started_wall = None
@@ -246,8 +245,12 @@ class PlantNode(Node):
                     break
                 self.on_command(source, taken[0])
 
-    def wait_for(self, executor, sources: list[str], mark: dict, t_ns: int) -> None:
+    def wait_for(self, executor, sources: list[str], mark: dict, t_ns: int, sample=None) -> None:
         """Wait until each of ``sources`` answered tick t_ns, or declare it stale.
+
+        ``sample`` (theta, omega): the wait is for the answers to that sample; a source
+        whose answers received meanwhile say it no longer needs waiting for on it
+        (``CommandBook.still_awaited_on_sample``) is dropped from the wait.
 
         One wait set over the command subscriptions, built once and reused: the
         executor would rebuild one over every entity of the node (parameter services,
@@ -259,6 +262,8 @@ class PlantNode(Node):
         start = last_send = time.monotonic()
         while True:
             self.take_commands()
+            if sample is not None:
+                sources = self.book.still_awaited_on_sample(sources, sample[0], sample[1], t_ns)
             missing = self.book.waiting_for(sources, mark, t_ns)
             if not missing:
                 return
@@ -306,7 +311,7 @@ class PlantNode(Node):
                         self.awaited[source] += 1
                     else:
                         self.skipped[source] += 1
-                self.wait_for(executor, awaited, mark, t_ns)
+                self.wait_for(executor, awaited, mark, t_ns, (measurement.theta, measurement.omega))
             if self.plant.tick % SPIN_EVERY_TICKS == 0:  # kicks, parameter services, stray commands
                 executor.spin_once(timeout_sec=0.0)
             self.finish(stamp)
