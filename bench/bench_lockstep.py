@@ -3,15 +3,24 @@
 Scenario: rest upright; every 2.5 s a kick of +-3 rad/s (alternating) throws the
 pendulum out, the protocol fires, feedback catches it: 20 kicks, 50 s of sim time.
 Real node processes over DDS (plant, feedback, feedforward), the test table.
-Prints the plant's figures; no asserts. Run: source scripts/env.sh; python bench/bench_lockstep.py
+Prints the plant's figures and, as the baseline measured in the same process, the
+in-process reference simulator (``pendulum-ros simulate``'s loop: same controllers,
+same table, same scenario) and the graph's cost relative to it; no asserts.
+Run: source scripts/env.sh; python bench/bench_lockstep.py
 """
+import math
 import os
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / 'test'))
-from graph_harness import run_graph  # noqa: E402
+from graph_harness import CATCHING_TABLE, run_graph  # noqa: E402
+from pendulum_ros.core.params import load_params  # noqa: E402
+from pendulum_ros.core.protocols import load_table  # noqa: E402
+from pendulum_ros.core.simulator import Kick, simulate  # noqa: E402
+from pendulum_ros.paths import default_params_file  # noqa: E402
 
 
 def main():
@@ -28,6 +37,13 @@ def main():
     print(f"  {100 * in_view_share:.0f}% of ticks in view (each a round trip to the sources due on it); firings seen: {caught}")
     print(f"  sample answers awaited per source: {s.get('awaited_sample_answers')}, not awaited: {s.get('skipped_sample_answers')}")
     print(f"  load average during the run: {os.getloadavg()}")
+    start = time.perf_counter()
+    reference = simulate(load_params(default_params_file()), load_table(CATCHING_TABLE), (math.pi, 0.0), 50.0,
+                         [Kick(t, size) for t, size in kicks])
+    in_process = time.perf_counter() - start
+    print(f"baseline, same process: the in-process reference simulator, same scenario, {in_process:.2f} s "
+          f"({50.0 / in_process:.0f}x real time, {len(reference.firings)} firings); "
+          f"the graph takes {s['wall_s'] / in_process:.1f}x as long")
 
 
 if __name__ == '__main__':
