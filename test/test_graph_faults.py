@@ -75,27 +75,42 @@ def test_killing_feedforward_mid_run_leaves_plant_and_feedback_running(ros_env, 
 
 def test_a_feedforward_node_restarted_mid_run_is_taken_back_without_stalling_the_plant(ros_env, tmp_path):
     """Lockstep: once the first kick is caught and the pendulum rests upright (in view, far
-    from the edge), SIGKILL the feedforward node and start a new one. The plant declares
-    the dead one stale once, takes the new one back at its first answer, and never waits
-    for it again on a sample it does not answer (it answers only the samples it owes, and
-    its first answer already says so); the new node fires on the second kick."""
-    def kill_and_restart(processes, recorder):
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and not (recorder.record.fired and len(recorder.record.truth) > 4000):
+    from the edge), SIGKILL the feedforward node; once the plant has declared it stale,
+    start a new one. The plant takes it back at its first answer and never waits for it
+    again on a sample it does not answer (it answers only the samples it owes, and its
+    first answer already says so); a second kick, given once it is back, fires it."""
+    from std_msgs.msg import Float64
+    from pendulum_ros.nodes import common
+
+    def plant_log():
+        return (tmp_path / 'plant.log').read_text()
+
+    def wait_until(condition, timeout=60.0):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline and not condition():
             time.sleep(0.005)
+        assert condition(), plant_log()[-2000:]
+
+    def kill_restart_and_kick(processes, recorder):
+        kick = recorder.node.create_publisher(Float64, common.KICK_TOPIC, common.KICK_QOS)
+        wait_until(lambda: recorder.record.fired and len(recorder.record.truth) > 4000)
         processes['feedforward'].kill()
         processes['feedforward'].wait()
         (tmp_path / 'feedforward.log').rename(tmp_path / 'feedforward-killed.log')
+        wait_until(lambda: "command source 'feedforward' is stale" in plant_log())
         processes['feedforward'] = start('feedforward', ros_env, tmp_path, use_sim_time=True,
                                          table_file=str(CATCHING_TABLE), wait_for_recorders=1)
+        wait_until(lambda: "command source 'feedforward' answers again" in plant_log())
+        kick.publish(Float64(data=-3.0))
 
-    run = run_graph(ros_env, tmp_path, kicks=[(0.5, 3.0), (20.0, -3.0)], duration=25.0, during=kill_and_restart,
+    # Long enough for a slow machine: the plant runs on while the new node starts.
+    run = run_graph(ros_env, tmp_path, kicks=[(0.5, 3.0)], duration=30.0, during=kill_restart_and_kick,
                     plant_extra={'stale_timeout': 1.0})
-    assert run.summary.get('ticks') == 25000, run.logs['plant'][-2000:]
+    assert run.summary.get('ticks') == 30000, run.logs['plant'][-2000:]
     stale = [s for s in run.summary['stale'] if s['source'] == 'feedforward']
-    assert len(stale) == 1 and 4.0 < stale[0]['t'] < 20.0, stale  # the kill, and nothing after the restart
-    assert "command source 'feedforward' answers again" in run.logs['plant']
+    assert len(stale) == 1, stale  # the kill, and nothing after the restart
     assert [e.firing.protocol_name for e in run.record.fired] == ['U4', 'U4']  # the second from the new node
+    assert run.record.fired[1].sample_ns > stale[0]['t'] * 1e9
     assert run.returncodes['feedforward'] == 0 and run.returncodes['plant'] == 0
 
 

@@ -182,7 +182,7 @@ class CommandBook:
         if not any(self.sources[name].near_edge_only for name in sources):
             return sources
         now = set(self.awaited_on_sample(theta, omega, t_ns))
-        return [name for name in sources if name in now or self.sources[name].stale]
+        return [name for name in sources if name in now]
 
     def live(self) -> list[str]:
         return [name for name, state in self.sources.items() if not state.stale]

@@ -260,10 +260,11 @@ class PlantNode(Node):
         if self.waiter is None:
             self.waiter = _rclpy.WaitSet(len(self.command_subscriptions), 0, 0, 0, 0, 0, self.context.handle)
         start = last_send = time.monotonic()
+        awaited = sources
         while True:
             self.take_commands()
-            if sample is not None:
-                sources = self.book.still_awaited_on_sample(sources, sample[0], sample[1], t_ns)
+            if sample is not None:  # from the full list each time: a later answer may hold something again
+                sources = self.book.still_awaited_on_sample(awaited, sample[0], sample[1], t_ns)
             missing = self.book.waiting_for(sources, mark, t_ns)
             if not missing:
                 return
