@@ -194,11 +194,11 @@ def main() -> int:
     # Own signal handling: on SIGINT/SIGTERM stop spinning, drain what DDS still
     # holds for us, then close the file -- rclpy's default handler would shut the
     # context down first and the queued messages could no longer be taken.
+    stop = []
+    signal.signal(signal.SIGINT, lambda *_: stop.append(1))  # before rclpy.init: no window without them
+    signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
     use_fastdds_profile()
     rclpy.init(args=sys.argv, signal_handler_options=SignalHandlerOptions.NO)
-    stop = []
-    signal.signal(signal.SIGINT, lambda *_: stop.append(1))
-    signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
     node = None
     try:
         node = RecorderNode()

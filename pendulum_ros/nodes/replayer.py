@@ -37,11 +37,11 @@ def qos_from_channel(metadata: dict) -> QoSProfile:
 
 class Replayer:
     def __init__(self, mcap, topics: set[str]):
+        self.stopped = False
+        signal.signal(signal.SIGINT, self._stop)  # before rclpy.init: no window without them
+        signal.signal(signal.SIGTERM, self._stop)
         use_fastdds_profile()
         rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-        self.stopped = False
-        signal.signal(signal.SIGINT, self._stop)
-        signal.signal(signal.SIGTERM, self._stop)
         self.node = rclpy.create_node("replay")
         self.publishers = {}
         for channel in mcap.channels.values():
