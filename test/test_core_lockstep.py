@@ -147,9 +147,8 @@ def test_a_near_edge_source_that_answers_only_owed_samples_never_leaves_the_plan
 
     def send(t_ns):
         nonlocal held
-        switch = trigger.next_switch_ns(t_ns)
-        in_flight.append((t_ns, trigger.torque_at(t_ns), switch))
-        held = trigger.torque_at(t_ns) != 0.0 or switch is not None
+        in_flight.append((t_ns, trigger.torque_at(t_ns), trigger.next_switch_ns(t_ns)))
+        held = trigger.holds_action_at(t_ns)
 
     def deliver():
         for stamp, torque, switch in in_flight:
@@ -166,8 +165,7 @@ def test_a_near_edge_source_that_answers_only_owed_samples_never_leaves_the_plan
         if m is not None:
             awaited = book.awaited_on_sample(m.theta, m.omega, t_ns)
             cancelled |= trigger.on_sample(m).cancelled is not None and trigger.firing is None and held
-            holds = trigger.torque_at(t_ns) != 0.0 or trigger.next_switch_ns(t_ns) is not None
-            owed = near_edge_answer_owed(m.theta, m.omega, t_ns, PARAMS, holds, held)
+            owed = near_edge_answer_owed(m.theta, m.omega, t_ns, PARAMS, trigger.holds_action_at(t_ns), held)
             if 'feedforward' in awaited:
                 assert owed, f'the plant waits at t = {t:.3f} s for an answer the source leaves out'
                 awaited_samples += 1

@@ -153,6 +153,11 @@ class FeedforwardTrigger:
                 return switch
         return None
 
+    def holds_action_at(self, t_ns: int) -> bool:
+        """Does an answer at ``t_ns`` carry something: a non-zero torque or a next switch?
+        (What a lockstep plant must wait on, ``core.lockstep.near_edge_answer_owed``.)"""
+        return self.torque_at(t_ns) != 0.0 or self.next_switch_ns(t_ns) is not None
+
     def pending(self, t_ns: int) -> bool:
         """True while a chosen burn has not started yet."""
         firing = self.firing

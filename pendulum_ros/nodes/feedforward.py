@@ -165,7 +165,7 @@ class FeedforwardNode(Node):
                         self.start_timer(deadline, now)
         # Answers that say "0 N m, no wake-up" on samples the plant does not wait on are
         # left out (core.lockstep.near_edge_answer_owed): one message per sample less.
-        holds = self.trigger.torque_at(sample_ns) != 0.0 or self.trigger.next_switch_ns(sample_ns) is not None
+        holds = self.trigger.holds_action_at(sample_ns)
         if near_edge_answer_owed(m.theta, m.omega, sample_ns, self.params, holds, self.last_answer_held):
             self.answer(sample_ns)
 
@@ -195,7 +195,7 @@ class FeedforwardNode(Node):
         """Publish the torque in force at ``t_ns`` and the next switch the node knows of."""
         next_switch = self.trigger.next_switch_ns(t_ns)
         next_effort = self.trigger.torque_at(next_switch) if next_switch is not None else 0.0
-        self.last_answer_held = self.trigger.torque_at(t_ns) != 0.0 or next_switch is not None
+        self.last_answer_held = self.trigger.holds_action_at(t_ns)
         # Near-edge only: the trigger fires only on a sample whose next step leaves the
         # window, and otherwise answers 0 N m / no wake-up unless a firing is held.
         self.command_publisher.publish(

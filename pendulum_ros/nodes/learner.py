@@ -1,8 +1,8 @@
 """learner node: online exploration that fills the protocol table (core ``OnlineLearner``).
 
 A lockstep participant like feedback (feedforward answers only the samples it
-owes, see core.lockstep): it answers every sample and each of its own wake-ups (overdue deadline, recovery switch points) on
-``/pendulum/command/learner`` with its command and its next wake-up. The plant
+owes, see core.lockstep): it answers every sample and each of its own wake-ups
+(overdue deadline, recovery switch points) on ``/pendulum/command/learner`` with its command and its next wake-up. The plant
 must list it in ``command_sources`` (``[feedback, feedforward, learner]``, that
 order: the reference sums the commands in it).
 
@@ -18,9 +18,9 @@ Learns only from ``/joint_states`` (and its own mirror of the other
 controllers); never subscribes to the ground truth. It saves its state file
 (JSON, atomic) whenever that changes -- the pendulum left the window, a trial
 ended, a recovery was planned -- before it answers the tick, so a learner
-restarted even out of view goes on with the same trip; per trial it publishes a
-DiagnosticArray on ``/pendulum/learner/events``; when every bin is done and the pendulum is back
-in the feedback region it hands the learned table to the feedforward node,
+restarted even out of view goes on with the same trip; per trial it publishes
+a DiagnosticArray on ``/pendulum/learner/events``; when every bin is done and
+the pendulum is back in the feedback region it hands the learned table to the feedforward node,
 writes ``learned_table.yaml``, ``minimal_table.yaml`` and
 ``learner_summary.json`` into ``output_dir``, prints ``LEARNER_SUMMARY {json}``
 and (``exit_when_done``) exits.
@@ -153,12 +153,14 @@ class LearnerNode(Node):
         self.ready = None
         self.service_timer = self.create_timer(SERVICE_POLL_PERIOD, self.push_first_table, clock=Clock(clock_type=ClockType.STEADY_TIME))
         summary = self.learner.summary()
+        resumed = ""
+        if self.learner.trials or self.learner.trip is not None:
+            trip = " and the trip out of view in progress" if self.learner.trip is not None else ""
+            resumed = f", resumed {len(self.learner.trials)} trials{trip} from {self.state_file}"
         self.get_logger().info(
             f"learning {self.config.v_min:.2f}-{self.config.v_max:.2f} rad/s in {summary['bins']} bins of {self.config.bin_width:g} rad/s, "
             f"strategy {self.config.strategy}, seed {self.config.seed}"
-            + (f", resumed {len(self.learner.trials)} trials"
-               + (" and the trip out of view in progress" if self.learner.trip is not None else "")
-               + f" from {self.state_file}" if self.learner.trials or self.learner.trip is not None else "")
+            + resumed
         )
 
     # --- parameters ---------------------------------------------------------------------

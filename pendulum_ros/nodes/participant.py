@@ -131,8 +131,9 @@ def spin_with_sample_fast_path(
     """Spin ``node``, taking the sensor samples of subscription ``samples`` on a fast path.
 
     In lockstep the plant waits for the answer to the in-view samples (feedback and
-    learner: all of them; feedforward: those it owes), and the executor's wait over every entity of the node (parameter services, the clock,
-    events), rebuilt for each message, is most of that round trip. So whenever
+    learner: all of them; feedforward: those it owes), and the executor's wait over
+    every entity of the node (parameter services, the clock, events), rebuilt for
+    each message, is most of that round trip. So whenever
     ``needs_executor()`` is false, samples are taken straight from their
     subscription, waiting on one reusable wait set; the executor serves everything
     else when samples pause (IDLE_WAIT_NS) or a service request comes, and every

@@ -113,10 +113,10 @@ def check_run(run: RecordedRun, params: PendulumParams, table: ProtocolTable, to
             report.differences.append(f"{len(recorded)} firings recorded, the core fires {len(fired)} on these samples")
         report.checked["firings"] = min(len(recorded), len(fired))
         if c is not None:
-            missing = owed_but_unanswered(samples, answers, params, table)
-            report.checked["owed feedforward answers"] = missing[1]
+            missing, owed = owed_but_unanswered(samples, answers, params, table)
+            report.checked["owed feedforward answers"] = owed
             report.differences += [f"feedforward left out the answer it owed to the sample at t = {t * 1e-9:.6f} s"
-                                   for t in missing[0]]
+                                   for t in missing]
     for source in run.commands:
         if source not in ("feedback", "feedforward"):
             report.skipped[source] = len(run.commands[source].stamp_ns)
@@ -139,8 +139,7 @@ def owed_but_unanswered(samples, answers, params: PendulumParams, table: Protoco
             held = effort != 0.0 or next_ns >= 0
             index += 1
         trigger.on_sample(Measurement(t, theta, omega))
-        holds = trigger.torque_at(t) != 0.0 or trigger.next_switch_ns(t) is not None
-        if near_edge_answer_owed(theta, omega, t, params, holds, held):
+        if near_edge_answer_owed(theta, omega, t, params, trigger.holds_action_at(t), held):
             owed += 1
             if t not in answered:
                 missing.append(t)
