@@ -1,4 +1,19 @@
-"""ament_python build of pendulum_ros (colcon build, or plain pip in a venv)."""
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Ament_python build of pendulum_ros (colcon build, or plain pip in a venv)."""
+
 from glob import glob
 
 from setuptools import find_packages, setup
@@ -38,7 +53,7 @@ setup(
     maintainer='pendulum_ros maintainers',
     maintainer_email='maintainers@users.noreply.pendulumros.example',
     description='Sensor-denied inverted pendulum with timing-based feedforward '
-                '(after Mohren, Daniel & Brunton, IEEE L-CSS 2020).',
+    '(after Mohren, Daniel & Brunton, IEEE L-CSS 2020).',
     license='Apache-2.0',
     extras_require={'test': ['pytest']},
     entry_points={

@@ -1,18 +1,33 @@
-"""Cost evaluations per second: batch evaluator and cost map vs the per-step odeint baseline.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Cost evaluations per second: batch evaluator and cost map vs the per-step odeint baseline.
 
 Run: PYTHONPATH=. python bench/bench_cost_eval.py
 """
+
+from pathlib import Path
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from baseline import odeint_trip  # noqa: E402
-
 from pendulum_ros.core.evaluate import evaluate_protocols  # noqa: E402
-from pendulum_ros.core.optimize import OptimizeSettings, cost_maps  # noqa: E402
+from pendulum_ros.core.optimize import cost_maps, OptimizeSettings  # noqa: E402
 from pendulum_ros.core.params import PendulumParams  # noqa: E402
 
 
@@ -46,13 +61,21 @@ def main():
         cost_map(x)
     lookup_rate = len(xs) / (time.perf_counter() - start)
 
-    print(f"odeint per-step baseline: {base_rate:10.1f} evaluations/s ({1 / base_rate * 1e3:.1f} ms each)")
-    print(f"  batch evaluator agrees with it to {agree:.2e} J (odeint vs RK4, same 1 ms steps)")
-    print(f"batch evaluate_protocols: {batch_rate:10.0f} evaluations/s  ratio {batch_rate / base_rate:8.0f}x")
-    print(f"cost map (all 1 ms cells): {cells} cells in {build:.3f} s = {cells / build:10.0f} cells/s  "
-          f"ratio {cells / build / base_rate:8.0f}x")
-    print(f"cost-map lookup (the basin-hopping objective): {lookup_rate:10.0f} calls/s  ratio {lookup_rate / base_rate:8.0f}x")
+    print(
+        f'odeint per-step baseline: {base_rate:10.1f} evaluations/s ({1 / base_rate * 1e3:.1f} ms each)'
+    )
+    print(f'  batch evaluator agrees with it to {agree:.2e} J (odeint vs RK4, same 1 ms steps)')
+    print(
+        f'batch evaluate_protocols: {batch_rate:10.0f} evaluations/s  ratio {batch_rate / base_rate:8.0f}x'
+    )
+    print(
+        f'cost map (all 1 ms cells): {cells} cells in {build:.3f} s = {cells / build:10.0f} cells/s  '
+        f'ratio {cells / build / base_rate:8.0f}x'
+    )
+    print(
+        f'cost-map lookup (the basin-hopping objective): {lookup_rate:10.0f} calls/s  ratio {lookup_rate / base_rate:8.0f}x'
+    )
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     main()

@@ -1,4 +1,19 @@
-"""Online learning: paper grid vs bisection over many seeds, table cost, graph wall time.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Online learning: paper grid vs bisection over many seeds, table cost, graph wall time.
 
 Run: source scripts/env.sh && python bench/bench_learning.py [--seeds 10] [--no-graph]
 
@@ -14,16 +29,17 @@ Run: source scripts/env.sh && python bench/bench_learning.py [--seeds 10] [--no-
   its trials equal the in-process run's.
 Prints; asserts nothing.
 """
+
 import argparse
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict
 import json
 import os
+from pathlib import Path
 import subprocess
 import sys
 import tempfile
 import time
-from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict
-from pathlib import Path
 
 import numpy as np
 
@@ -42,31 +58,55 @@ def one_session(job):
     strategy, seed = job
     params = PendulumParams()
     start = time.perf_counter()
-    result = run_learning_session(params, LearnerConfig(strategy=strategy, seed=seed), max_sim_time=MAX_SIM_TIME)
+    result = run_learning_session(
+        params, LearnerConfig(strategy=strategy, seed=seed), max_sim_time=MAX_SIM_TIME
+    )
     summary = result.summary()
-    summary["wall_s"] = time.perf_counter() - start
-    summary["table"] = result.learner.learned_table().to_dict()
+    summary['wall_s'] = time.perf_counter() - start
+    summary['table'] = result.learner.learned_table().to_dict()
     return summary
 
 
 def graph_session(seed: int) -> dict:
     """One full default session in the lockstep graph, as scripts/learn.sh runs it (no recorder)."""
-    exe = Path(os.environ["PENDULUM_ROS_PREFIX"]) / "lib" / "pendulum_ros"
-    work = Path(tempfile.mkdtemp(prefix="bench_learning_"))
-    env = {**os.environ, "ROS_DOMAIN_ID": str(os.getpid() % 90 + 5), "PYTHONUNBUFFERED": "1"}
-    sim = ["--ros-args", "-p", "use_sim_time:=true"]
-    state = work / "learner_state.json"
-    logs = {name: open(work / f"{name}.log", "w") for name in ("feedback", "feedforward", "learner", "plant")}
+    exe = Path(os.environ['PENDULUM_ROS_PREFIX']) / 'lib' / 'pendulum_ros'
+    work = Path(tempfile.mkdtemp(prefix='bench_learning_'))
+    env = {**os.environ, 'ROS_DOMAIN_ID': str(os.getpid() % 90 + 5), 'PYTHONUNBUFFERED': '1'}
+    sim = ['--ros-args', '-p', 'use_sim_time:=true']
+    state = work / 'learner_state.json'
+    logs = {
+        name: open(work / f'{name}.log', 'w')
+        for name in ('feedback', 'feedforward', 'learner', 'plant')
+    }
     commands = {
-        "feedback": [str(exe / "feedback"), *sim],
-        "feedforward": [str(exe / "feedforward"), *sim],
-        "learner": [str(exe / "learner"), *sim, "-p", f"seed:={seed}", "-p", f"state_file:={state}"],
-        "plant": [str(exe / "plant"), "--ros-args", "-p", "clock_mode:=lockstep", "-p", "command_sources:=[feedback,feedforward,learner]", "-p", "stale_timeout:=30.0"],
+        'feedback': [str(exe / 'feedback'), *sim],
+        'feedforward': [str(exe / 'feedforward'), *sim],
+        'learner': [
+            str(exe / 'learner'),
+            *sim,
+            '-p',
+            f'seed:={seed}',
+            '-p',
+            f'state_file:={state}',
+        ],
+        'plant': [
+            str(exe / 'plant'),
+            '--ros-args',
+            '-p',
+            'clock_mode:=lockstep',
+            '-p',
+            'command_sources:=[feedback,feedforward,learner]',
+            '-p',
+            'stale_timeout:=30.0',
+        ],
     }
     start = time.monotonic()
-    processes = {name: subprocess.Popen(command, env=env, stdout=logs[name], stderr=subprocess.STDOUT) for name, command in commands.items()}
+    processes = {
+        name: subprocess.Popen(command, env=env, stdout=logs[name], stderr=subprocess.STDOUT)
+        for name, command in commands.items()
+    }
     try:
-        processes["learner"].wait(timeout=3600)
+        processes['learner'].wait(timeout=3600)
     finally:
         wall = time.monotonic() - start
         for p in processes.values():
@@ -77,16 +117,16 @@ def graph_session(seed: int) -> dict:
                 p.wait(timeout=10)
             except subprocess.TimeoutExpired:
                 p.kill()
-    learner_log = (work / "learner.log").read_text()
-    line = next((l for l in learner_log.splitlines() if l.startswith("LEARNER_SUMMARY ")), None)
-    plant_log = (work / "plant.log").read_text()
-    plant_line = next((l for l in plant_log.splitlines() if l.startswith("PLANT_SUMMARY ")), None)
+    learner_log = (work / 'learner.log').read_text()
+    line = next((l for l in learner_log.splitlines() if l.startswith('LEARNER_SUMMARY ')), None)
+    plant_log = (work / 'plant.log').read_text()
+    plant_line = next((l for l in plant_log.splitlines() if l.startswith('PLANT_SUMMARY ')), None)
     return {
-        "wall_s": wall,
-        "summary": json.loads(line.split(" ", 1)[1]) if line else None,
-        "plant": json.loads(plant_line.split(" ", 1)[1]) if plant_line else None,
-        "trials": json.loads(state.read_text())["trials"] if state.exists() else [],
-        "work": str(work),
+        'wall_s': wall,
+        'summary': json.loads(line.split(' ', 1)[1]) if line else None,
+        'plant': json.loads(plant_line.split(' ', 1)[1]) if plant_line else None,
+        'trials': json.loads(state.read_text())['trials'] if state.exists() else [],
+        'work': str(work),
     }
 
 
@@ -98,50 +138,64 @@ def missed_speeds(table, speeds, params) -> list[float]:
     missed = [float(v) for v, r in zip(speeds, rows) if r is None]
     known = [(float(v), table[r]) for v, r in zip(speeds, rows) if r is not None]
     outcome = evaluate_protocols(
-        np.array([v for v, _ in known]), np.array([p.t1 for _, p in known]), np.array([p.tau for _, p in known]), params, horizon=6.0
+        np.array([v for v, _ in known]),
+        np.array([p.t1 for _, p in known]),
+        np.array([p.tau for _, p in known]),
+        params,
+        horizon=6.0,
     )
     return missed + [v for (v, _), caught in zip(known, outcome.caught) if not caught]
 
 
 def describe(values) -> str:
     a = np.asarray(values, dtype=float)
-    return f"median {np.median(a):7.1f}  min {a.min():6.0f}  max {a.max():6.0f}"
+    return f'median {np.median(a):7.1f}  min {a.min():6.0f}  max {a.max():6.0f}'
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=10)
-    parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--no-graph", action="store_true", help="skip the lockstep graph session")
-    parser.add_argument("--graph-only", action="store_true", help="only the lockstep graph session (and its in-process twin)")
+    parser.add_argument('--seeds', type=int, default=10)
+    parser.add_argument('--workers', type=int, default=2)
+    parser.add_argument('--no-graph', action='store_true', help='skip the lockstep graph session')
+    parser.add_argument(
+        '--graph-only',
+        action='store_true',
+        help='only the lockstep graph session (and its in-process twin)',
+    )
     args = parser.parse_args()
     params = PendulumParams()
     if args.graph_only:
         report_graph(params)
         return
     seeds = list(range(1, args.seeds + 1))
-    jobs = [(s, seed) for s in ("bisect", "paper") for seed in seeds]
+    jobs = [(s, seed) for s in ('bisect', 'paper') for seed in seeds]
     start = time.perf_counter()
     with ProcessPoolExecutor(args.workers) as pool:
         results = dict(zip(jobs, pool.map(one_session, jobs)))
-    print(f"in-process sessions over 0..5 rad/s: {len(jobs)} in {time.perf_counter() - start:.0f} s wall ({args.workers} workers)")
-    for strategy in ("bisect", "paper"):
+    print(
+        f'in-process sessions over 0..5 rad/s: {len(jobs)} in {time.perf_counter() - start:.0f} s wall ({args.workers} workers)'
+    )
+    for strategy in ('bisect', 'paper'):
         rows = [results[(strategy, seed)] for seed in seeds]
-        print(f"\n{strategy}: {len(rows)} seeds")
-        print(f"  designed trials to a complete table  {describe([r['trials'] for r in rows])}")
-        print(f"  trips out of view (incl. free ones)  {describe([r['trips'] for r in rows])}")
-        print(f"  failed trials (not caught)           {describe([r['failed'] for r in rows])}")
-        print(f"  stuck trips, all recovered           {describe([r['stuck'] for r in rows])} (recovered {sum(r['recovered'] for r in rows)} of {sum(r['stuck'] for r in rows)})")
-        print(f"  simulated time, s                    {describe([r['sim_time'] for r in rows])}")
-        print(f"  wall time in process, s              {describe([r['wall_s'] for r in rows])}")
-        stuck_sessions = [r["seed"] for r in rows if not r["complete"]]
-        print(f"  stuck (incomplete) sessions: {len(stuck_sessions)} {stuck_sessions or ''}")
+        print(f'\n{strategy}: {len(rows)} seeds')
+        print(f'  designed trials to a complete table  {describe([r["trials"] for r in rows])}')
+        print(f'  trips out of view (incl. free ones)  {describe([r["trips"] for r in rows])}')
+        print(f'  failed trials (not caught)           {describe([r["failed"] for r in rows])}')
+        print(
+            f'  stuck trips, all recovered           {describe([r["stuck"] for r in rows])} (recovered {sum(r["recovered"] for r in rows)} of {sum(r["stuck"] for r in rows)})'
+        )
+        print(f'  simulated time, s                    {describe([r["sim_time"] for r in rows])}')
+        print(f'  wall time in process, s              {describe([r["wall_s"] for r in rows])}')
+        stuck_sessions = [r['seed'] for r in rows if not r['complete']]
+        print(f'  stuck (incomplete) sessions: {len(stuck_sessions)} {stuck_sessions or ""}')
         for r in rows:
-            print(f"    seed {r['seed']:2d}: {r['trials']:4d} trials, {r['trips']:4d} trips, {r['failed']:3d} failed, "
-                  f"{r['stuck']} stuck/{r['recovered']} recovered, {r['bins_covered']}/{r['bins']} bins, {r['sim_time']:7.1f} s sim")
-    bisect_median = np.median([results[("bisect", s)]["trials"] for s in seeds])
-    paper_median = np.median([results[("paper", s)]["trials"] for s in seeds])
-    print(f"\ntrials ratio paper / bisect (medians): {paper_median / bisect_median:.1f}x")
+            print(
+                f'    seed {r["seed"]:2d}: {r["trials"]:4d} trials, {r["trips"]:4d} trips, {r["failed"]:3d} failed, '
+                f'{r["stuck"]} stuck/{r["recovered"]} recovered, {r["bins_covered"]}/{r["bins"]} bins, {r["sim_time"]:7.1f} s sim'
+            )
+    bisect_median = np.median([results[('bisect', s)]['trials'] for s in seeds])
+    paper_median = np.median([results[('paper', s)]['trials'] for s in seeds])
+    print(f'\ntrials ratio paper / bisect (medians): {paper_median / bisect_median:.1f}x')
 
     from pendulum_ros.core.protocols import load_table, table_from_dict
     from pendulum_ros.paths import default_table_file
@@ -150,37 +204,54 @@ def main():
     start = time.perf_counter()
     bins = LearnerConfig().bins()
     shipped = load_table(default_table_file())
-    print("\ncost of the learned tables per bin (mean true J over 5 speeds of the bin): learned / bin optimum - 1,"
-          " median and worst over seeds; in brackets learned / mean per-speed optimum - 1 and learned / shipped offline table - 1")
-    for strategy in ("bisect", "paper"):
+    print(
+        '\ncost of the learned tables per bin (mean true J over 5 speeds of the bin): learned / bin optimum - 1,'
+        ' median and worst over seeds; in brackets learned / mean per-speed optimum - 1 and learned / shipped offline table - 1'
+    )
+    for strategy in ('bisect', 'paper'):
         per_bin: dict = {}
         misses: dict = {}
         for seed in seeds:
-            table = table_from_dict(results[(strategy, seed)]["table"])
-            for c in cost_against_optimum(table, params, bins=bins, reference=shipped, cache=cache):
+            table = table_from_dict(results[(strategy, seed)]['table'])
+            for c in cost_against_optimum(
+                table, params, bins=bins, reference=shipped, cache=cache
+            ):
                 key = (c.v_low, c.v_high)
-                per_bin.setdefault(key, []).append((c.excess, c.per_speed_excess, c.reference_excess))
+                per_bin.setdefault(key, []).append(
+                    (c.excess, c.per_speed_excess, c.reference_excess)
+                )
                 misses[key] = misses.get(key, 0) + (not c.caught)
-        print(f"  {strategy}:")
+        print(f'  {strategy}:')
         for (low, high), values in sorted(per_bin.items()):
             excess = [e for e, _, _ in values if e is not None]
             per_speed = [s for _, s, _ in values if s is not None]
             offline = [o for _, _, o in values if o is not None]
             if not excess:
-                print(f"    {low:4.2f}-{high:4.2f}  ({len(values)} tables)  bin optimum infeasible")
+                print(
+                    f'    {low:4.2f}-{high:4.2f}  ({len(values)} tables)  bin optimum infeasible'
+                )
                 continue
-            print(f"    {low:4.2f}-{high:4.2f}  ({len(values):2d} tables)  median {100 * np.median(excess):+7.2f} %  worst {100 * max(excess):+7.2f} %"
-                  f"   [per-speed {100 * np.median(per_speed):+7.2f} %, offline table {100 * np.median(offline):+7.2f} %]"
-                  f"   tables missing a sampled speed: {misses[(low, high)]}")
-    print(f"  (cost evaluation {time.perf_counter() - start:.0f} s)")
+            print(
+                f'    {low:4.2f}-{high:4.2f}  ({len(values):2d} tables)  median {100 * np.median(excess):+7.2f} %  worst {100 * max(excess):+7.2f} %'
+                f'   [per-speed {100 * np.median(per_speed):+7.2f} %, offline table {100 * np.median(offline):+7.2f} %]'
+                f'   tables missing a sampled speed: {misses[(low, high)]}'
+            )
+    print(f'  (cost evaluation {time.perf_counter() - start:.0f} s)')
 
-    print("\nspeeds missed by the learned tables on a 0.025 rad/s grid over 0..5 rad/s, both directions (exact evaluator):")
+    print(
+        '\nspeeds missed by the learned tables on a 0.025 rad/s grid over 0..5 rad/s, both directions (exact evaluator):'
+    )
     grid = np.round(0.025 * np.arange(1, 201), 6)  # rad/s, 0.025 ... 5.0
     speeds = np.concatenate([grid, -grid])
-    for strategy in ("bisect", "paper"):
-        missed = [missed_speeds(table_from_dict(results[(strategy, seed)]["table"]), speeds, params) for seed in seeds]
-        print(f"  {strategy}: tables missing none: {sum(not m for m in missed)} of {len(missed)}; "
-              f"missed per table: median {np.median([len(m) for m in missed]):.0f} of {speeds.size}")
+    for strategy in ('bisect', 'paper'):
+        missed = [
+            missed_speeds(table_from_dict(results[(strategy, seed)]['table']), speeds, params)
+            for seed in seeds
+        ]
+        print(
+            f'  {strategy}: tables missing none: {sum(not m for m in missed)} of {len(missed)}; '
+            f'missed per table: median {np.median([len(m) for m in missed]):.0f} of {speeds.size}'
+        )
 
     if not args.no_graph:
         report_graph(params)
@@ -192,12 +263,17 @@ def report_graph(params) -> None:
     reference = run_learning_session(params, LearnerConfig(seed=1), max_sim_time=MAX_SIM_TIME)
     in_process = time.perf_counter() - start
     ref_trials = [asdict(t) for t in reference.learner.trials]
-    simulated = graph["plant"]["simulated_s"] if graph["plant"] else float("nan")
-    print(f"\nlockstep graph, full default session (bisect, seed 1, 0..5 rad/s): {graph['wall_s']:.0f} s wall for "
-          f"{simulated:.0f} s simulated ({simulated / graph['wall_s']:.2f}x real time); in process {in_process:.1f} s")
-    print(f"  graph summary: {graph['summary']}")
-    print(f"  trials equal to the in-process session: {graph['trials'] == ref_trials} ({len(graph['trials'])} vs {len(ref_trials)})")
-    print(f"  logs: {graph['work']}")
+    simulated = graph['plant']['simulated_s'] if graph['plant'] else float('nan')
+    print(
+        f'\nlockstep graph, full default session (bisect, seed 1, 0..5 rad/s): {graph["wall_s"]:.0f} s wall for '
+        f'{simulated:.0f} s simulated ({simulated / graph["wall_s"]:.2f}x real time); in process {in_process:.1f} s'
+    )
+    print(f'  graph summary: {graph["summary"]}')
+    print(
+        f'  trials equal to the in-process session: {graph["trials"] == ref_trials} ({len(graph["trials"])} vs {len(ref_trials)})'
+    )
+    print(f'  logs: {graph["work"]}')
 
-if __name__ == "__main__":
+
+if __name__ == '__main__':
     main()

@@ -1,4 +1,19 @@
-"""Lockstep speed: simulated seconds per wall second over 20 revolutions-and-catches.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Lockstep speed: simulated seconds per wall second over 20 revolutions-and-catches.
 
 Scenario: rest upright; every 2.5 s a kick of +-3 rad/s (alternating) throws the
 pendulum out, the protocol fires, feedback catches it: 20 kicks, 50 s of sim time.
@@ -8,12 +23,13 @@ in-process reference simulator (``pendulum-ros simulate``'s loop: same controlle
 same table, same scenario) and the graph's cost relative to it; no asserts.
 Run: source scripts/env.sh; python bench/bench_lockstep.py
 """
+
 import math
 import os
+from pathlib import Path
 import sys
 import tempfile
 import time
-from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / 'test'))
 from graph_harness import CATCHING_TABLE, run_graph  # noqa: E402
@@ -31,19 +47,32 @@ def main():
         run = run_graph(env, Path(directory), kicks=kicks, duration=50.0, timeout=600)
     s = run.summary
     caught = sum(1 for e in run.record.fired)
-    print(f"lockstep: {s['simulated_s']:.1f} s simulated in {s['wall_s']:.1f} s wall = {s['speed_ratio']:.2f}x real time "
-          f"({s['ticks']} ticks, {s['samples']} in-view samples answered, {len(run.record.fired)} firings, stale {s['stale']})")
+    print(
+        f'lockstep: {s["simulated_s"]:.1f} s simulated in {s["wall_s"]:.1f} s wall = {s["speed_ratio"]:.2f}x real time '
+        f'({s["ticks"]} ticks, {s["samples"]} in-view samples answered, {len(run.record.fired)} firings, stale {s["stale"]})'
+    )
     in_view_share = s['samples'] / s['ticks']
-    print(f"  {100 * in_view_share:.0f}% of ticks in view (each a round trip to the sources due on it); firings seen: {caught}")
-    print(f"  sample answers awaited per source: {s.get('awaited_sample_answers')}, not awaited: {s.get('skipped_sample_answers')}")
-    print(f"  load average during the run: {os.getloadavg()}")
+    print(
+        f'  {100 * in_view_share:.0f}% of ticks in view (each a round trip to the sources due on it); firings seen: {caught}'
+    )
+    print(
+        f'  sample answers awaited per source: {s.get("awaited_sample_answers")}, not awaited: {s.get("skipped_sample_answers")}'
+    )
+    print(f'  load average during the run: {os.getloadavg()}')
     start = time.perf_counter()
-    reference = simulate(load_params(default_params_file()), load_table(CATCHING_TABLE), (math.pi, 0.0), 50.0,
-                         [Kick(t, size) for t, size in kicks])
+    reference = simulate(
+        load_params(default_params_file()),
+        load_table(CATCHING_TABLE),
+        (math.pi, 0.0),
+        50.0,
+        [Kick(t, size) for t, size in kicks],
+    )
     in_process = time.perf_counter() - start
-    print(f"baseline, same process: the in-process reference simulator, same scenario, {in_process:.2f} s "
-          f"({50.0 / in_process:.0f}x real time, {len(reference.firings)} firings); "
-          f"the graph takes {s['wall_s'] / in_process:.1f}x as long")
+    print(
+        f'baseline, same process: the in-process reference simulator, same scenario, {in_process:.2f} s '
+        f'({50.0 / in_process:.0f}x real time, {len(reference.firings)} firings); '
+        f'the graph takes {s["wall_s"] / in_process:.1f}x as long'
+    )
 
 
 if __name__ == '__main__':

@@ -1,4 +1,19 @@
-"""Realtime timing: burn onset/end error as the plant saw it, and the step-period jitter.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Realtime timing: burn onset/end error as the plant saw it, and the step-period jitter.
 
 Runs the realtime graph (1 kHz wall-clock plant) with kicks of +-3 rad/s every 2.5 s
 for 20 s and prints, per switch kind:
@@ -15,10 +30,11 @@ for 20 s and prints, per switch kind:
 No asserts. Run: source scripts/env.sh; python bench/bench_realtime.py [--priority N]
 (--priority: the plant's realtime_priority, SCHED_FIFO for its tick loop; default 0 = normal)
 """
+
 import os
+from pathlib import Path
 import sys
 import tempfile
-from pathlib import Path
 
 import numpy as np
 
@@ -28,7 +44,7 @@ from graph_harness import run_graph  # noqa: E402
 
 def stats(values):
     v = np.asarray(values, dtype=float)
-    return f"median {np.median(v):8.1f}  p99 {np.percentile(v, 99):8.1f}  max {v.max():8.1f}  (n = {len(v)})"
+    return f'median {np.median(v):8.1f}  p99 {np.percentile(v, 99):8.1f}  max {v.max():8.1f}  (n = {len(v)})'
 
 
 def main():
@@ -37,22 +53,40 @@ def main():
     priority = int(sys.argv[sys.argv.index('--priority') + 1]) if '--priority' in sys.argv else 0
     kicks = [(0.5 + 2.5 * i, 3.0 if i % 2 == 0 else -3.0) for i in range(8)]
     with tempfile.TemporaryDirectory() as directory:
-        run = run_graph(env, Path(directory), mode='realtime', kicks=kicks, duration=20.0, timeout=120,
-                        plant_extra={'realtime_priority': priority})
-    print(f"realtime, plant realtime_priority {priority}, load average {os.getloadavg()}")
+        run = run_graph(
+            env,
+            Path(directory),
+            mode='realtime',
+            kicks=kicks,
+            duration=20.0,
+            timeout=120,
+            plant_extra={'realtime_priority': priority},
+        )
+    print(f'realtime, plant realtime_priority {priority}, load average {os.getloadavg()}')
     s = run.summary
     for kind in ('onset', 'end'):
         switches = [x for x in s.get('switches', []) if x['kind'] == kind]
         if switches:
-            print(f"burn {kind:5s} applied error (us):   {stats([x['applied_error_us'] for x in switches])}")
-            print(f"burn {kind:5s} applied late (ticks): {stats([x['applied_tick_delay'] for x in switches])}")
-            arrivals = [x['arrival_error_us'] for x in switches if x.get('arrival_error_us') is not None]
+            print(
+                f'burn {kind:5s} applied error (us):   {stats([x["applied_error_us"] for x in switches])}'
+            )
+            print(
+                f'burn {kind:5s} applied late (ticks): {stats([x["applied_tick_delay"] for x in switches])}'
+            )
+            arrivals = [
+                x['arrival_error_us'] for x in switches if x.get('arrival_error_us') is not None
+            ]
             if arrivals:
-                print(f"burn {kind:5s} arrival error (us):   {stats(arrivals)}")
-            print(f"burn {kind:5s} applied via: " + ", ".join(
-                f"{via} {sum(1 for x in switches if x.get('via') == via)}" for via in ('announced', 'answer')))
-    print(f"step period (us): {s.get('step_period_us')}")
-    print(f"tick lateness behind its wall-clock due time (us): {s.get('tick_lateness_us')}")
+                print(f'burn {kind:5s} arrival error (us):   {stats(arrivals)}')
+            print(
+                f'burn {kind:5s} applied via: '
+                + ', '.join(
+                    f'{via} {sum(1 for x in switches if x.get("via") == via)}'
+                    for via in ('announced', 'answer')
+                )
+            )
+    print(f'step period (us): {s.get("step_period_us")}')
+    print(f'tick lateness behind its wall-clock due time (us): {s.get("tick_lateness_us")}')
 
 
 if __name__ == '__main__':

@@ -1,7 +1,23 @@
-"""Compare the columnar fast path (recording/columns.py) with the reference decoder (recording/cdr.py).
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Compare the columnar fast path (recording/columns.py) with the reference decoder (recording/cdr.py).
 
 Not a test module: the recording tests import it.
 """
+
 from __future__ import annotations
 
 import math
@@ -10,18 +26,20 @@ from pendulum_ros.recording.cdr import decoder_for
 from pendulum_ros.recording.columns import column_decoder_for
 
 
-def flatten(value, prefix: str = "", out: dict | None = None) -> dict:
-    """{path: leaf} of a decoded dict: nested messages as 'a.b', sequences of messages as 'a[i].b' plus
-    ('#', 'a') -> length; primitive arrays stay tuples."""
+def flatten(value, prefix: str = '', out: dict | None = None) -> dict:
+    """
+    {path: leaf} of a decoded dict: nested messages as 'a.b', sequences of messages as 'a[i].b' plus
+    ('#', 'a') -> length; primitive arrays stay tuples.
+    """
     out = {} if out is None else out
     for name, item in value.items():
         path = prefix + name
         if isinstance(item, dict):
-            flatten(item, path + ".", out)
+            flatten(item, path + '.', out)
         elif isinstance(item, list) and (not item or isinstance(item[0], dict)):
-            out[("#", path)] = len(item)
+            out[('#', path)] = len(item)
             for index, element in enumerate(item):
-                flatten(element, f"{path}[{index}].", out)
+                flatten(element, f'{path}[{index}].', out)
         else:
             out[path] = item
     return out
@@ -43,7 +61,9 @@ def disagreements(type_name: str, definition: str, messages: list[bytes]) -> tup
             compared += 1
             if isinstance(path, tuple):
                 got = int(columns.count(path[1])[row])
-            elif isinstance(expected, str) or (isinstance(expected, list) and all(isinstance(x, str) for x in expected)):
+            elif isinstance(expected, str) or (
+                isinstance(expected, list) and all(isinstance(x, str) for x in expected)
+            ):
                 got = columns.strings(path)[row]
             elif isinstance(expected, tuple):
                 n = int(columns.count(path)[row])
@@ -57,5 +77,7 @@ def disagreements(type_name: str, definition: str, messages: list[bytes]) -> tup
             else:
                 ok = same(got, expected)
             if not ok:
-                problems.append(f"{type_name} message {row} {path}: reference {expected!r}, fast path {got!r}")
+                problems.append(
+                    f'{type_name} message {row} {path}: reference {expected!r}, fast path {got!r}'
+                )
     return compared, problems

@@ -1,20 +1,36 @@
-"""Start the real node processes over DDS and record what the graph publishes.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Start the real node processes over DDS and record what the graph publishes.
 
 Not a test module: the ROS graph tests import it. The recorder is a plain rclpy
 subscriber in the test process (its own context, spun in a thread) of the topics a
 real recorder would record; plant and controllers are told to wait for it
 (``wait_for_recorders``), so nothing is missed at t = 0.
 """
+
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 import json
 import os
+from pathlib import Path
 import signal
 import subprocess
 import threading
 import time
-from dataclasses import dataclass, field
-from pathlib import Path
 
 from ament_index_python.packages import get_package_prefix
 
@@ -37,7 +53,9 @@ def node_command(name: str, **parameters) -> list[str]:
 
 def start(name: str, env: dict, log_dir: Path, **parameters) -> subprocess.Popen:
     log = open(log_dir / f'{name}.log', 'w')
-    return subprocess.Popen(node_command(name, **parameters), env=env, stdout=log, stderr=subprocess.STDOUT, text=True)
+    return subprocess.Popen(
+        node_command(name, **parameters), env=env, stdout=log, stderr=subprocess.STDOUT, text=True
+    )
 
 
 def stop(process: subprocess.Popen, sig=signal.SIGINT, timeout: float = 10.0) -> int:
@@ -64,14 +82,13 @@ class Recorder:
     """Subscribes the sensor, ground truth and events topics in a thread."""
 
     def __init__(self, with_ground_truth: bool = True):
-        import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
-        from rclpy.executors import SingleThreadedExecutor
-        from sensor_msgs.msg import JointState
-
         from pendulum_ros.core.replay import FiredEvent
         from pendulum_ros.nodes import common
         from pendulum_ros.nodes.feedforward import read_firing_event
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from sensor_msgs.msg import JointState
 
         self.record = Record()
         self.context = rclpy.Context()
@@ -85,7 +102,9 @@ class Recorder:
             record.sample_list.append((t, m.position[0], m.velocity[0]))
 
         def on_truth(m):
-            record.truth.append((common.time_to_ns(m.header.stamp), m.position[0], m.velocity[0], m.effort[0]))
+            record.truth.append(
+                (common.time_to_ns(m.header.stamp), m.position[0], m.velocity[0], m.effort[0])
+            )
 
         def on_event(m):
             record.events.append(m.status[0].message)
@@ -93,10 +112,16 @@ class Recorder:
             if parsed is not None:
                 record.fired.append(FiredEvent(*parsed))
 
-        self.node.create_subscription(JointState, common.JOINT_STATES_TOPIC, on_sample, common.SENSOR_QOS)
+        self.node.create_subscription(
+            JointState, common.JOINT_STATES_TOPIC, on_sample, common.SENSOR_QOS
+        )
         if with_ground_truth:
-            self.node.create_subscription(JointState, common.GROUND_TRUTH_TOPIC, on_truth, common.GROUND_TRUTH_QOS)
-        self.events = self.node.create_subscription(DiagnosticArray, common.EVENTS_TOPIC, on_event, common.EVENTS_QOS)
+            self.node.create_subscription(
+                JointState, common.GROUND_TRUTH_TOPIC, on_truth, common.GROUND_TRUTH_QOS
+            )
+        self.events = self.node.create_subscription(
+            DiagnosticArray, common.EVENTS_TOPIC, on_event, common.EVENTS_QOS
+        )
         # The controllers count this recorder on their command topics before they report
         # ready, so it subscribes them too, but on a node of its own that is never spun:
         # their effect is on ground truth already, and taking 2000 commands/s in this
@@ -105,7 +130,10 @@ class Recorder:
         command_type = type(common.make_command(0, 0.0))
         for source in COMMAND_SOURCES:
             self.command_node.create_subscription(
-                command_type, common.command_topic(source), lambda _message: None, common.COMMAND_QOS
+                command_type,
+                common.command_topic(source),
+                lambda _message: None,
+                common.COMMAND_QOS,
             )
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
@@ -119,12 +147,17 @@ class Recorder:
 
     def drain(self, expected_truth: int | None, timeout: float = 10.0):
         deadline = time.monotonic() + timeout
-        while expected_truth is not None and len(self.record.truth) < expected_truth and time.monotonic() < deadline:
+        while (
+            expected_truth is not None
+            and len(self.record.truth) < expected_truth
+            and time.monotonic() < deadline
+        ):
             time.sleep(0.02)
         time.sleep(0.2)  # the last events
 
     def close(self):
         import rclpy
+
         self.running = False
         self.thread.join(timeout=5)
         self.executor.shutdown()
@@ -141,9 +174,19 @@ class Run:
     returncodes: dict
 
 
-def run_graph(env: dict, log_dir: Path, *, mode: str = 'lockstep', kicks=((0.5, 3.0),), duration: float = 3.0,
-              table: Path = CATCHING_TABLE, initial=(3.141592653589793, 0.0), plant_extra=None,
-              during=None, timeout: float = 120.0) -> Run:
+def run_graph(
+    env: dict,
+    log_dir: Path,
+    *,
+    mode: str = 'lockstep',
+    kicks=((0.5, 3.0),),
+    duration: float = 3.0,
+    table: Path = CATCHING_TABLE,
+    initial=(3.141592653589793, 0.0),
+    plant_extra=None,
+    during=None,
+    timeout: float = 120.0,
+) -> Run:
     """One graph run: feedback + feedforward + plant (+ the in-process recorder)."""
     log_dir.mkdir(parents=True, exist_ok=True)
     sim = mode == 'lockstep'
@@ -152,12 +195,23 @@ def run_graph(env: dict, log_dir: Path, *, mode: str = 'lockstep', kicks=((0.5, 
     # (a reader that sees a writer is not yet seen by it: discovery runs both ways).
     processes = {
         'feedback': start('feedback', env, log_dir, use_sim_time=sim, wait_for_recorders=1),
-        'feedforward': start('feedforward', env, log_dir, use_sim_time=sim, table_file=str(table), wait_for_recorders=1),
+        'feedforward': start(
+            'feedforward',
+            env,
+            log_dir,
+            use_sim_time=sim,
+            table_file=str(table),
+            wait_for_recorders=1,
+        ),
     }
     plant_parameters = dict(
-        clock_mode=mode, duration=duration, wait_for_recorders=1,
-        kick_times=[float(t) for t, _ in kicks] or [0.0], kick_sizes=[float(v) for _, v in kicks] or [0.0],
-        initial_theta=float(initial[0]), initial_omega=float(initial[1]),
+        clock_mode=mode,
+        duration=duration,
+        wait_for_recorders=1,
+        kick_times=[float(t) for t, _ in kicks] or [0.0],
+        kick_sizes=[float(v) for _, v in kicks] or [0.0],
+        initial_theta=float(initial[0]),
+        initial_omega=float(initial[1]),
     )
     plant_parameters.update(plant_extra or {})
     processes['plant'] = start('plant', env, log_dir, **plant_parameters)
@@ -168,7 +222,9 @@ def run_graph(env: dict, log_dir: Path, *, mode: str = 'lockstep', kicks=((0.5, 
     finally:
         returncodes = {name: stop(p) for name, p in processes.items()}
         logs = {name: (log_dir / f'{name}.log').read_text() for name in processes}
-        summary_lines = [line for line in logs['plant'].splitlines() if line.startswith('PLANT_SUMMARY ')]
+        summary_lines = [
+            line for line in logs['plant'].splitlines() if line.startswith('PLANT_SUMMARY ')
+        ]
         summary = json.loads(summary_lines[-1].split(' ', 1)[1]) if summary_lines else {}
         recorder.drain(summary.get('ticks'))
         recorder.close()
@@ -182,7 +238,10 @@ def graph_result(run: Run):
 
     params = load_params(default_params_file())
     return build(
-        params, run.record.truth, run.record.samples, run.record.fired,
+        params,
+        run.record.truth,
+        run.record.samples,
+        run.record.fired,
         (run.summary['final_theta_unwrapped'], run.summary['final_state']['omega']),
         origin_ns=run.summary.get('origin_ns', 0),
     )
@@ -192,4 +251,15 @@ def isolated_env(ros_env: dict) -> dict:
     return {**ros_env, 'PYTHONUNBUFFERED': '1'}
 
 
-__all__ = ['CATCHING_TABLE', 'EXECUTABLES', 'Recorder', 'Run', 'graph_result', 'node_command', 'run_graph', 'start', 'stop', 'os']
+__all__ = [
+    'CATCHING_TABLE',
+    'EXECUTABLES',
+    'Recorder',
+    'Run',
+    'graph_result',
+    'node_command',
+    'run_graph',
+    'start',
+    'stop',
+    'os',
+]

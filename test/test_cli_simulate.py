@@ -1,3 +1,17 @@
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The pendulum-ros simulate command as a user runs it: real processes, real exit codes."""
 
 import csv
@@ -10,71 +24,79 @@ import pytest
 
 def run_cli(*args, cwd=None):
     return subprocess.run(
-        [sys.executable, "-m", "pendulum_ros.cli", *args], capture_output=True, text=True, timeout=120, cwd=cwd
+        [sys.executable, '-m', 'pendulum_ros.cli', *args],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=cwd,
     )
 
 
 def test_the_default_fig4_scenario_reports_a_catch_after_one_burn_as_json():
-    result = run_cli("simulate", "--json", "--duration", "6")
+    result = run_cli('simulate', '--json', '--duration', '6')
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout)
-    assert {"caught", "catch_time", "revolutions", "cost", "final_state"} <= set(summary)
-    assert summary["caught"] is True and summary["revolutions"] == 1
-    (firing,) = summary["firings"]
-    assert firing["tau"] > 0 and firing["burn_off"] < summary["catch_time"]
+    assert {'caught', 'catch_time', 'revolutions', 'cost', 'final_state'} <= set(summary)
+    assert summary['caught'] is True and summary['revolutions'] == 1
+    (firing,) = summary['firings']
+    assert firing['tau'] > 0 and firing['burn_off'] < summary['catch_time']
 
 
 def test_the_human_summary_names_the_crossing_the_protocol_and_the_catch():
-    result = run_cli("simulate", "--duration", "6")
+    result = run_cli('simulate', '--duration', '6')
     assert result.returncode == 0, result.stderr
     assert "left view at |theta'0| = 3.144 rad/s" in result.stdout
-    assert "t1 = " in result.stdout and "tau = " in result.stdout
-    assert "caught at t = " in result.stdout.splitlines()[-1]
+    assert 't1 = ' in result.stdout and 'tau = ' in result.stdout
+    assert 'caught at t = ' in result.stdout.splitlines()[-1]
 
 
 def test_a_boundary_start_in_the_other_direction_is_caught_too():
-    summary = json.loads(run_cli("simulate", "--json", "--boundary-speed", "-4.0", "--duration", "5").stdout)
-    assert summary["caught"] and summary["firings"][0]["direction"] == -1
+    summary = json.loads(
+        run_cli('simulate', '--json', '--boundary-speed', '-4.0', '--duration', '5').stdout
+    )
+    assert summary['caught'] and summary['firings'][0]['direction'] == -1
 
 
 def test_the_trajectory_csv_has_one_row_per_control_step(tmp_path):
-    out = tmp_path / "run.csv"
-    result = run_cli("simulate", "--duration", "2", "--out", str(out))
+    out = tmp_path / 'run.csv'
+    result = run_cli('simulate', '--duration', '2', '--out', str(out))
     assert result.returncode == 0, result.stderr
     rows = list(csv.DictReader(out.open()))
     assert len(rows) == 2000
-    assert set(rows[0]) == {"t_s", "theta_rad", "omega_rad_s", "torque_Nm", "mode", "visible"}
-    assert rows[0]["mode"] == "FEEDBACK" and float(rows[-1]["t_s"]) == pytest.approx(1.999)
+    assert set(rows[0]) == {'t_s', 'theta_rad', 'omega_rad_s', 'torque_Nm', 'mode', 'visible'}
+    assert rows[0]['mode'] == 'FEEDBACK' and float(rows[-1]['t_s']) == pytest.approx(1.999)
 
 
 @pytest.mark.parametrize(
-    "args, says",
+    'args, says',
     [
-        (["--kick", "nan"], "--kick: 'nan' is not a finite number"),
-        (["--duration", "-1"], "--duration: '-1' must be > 0"),
-        (["--boundary-speed", "0"], "--boundary-speed must be non-zero"),
-        (["--table", "/nonexistent/table.yaml"], "cannot read protocol table"),
-        (["--out", "/nonexistent/dir/run.csv"], "does not exist"),
-        (["--gain-design", "lqr"], "invalid choice"),
-        (["--theta"], "expected one argument"),
+        (['--kick', 'nan'], "--kick: 'nan' is not a finite number"),
+        (['--duration', '-1'], "--duration: '-1' must be > 0"),
+        (['--boundary-speed', '0'], '--boundary-speed must be non-zero'),
+        (['--table', '/nonexistent/table.yaml'], 'cannot read protocol table'),
+        (['--out', '/nonexistent/dir/run.csv'], 'does not exist'),
+        (['--gain-design', 'lqr'], 'invalid choice'),
+        (['--theta'], 'expected one argument'),
     ],
 )
 def test_bad_arguments_give_one_clear_line_and_exit_status_2(args, says):
-    result = run_cli("simulate", *args)
+    result = run_cli('simulate', *args)
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and says in lines[0], result.stderr
-    assert "Traceback" not in result.stderr and result.stdout == ""
+    assert 'Traceback' not in result.stderr and result.stdout == ''
 
 
 def test_a_bad_table_file_is_refused_naming_its_row_and_field(tmp_path):
-    table = tmp_path / "t.yaml"
-    table.write_text("protocols:\n  - {name: U0, v_min: 0.0, v_max: 1.8, t1: 0.0, tau: -0.5}\n")
-    result = run_cli("simulate", "--table", str(table))
+    table = tmp_path / 't.yaml'
+    table.write_text('protocols:\n  - {name: U0, v_min: 0.0, v_max: 1.8, t1: 0.0, tau: -0.5}\n')
+    result = run_cli('simulate', '--table', str(table))
     assert result.returncode == 2
     assert "row 0 ('U0'): 'tau' = -0.5 s must be >= 0" in result.stderr
 
 
 def test_the_eigenvector_gain_design_also_catches_the_fig4_kick():
-    summary = json.loads(run_cli("simulate", "--json", "--gain-design", "eigenvector", "--duration", "6").stdout)
-    assert summary["caught"]
+    summary = json.loads(
+        run_cli('simulate', '--json', '--gain-design', 'eigenvector', '--duration', '6').stdout
+    )
+    assert summary['caught']

@@ -1,27 +1,42 @@
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Algorithm 1 as state machines: when the trigger fires, what it burns, what cancels it."""
 
 import math
 
-import pytest
-
-from pendulum_ros.core.controller import FeedforwardTrigger, HybridController, Mode, boundary_state
+from pendulum_ros.core.controller import boundary_state, FeedforwardTrigger, HybridController, Mode
 from pendulum_ros.core.dynamics import rk4_step
 from pendulum_ros.core.params import PendulumParams
 from pendulum_ros.core.protocols import make_table
 from pendulum_ros.core.sensing import Measurement, observe
+import pytest
 
 PARAMS = PendulumParams()
 TABLE = make_table([(0.0, 1.8, 0.0, 0.0), (1.8, 4.0, 0.43, 0.17)])
 
 
-@pytest.mark.parametrize("speed", [3.0, -3.0])
+@pytest.mark.parametrize('speed', [3.0, -3.0])
 def test_the_last_visible_sample_fires_the_protocol_for_its_speed_against_the_motion(speed):
     trigger = FeedforwardTrigger(PARAMS, TABLE)
     theta, omega = boundary_state(speed, PARAMS)
     outcome = trigger.on_sample(Measurement(7_000_000, theta, omega))
     firing = outcome.fired
-    assert firing.protocol_name == "U1" and firing.protocol_index == 1
-    assert firing.boundary_speed == pytest.approx(3.0) and firing.direction == int(math.copysign(1, speed))
+    assert firing.protocol_name == 'U1' and firing.protocol_index == 1
+    assert firing.boundary_speed == pytest.approx(3.0) and firing.direction == int(
+        math.copysign(1, speed)
+    )
     assert firing.torque == -math.copysign(3.0, speed)
     assert 7_000_000 <= firing.crossing_time_ns <= 7_000_010
     assert firing.burn_start_ns == firing.crossing_time_ns + 430_000_000
@@ -62,7 +77,7 @@ def test_a_new_table_applies_from_the_next_crossing_never_to_the_burn_in_progres
     trigger.set_table(make_table([(0.0, 10.0, 0.0, 0.0)]))
     assert trigger.firing == firing and trigger.torque_at(firing.burn_start_ns + 1) == -3.0
     later = trigger.on_sample(Measurement(2_000_000_000, *boundary_state(3.0, PARAMS))).fired
-    assert later.protocol_name == "U0" and not later.burns
+    assert later.protocol_name == 'U0' and not later.burns
 
 
 def test_the_hybrid_controller_walks_through_the_modes_of_algorithm_1():
@@ -74,8 +89,13 @@ def test_the_hybrid_controller_walks_through_the_modes_of_algorithm_1():
         modes.append(output.mode)
         theta, omega = rk4_step(theta, omega, output.torque, PARAMS)
     order = [m for i, m in enumerate(modes) if i == 0 or m != modes[i - 1]]
-    assert order == [Mode.COAST_IN_VIEW, Mode.FEEDFORWARD_WAIT, Mode.FEEDFORWARD_BURN,
-                     Mode.COAST_OUT_OF_VIEW, Mode.FEEDBACK]
+    assert order == [
+        Mode.COAST_IN_VIEW,
+        Mode.FEEDFORWARD_WAIT,
+        Mode.FEEDFORWARD_BURN,
+        Mode.COAST_OUT_OF_VIEW,
+        Mode.FEEDBACK,
+    ]
 
 
 def test_the_feedback_command_is_held_between_samples_like_the_plant_holds_it():

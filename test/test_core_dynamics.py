@@ -1,11 +1,22 @@
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Physics: energy conservation, the homoclinic orbit, RK4 order, batch = scalar."""
 
 import math
 
 import numpy as np
-import pytest
-from scipy.integrate import solve_ivp
-
 from pendulum_ros.core.dynamics import (
     angle_from_upright,
     energy,
@@ -16,11 +27,15 @@ from pendulum_ros.core.dynamics import (
     saturate,
 )
 from pendulum_ros.core.params import PendulumParams
+import pytest
+from scipy.integrate import solve_ivp
 
 PARAMS = PendulumParams()
 
 
-@pytest.mark.parametrize("theta0, omega0", [(0.3, 0.0), (math.pi - 0.3, 1.2), (math.pi + 0.3, 5.0), (1.0, -3.0)])
+@pytest.mark.parametrize(
+    'theta0, omega0', [(0.3, 0.0), (math.pi - 0.3, 1.2), (math.pi + 0.3, 5.0), (1.0, -3.0)]
+)
 def test_unforced_energy_drift_over_10_s_of_rk4_at_1_ms_is_below_1e_6_relative(theta0, omega0):
     e0 = energy(theta0, omega0, PARAMS)
     thetas, omegas = rollout(theta0, omega0, np.zeros(10_000), PARAMS)
@@ -47,7 +62,11 @@ def test_rk4_is_fourth_order_against_a_tight_reference_solution():
     theta0, omega0, torque, duration = 2.0, 1.5, 1.0, 1.0
     reference = solve_ivp(
         lambda t, x: [x[1], -10.0 * math.sin(x[0]) + torque],
-        (0, duration), [theta0, omega0], rtol=1e-13, atol=1e-13, method="DOP853",
+        (0, duration),
+        [theta0, omega0],
+        rtol=1e-13,
+        atol=1e-13,
+        method='DOP853',
     ).y[:, -1]
     errors = []
     for dt in (0.02, 0.01):

@@ -1,46 +1,61 @@
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The online learner in one process: it learns, recovers, resumes, and refuses bad state."""
 
 import json
 import math
 
 import numpy as np
-import pytest
-
 from pendulum_ros.core.controller import boundary_state
 from pendulum_ros.core.dynamics import energy_error
 from pendulum_ros.core.evaluate import evaluate_protocols
 from pendulum_ros.core.learning import (
     BinState,
     BisectStrategy,
-    DESCENT_AIM,
-    VERIFY_WINDOW,
     CatchWindow,
+    DESCENT_AIM,
+    estimate_trial_cost,
     LearnerConfig,
     LearnerStateError,
     OnlineLearner,
     PaperStrategy,
     Trial,
     TrialPlan,
-    estimate_trial_cost,
+    VERIFY_WINDOW,
 )
 from pendulum_ros.core.learning_report import cost_against_optimum, format_bin_costs
 from pendulum_ros.core.learning_session import run_learning_session
 from pendulum_ros.core.params import PendulumParams
 from pendulum_ros.core.simulator import simulate_from_boundary
+import pytest
 
 PARAMS = PendulumParams()
 SHORT = LearnerConfig(v_min=1.6, v_max=2.8, seed=3)
 _OPTIMA: dict = {}  # optima of bins and speeds, shared by the tests of this module
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope='module')
 def short_session():
     return run_learning_session(PARAMS, SHORT, max_sim_time=400.0)
 
 
-def test_a_short_session_completes_with_a_table_that_catches_its_whole_range_both_ways(short_session):
+def test_a_short_session_completes_with_a_table_that_catches_its_whole_range_both_ways(
+    short_session,
+):
     learner = short_session.learner
-    assert learner.finished and learner.summary()["complete"]
+    assert learner.finished and learner.summary()['complete']
     table = learner.minimal_table()
     assert table.coverage == (1.6, 2.8)
     missed = [
@@ -58,18 +73,28 @@ def test_every_bin_protocol_was_seen_to_catch_both_edges_in_opposite_directions(
         assert state.verified
         slow, fast = learner.strategy._edges(state)
         checks = [
-            t for t in learner.trials
-            if t.purpose in ("verify", "descend") and (t.v_low, t.v_high) == (state.v_low, state.v_high)
-            and (t.t1, t.tau) == state.protocol and t.caught
+            t
+            for t in learner.trials
+            if t.purpose in ('verify', 'descend')
+            and (t.v_low, t.v_high) == (state.v_low, state.v_high)
+            and (t.t1, t.tau) == state.protocol
+            and t.caught
         ]
-        assert {(t.target_speed, int(math.copysign(1, t.boundary_speed))) for t in checks} == {(slow, 1), (fast, -1)}
+        assert {(t.target_speed, int(math.copysign(1, t.boundary_speed))) for t in checks} == {
+            (slow, 1),
+            (fast, -1),
+        }
         assert all(abs(abs(t.boundary_speed) - t.target_speed) <= VERIFY_WINDOW for t in checks)
 
 
-def test_the_learned_table_costs_within_ten_percent_of_the_best_single_protocol_per_bin(short_session):
+def test_the_learned_table_costs_within_ten_percent_of_the_best_single_protocol_per_bin(
+    short_session,
+):
     # Ground truth judges the finished table (the learner never saw it): true mean cost
     # over five speeds of every configured 0.4 rad/s bin, against the best one protocol.
-    costs = cost_against_optimum(short_session.learner.minimal_table(), PARAMS, bins=SHORT.bins(), cache=_OPTIMA)
+    costs = cost_against_optimum(
+        short_session.learner.minimal_table(), PARAMS, bins=SHORT.bins(), cache=_OPTIMA
+    )
     assert [(c.v_low, c.v_high) for c in costs] == [(1.6, 2.0), (2.0, 2.4), (2.4, 2.8)]
     assert all(c.caught for c in costs)
     assert max(c.excess for c in costs) <= 0.10, format_bin_costs(costs)
@@ -79,7 +104,9 @@ def test_the_learned_table_costs_within_ten_percent_of_the_best_single_protocol_
 
 def test_a_bin_whose_slow_part_needs_no_burn_is_split_there_and_burns_only_above(short_session):
     learner = short_session.learner
-    limit = learner.strategy.no_burn_limit()  # rad/s: coasting returns inside the catch window up to here
+    limit = (
+        learner.strategy.no_burn_limit()
+    )  # rad/s: coasting returns inside the catch window up to here
     assert 1.6 < limit < 2.0
     table = learner.minimal_table()
     for speed in np.arange(1.61, 2.0, 0.01):
@@ -94,9 +121,19 @@ def test_a_bin_whose_slow_part_needs_no_burn_is_split_there_and_burns_only_above
 
 def _trial(index, purpose, speed, t1, tau, e0, e1, caught, state, target=None):
     return Trial(
-        index=index, purpose=purpose, v_low=state.v_low, v_high=state.v_high, boundary_speed=-speed,
-        target_speed=speed if target is None else target, t1=t1, tau=tau, crossing_time=0.0,
-        energy_out=e0, energy_back=e1, return_time=1.5, caught=caught,
+        index=index,
+        purpose=purpose,
+        v_low=state.v_low,
+        v_high=state.v_high,
+        boundary_speed=-speed,
+        target_speed=speed if target is None else target,
+        t1=t1,
+        tau=tau,
+        crossing_time=0.0,
+        energy_out=e0,
+        energy_back=e1,
+        return_time=1.5,
+        caught=caught,
     )
 
 
@@ -110,28 +147,55 @@ def test_cost_descent_shrinks_the_burn_about_its_centre_until_the_fast_edge_retu
     rng = np.random.default_rng(0)
     # The search's protocol first meets the fast edge, swinging the negative way.
     first = strategy._verify_or_finish(state, rng)
-    assert (first.purpose, first.target_speed, first.direction, first.t1, first.tau) == ("verify", fast, -1, 0.60, 0.08)
+    assert (first.purpose, first.target_speed, first.direction, first.t1, first.tau) == (
+        'verify',
+        fast,
+        -1,
+        0.60,
+        0.08,
+    )
     # It removed 1.5 J, returning well below the window's top: descend about the same centre, 0.64 s.
-    state.trials.append(_trial(0, "verify", fast, 0.60, 0.08, e0, e0 - 1.5, True, state))
+    state.trials.append(_trial(0, 'verify', fast, 0.60, 0.08, e0, e0 - 1.5, True, state))
     step = strategy._verify_or_finish(state, rng)
     goal = e0 - (window.high - DESCENT_AIM)
-    assert step.purpose == "descend" and step.target_speed == fast
+    assert step.purpose == 'descend' and step.target_speed == fast
     assert step.tau == pytest.approx(0.08 * goal / 1.5, abs=1e-4)  # secant through (0, 0)
     assert step.t1 + step.tau / 2 == pytest.approx(0.64, abs=1e-4)
     # That one overshot (too little removed, not caught): the next lies between the two.
-    state.trials.append(_trial(1, "descend", fast, step.t1, step.tau, e0, window.high + 0.2, False, state))
+    state.trials.append(
+        _trial(1, 'descend', fast, step.t1, step.tau, e0, window.high + 0.2, False, state)
+    )
     again = strategy._verify_or_finish(state, rng)
-    assert again.purpose == "descend" and step.tau < again.tau < 0.08
+    assert again.purpose == 'descend' and step.tau < again.tau < 0.08
     # Landing within DESCENT_BAND of the top ends the descent; the slow edge checks the winner.
-    state.trials.append(_trial(2, "descend", fast, again.t1, again.tau, e0, window.high - 0.02, True, state))
+    state.trials.append(
+        _trial(2, 'descend', fast, again.t1, again.tau, e0, window.high - 0.02, True, state)
+    )
     slow_check = strategy._verify_or_finish(state, rng)
-    assert (slow_check.purpose, slow_check.target_speed, slow_check.direction) == ("verify", slow, 1)
+    assert (slow_check.purpose, slow_check.target_speed, slow_check.direction) == (
+        'verify',
+        slow,
+        1,
+    )
     assert (slow_check.t1, slow_check.tau) == (again.t1, again.tau)
     # If the slow edge fails with it, the search's own protocol is checked there instead.
-    state.trials.append(_trial(3, "verify", slow, again.t1, again.tau, 1.5, window.low - 0.1, False, state, target=slow))
+    state.trials.append(
+        _trial(
+            3,
+            'verify',
+            slow,
+            again.t1,
+            again.tau,
+            1.5,
+            window.low - 0.1,
+            False,
+            state,
+            target=slow,
+        )
+    )
     fallback = strategy._verify_or_finish(state, rng)
     assert (fallback.target_speed, fallback.t1, fallback.tau) == (slow, 0.60, 0.08)
-    state.trials.append(_trial(4, "verify", slow, 0.60, 0.08, 1.5, 0.0, True, state, target=slow))
+    state.trials.append(_trial(4, 'verify', slow, 0.60, 0.08, 1.5, 0.0, True, state, target=slow))
     assert strategy._verify_or_finish(state, rng) is None
     assert state.done and state.verified and state.protocol == (0.60, 0.08)
 
@@ -140,9 +204,11 @@ def test_from_rest_upright_the_first_slow_trial_starts_within_seconds():
     # A slow exit has less energy than resting upright; the pump must still push off
     # (the upright equilibrium does not tip over by itself: once it took 190 s of drift).
     config = LearnerConfig(v_min=0.0, v_max=0.8, seed=1)
-    result = run_learning_session(PARAMS, config, max_sim_time=30.0, stop=lambda l: len(l.trials) >= 1)
+    result = run_learning_session(
+        PARAMS, config, max_sim_time=30.0, stop=lambda l: len(l.trials) >= 1
+    )
     first = result.learner.trials[0]
-    assert first.purpose == "search" and abs(first.boundary_speed) < 0.4
+    assert first.purpose == 'search' and abs(first.boundary_speed) < 0.4
     assert first.crossing_time < 5.0
 
 
@@ -164,7 +230,9 @@ class OverBleedFirst(BisectStrategy):
 
     def propose(self, state, rng):
         if not any(t.tau == 0.8 for t in state.trials):
-            return TrialPlan(state.v_low, state.v_high, 0.5 * (state.v_low + state.v_high), 0.1, 0.8, "search")
+            return TrialPlan(
+                state.v_low, state.v_high, 0.5 * (state.v_low + state.v_high), 0.1, 0.8, 'search'
+            )
         return super().propose(state, rng)
 
 
@@ -175,9 +243,11 @@ def test_an_over_bleeding_trial_is_detected_recovered_and_learning_goes_on():
     first = next(t for t in result.learner.trials if t.tau == 0.8)
     assert first.stuck and first.recovered and not first.caught
     # The pendulum really had been stuck: with that burn the batch model never sees it again.
-    assert not evaluate_protocols(first.boundary_speed, first.t1, first.tau, PARAMS, horizon=6.0).returned
-    later = [t for t in result.learner.trials if t.index > first.index and t.purpose != "free"]
-    assert later and result.learner.finished and result.learner.summary()["recovered"] == 1
+    assert not evaluate_protocols(
+        first.boundary_speed, first.t1, first.tau, PARAMS, horizon=6.0
+    ).returned
+    later = [t for t in result.learner.trials if t.index > first.index and t.purpose != 'free']
+    assert later and result.learner.finished and result.learner.summary()['recovered'] == 1
 
 
 def _region():
@@ -187,86 +257,121 @@ def _region():
 
 
 def test_a_killed_learner_resumes_from_its_file_without_repeating_a_stored_trial(tmp_path):
-    state = tmp_path / "learner.json"
+    state = tmp_path / 'learner.json'
     config = LearnerConfig(v_min=1.6, v_max=2.8, seed=5)
-    first = run_learning_session(PARAMS, config, state_path=state, stop=lambda l: len(l.trials) >= 6).learner
-    stored = json.loads(state.read_text())["trials"]
+    first = run_learning_session(
+        PARAMS, config, state_path=state, stop=lambda l: len(l.trials) >= 6
+    ).learner
+    stored = json.loads(state.read_text())['trials']
     assert len(stored) == 6
     resumed = OnlineLearner.resume(state, PARAMS, config)
     # It plans exactly what the original would have planned next ...
     assert resumed.plan == first.plan and resumed.table == first.table
     assert [b.protocol for b in resumed.bins] == [b.protocol for b in first.bins]
     # ... and, continuing, keeps the stored trials and finishes.
-    finished = run_learning_session(PARAMS, config, learner=resumed, state_path=state, max_sim_time=400.0).learner
+    finished = run_learning_session(
+        PARAMS, config, learner=resumed, state_path=state, max_sim_time=400.0
+    ).learner
     assert [t.__dict__ for t in finished.trials[:6]] == stored
-    assert finished.finished and finished.summary()["complete"]
-    assert len(json.loads(state.read_text())["trials"]) == len(finished.trials)
+    assert finished.finished and finished.summary()['complete']
+    assert len(json.loads(state.read_text())['trials']) == len(finished.trials)
 
 
 def _over_bleed_learner(config):
-    return OnlineLearner(PARAMS, config, strategy=OverBleedFirst(PARAMS, config, CatchWindow(PARAMS, _region(), config.energy_margin)))
+    return OnlineLearner(
+        PARAMS,
+        config,
+        strategy=OverBleedFirst(
+            PARAMS, config, CatchWindow(PARAMS, _region(), config.energy_margin)
+        ),
+    )
 
 
-@pytest.mark.parametrize("moment", ["out of view, before the deadline", "during the recovery"])
+@pytest.mark.parametrize('moment', ['out of view, before the deadline', 'during the recovery'])
 def test_a_learner_restarted_out_of_view_recovers_the_trip_as_if_never_stopped(moment):
-    """Killed while the over-bleeding trip is out of view (the pendulum never comes back by
+    """
+    Killed while the over-bleeding trip is out of view (the pendulum never comes back by
     itself): the restarted learner, knowing only its state document, still recovers it, and
-    the session is the uninterrupted one trial for trial."""
+    the session is the uninterrupted one trial for trial.
+    """
     config = LearnerConfig(v_min=2.0, v_max=2.4, seed=1)
-    reference = run_learning_session(PARAMS, config, max_sim_time=200.0, learner=_over_bleed_learner(config)).learner
+    reference = run_learning_session(
+        PARAMS, config, max_sim_time=200.0, learner=_over_bleed_learner(config)
+    ).learner
     restarts = []
 
     def restart(learner, t_ns):
         trip = learner.trip
         if restarts or trip is None or trip.firing.tau != 0.8:
             return False
-        due = trip.recovery_from_ns is not None if moment == "during the recovery" else t_ns > trip.exit_sample.t_ns + 50_000_000
-        if due and (moment == "during the recovery" or trip.recovery_from_ns is None):
-            restarts.append((t_ns, json.loads(json.dumps(learner.state_document()))["trip"]))
+        due = (
+            trip.recovery_from_ns is not None
+            if moment == 'during the recovery'
+            else t_ns > trip.exit_sample.t_ns + 50_000_000
+        )
+        if due and (moment == 'during the recovery' or trip.recovery_from_ns is None):
+            restarts.append((t_ns, json.loads(json.dumps(learner.state_document()))['trip']))
             return True
         return False
 
-    restarted = run_learning_session(PARAMS, config, max_sim_time=200.0, learner=_over_bleed_learner(config), restart=restart).learner
+    restarted = run_learning_session(
+        PARAMS, config, max_sim_time=200.0, learner=_over_bleed_learner(config), restart=restart
+    ).learner
     assert len(restarts) == 1
     kept = restarts[0][1]
-    assert kept is not None and kept["firing"]["tau"] == 0.8
-    assert (kept["recovery_from_ns"] is not None) == (moment == "during the recovery")
+    assert kept is not None and kept['firing']['tau'] == 0.8
+    assert (kept['recovery_from_ns'] is not None) == (moment == 'during the recovery')
     assert [t.__dict__ for t in restarted.trials] == [t.__dict__ for t in reference.trials]
     first = next(t for t in restarted.trials if t.tau == 0.8)
     assert first.stuck and first.recovered and restarted.finished
 
 
-def test_a_state_document_without_the_trip_record_still_loads_and_a_broken_one_is_refused(tmp_path):
+def test_a_state_document_without_the_trip_record_still_loads_and_a_broken_one_is_refused(
+    tmp_path,
+):
     config = LearnerConfig(v_min=2.0, v_max=2.4, seed=1)
-    stopped = run_learning_session(PARAMS, config, max_sim_time=200.0, learner=_over_bleed_learner(config),
-                                   stop=lambda l: len(l.trials) >= 1).learner
+    stopped = run_learning_session(
+        PARAMS,
+        config,
+        max_sim_time=200.0,
+        learner=_over_bleed_learner(config),
+        stop=lambda l: len(l.trials) >= 1,
+    ).learner
     document = json.loads(json.dumps(stopped.state_document()))
-    del document["trip"]  # a file from before trips were kept
+    del document['trip']  # a file from before trips were kept
     assert len(OnlineLearner.from_document(document, PARAMS, config).trials) == 1
-    document["trip"] = {"exit_sample": {"t_ns": 1, "theta": 3.0}, "firing": {}, "recovery_from_ns": None}
-    state = tmp_path / "learner.json"
+    document['trip'] = {
+        'exit_sample': {'t_ns': 1, 'theta': 3.0},
+        'firing': {},
+        'recovery_from_ns': None,
+    }
+    state = tmp_path / 'learner.json'
     state.write_text(json.dumps(document))
-    with pytest.raises(LearnerStateError, match="corrupt record of the trip in progress"):
+    with pytest.raises(LearnerStateError, match='corrupt record of the trip in progress'):
         OnlineLearner.resume(state, PARAMS, config)
 
 
 def test_a_corrupt_or_mismatched_state_file_is_refused_and_left_untouched(tmp_path):
-    state = tmp_path / "learner.json"
+    state = tmp_path / 'learner.json'
     state.write_text('{"format": "pendulum_ros/learner_state/1", "trials": [')
-    with pytest.raises(LearnerStateError, match="corrupt learner state"):
+    with pytest.raises(LearnerStateError, match='corrupt learner state'):
         OnlineLearner.resume(state, PARAMS, SHORT)
-    assert state.read_text().endswith("[")
+    assert state.read_text().endswith('[')
     OnlineLearner(PARAMS, SHORT).save(state)
-    with pytest.raises(LearnerStateError, match="another learner configuration"):
+    with pytest.raises(LearnerStateError, match='another learner configuration'):
         OnlineLearner.resume(state, PARAMS, LearnerConfig(v_min=1.6, v_max=2.8, seed=4))
-    with pytest.raises(LearnerStateError, match="other physical parameters"):
+    with pytest.raises(LearnerStateError, match='other physical parameters'):
         OnlineLearner.resume(state, PARAMS.replace(max_torque=2.5), SHORT)
-    with pytest.raises(LearnerStateError, match="cannot read"):
-        OnlineLearner.resume(tmp_path / "missing.json", PARAMS, SHORT)
+    with pytest.raises(LearnerStateError, match='cannot read'):
+        OnlineLearner.resume(tmp_path / 'missing.json', PARAMS, SHORT)
 
 
-@pytest.mark.parametrize("speed, t1, tau", [(2.1, 0.62, 0.08), (3.0, 0.52, 0.18), (4.8, 0.18, 0.55), (3.0, 0.0, 0.3)])
-def test_the_cost_estimated_from_the_sensor_is_within_half_a_percent_of_the_true_cost(speed, t1, tau):
+@pytest.mark.parametrize(
+    'speed, t1, tau', [(2.1, 0.62, 0.08), (3.0, 0.52, 0.18), (4.8, 0.18, 0.55), (3.0, 0.0, 0.3)]
+)
+def test_the_cost_estimated_from_the_sensor_is_within_half_a_percent_of_the_true_cost(
+    speed, t1, tau
+):
     outcome = evaluate_protocols(speed, t1, tau, PARAMS)
     theta, omega = boundary_state(speed, PARAMS)
     e0 = energy_error(theta, omega, PARAMS)
@@ -276,7 +381,7 @@ def test_the_cost_estimated_from_the_sensor_is_within_half_a_percent_of_the_true
 
 
 def test_the_paper_strategy_builds_tau_up_from_zero_for_each_t1_of_its_grid():
-    config = LearnerConfig(strategy="paper")
+    config = LearnerConfig(strategy='paper')
     strategy = PaperStrategy(PARAMS, config, CatchWindow(PARAMS, _region(), 0.05))
     state = BinState(2.0, 2.4)
     plan = strategy.propose(state, np.random.default_rng(0))
@@ -286,8 +391,8 @@ def test_the_paper_strategy_builds_tau_up_from_zero_for_each_t1_of_its_grid():
 
 def test_bad_learner_settings_are_refused_by_name():
     with pytest.raises(Exception, match="strategy 'greedy' is unknown"):
-        LearnerConfig(strategy="greedy")
-    with pytest.raises(Exception, match="v_min < v_max"):
+        LearnerConfig(strategy='greedy')
+    with pytest.raises(Exception, match='v_min < v_max'):
         LearnerConfig(v_min=3.0, v_max=2.0)
     with pytest.raises(Exception, match="'seed' must be a finite number"):
         LearnerConfig(seed=math.nan)

@@ -1,15 +1,34 @@
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The plant's ROS-free lockstep ledger and stepping (pendulum_ros.core.lockstep / .plant)."""
+
 import math
 
-import pytest
-
 import numpy as np
-
 from pendulum_ros.core.dynamics import rk4_step
-from pendulum_ros.core.lockstep import SYNC_EVERY, CommandBook, may_leave_window, near_edge_answer_owed, tick_at_or_after
-from pendulum_ros.core.sensing import is_visible, predicted_exit_time_ns, Measurement
+from pendulum_ros.core.lockstep import (
+    CommandBook,
+    may_leave_window,
+    near_edge_answer_owed,
+    SYNC_EVERY,
+    tick_at_or_after,
+)
 from pendulum_ros.core.params import PendulumParams
-from pendulum_ros.core.plant import Kick, Plant, kick_schedule
+from pendulum_ros.core.plant import Kick, kick_schedule, Plant
+from pendulum_ros.core.sensing import is_visible, Measurement, predicted_exit_time_ns
+import pytest
 
 PARAMS = PendulumParams()
 MS = 1_000_000  # ns
@@ -29,7 +48,10 @@ def test_only_an_answer_after_the_mark_and_stamped_for_the_tick_counts():
     book = CommandBook(['feedback', 'feedforward'], PARAMS)
     book.receive('feedback', 0, 0.0, None)
     mark = book.mark()
-    assert book.waiting_for(['feedback', 'feedforward'], mark, 7 * MS) == ['feedback', 'feedforward']
+    assert book.waiting_for(['feedback', 'feedforward'], mark, 7 * MS) == [
+        'feedback',
+        'feedforward',
+    ]
     book.receive('feedback', 6 * MS, 1.0, None)  # an answer for an earlier tick
     assert book.waiting_for(['feedback'], mark, 7 * MS) == ['feedback']
     book.receive('feedback', 7 * MS, 2.0, None)
@@ -73,12 +95,18 @@ def test_plant_applies_kicks_at_their_rounded_up_tick_and_senses_only_in_view():
 
 
 def test_the_one_step_reach_test_covers_every_torque_and_the_trigger():
-    """Whenever one RK4 step (any |u| <= u_max) leaves the window, or the trigger
-    would fire, the conservative reach test says the pendulum may leave."""
+    """
+    Whenever one RK4 step (any |u| <= u_max) leaves the window, or the trigger
+    would fire, the conservative reach test says the pendulum may leave.
+    """
     rng = np.random.default_rng(4)
     w = PARAMS.visible_half_width
     theta = math.pi + rng.uniform(-w, w, 20000)
-    theta[:2000] = math.pi + np.copysign(w, rng.uniform(-1, 1, 2000)) - rng.uniform(0, 1e-3, 2000) * np.sign(rng.uniform(-1, 1, 2000))
+    theta[:2000] = (
+        math.pi
+        + np.copysign(w, rng.uniform(-1, 1, 2000))
+        - rng.uniform(0, 1e-3, 2000) * np.sign(rng.uniform(-1, 1, 2000))
+    )
     omega = rng.uniform(-8, 8, 20000)
     for torque in (-PARAMS.max_torque, 0.0, PARAMS.max_torque):
         nxt, _ = rk4_step(theta, omega, torque, PARAMS)
@@ -88,10 +116,17 @@ def test_the_one_step_reach_test_covers_every_torque_and_the_trigger():
     for k in range(20000):
         if not is_visible(theta[k], PARAMS):
             continue
-        if predicted_exit_time_ns(Measurement(0, float(theta[k] % (2 * math.pi)), float(omega[k])), PARAMS) is not None:
+        if (
+            predicted_exit_time_ns(
+                Measurement(0, float(theta[k] % (2 * math.pi)), float(omega[k])), PARAMS
+            )
+            is not None
+        ):
             assert may_leave_window(float(theta[k]), float(omega[k]), PARAMS)
     assert not may_leave_window(math.pi, 0.0, PARAMS)  # at rest upright it cannot
-    assert not may_leave_window(math.pi + 0.29, 3.0, PARAMS)  # 10 mrad from the edge at 3 rad/s: not in one step
+    assert not may_leave_window(
+        math.pi + 0.29, 3.0, PARAMS
+    )  # 10 mrad from the edge at 3 rad/s: not in one step
     assert may_leave_window(math.pi + 0.298, 3.0, PARAMS)
 
 
@@ -101,8 +136,14 @@ def test_a_near_edge_source_is_awaited_only_near_the_edge_or_while_it_holds_some
         book.receive(source, 0, 0.0, None, near_edge_only=(source == 'feedforward'))
     # upright, nothing held: the near-edge source is skipped, the others (default) awaited
     assert book.awaited_on_sample(math.pi, 0.0, MS) == ['feedback', 'learner']
-    assert book.awaited_on_sample(math.pi + 0.2999, 1.0, MS) == ['feedback', 'feedforward', 'learner']
-    book.receive('feedforward', MS, 0.0, 400 * MS, near_edge_only=True)  # a pending wake-up: awaited
+    assert book.awaited_on_sample(math.pi + 0.2999, 1.0, MS) == [
+        'feedback',
+        'feedforward',
+        'learner',
+    ]
+    book.receive(
+        'feedforward', MS, 0.0, 400 * MS, near_edge_only=True
+    )  # a pending wake-up: awaited
     assert 'feedforward' in book.awaited_on_sample(math.pi, 0.0, MS)
     book.receive('feedforward', 2 * MS, -3.0, None, near_edge_only=True)  # a held burn: awaited
     assert 'feedforward' in book.awaited_on_sample(math.pi, 0.0, MS)
@@ -110,18 +151,28 @@ def test_a_near_edge_source_is_awaited_only_near_the_edge_or_while_it_holds_some
     book.mark_stale('learner')
     assert book.awaited_on_sample(math.pi, 0.0, MS) == ['feedback']
     # ...but on every sync sample (tick index a multiple of SYNC_EVERY), so its backlog stays bounded
-    waits = [k for k in range(1, 3 * SYNC_EVERY + 1) if 'feedforward' in book.awaited_on_sample(math.pi, 0.0, k * MS)]
+    waits = [
+        k
+        for k in range(1, 3 * SYNC_EVERY + 1)
+        if 'feedforward' in book.awaited_on_sample(math.pi, 0.0, k * MS)
+    ]
     assert waits == [SYNC_EVERY, 2 * SYNC_EVERY, 3 * SYNC_EVERY]
 
 
-@pytest.mark.parametrize('late_burn', [False, True], ids=['catching table', 'U2 burns after the return'])
-def test_a_near_edge_source_that_answers_only_owed_samples_never_leaves_the_plant_waiting(late_burn):
-    """The feedforward source answers only the samples it owes (near_edge_answer_owed) and
+@pytest.mark.parametrize(
+    'late_burn', [False, True], ids=['catching table', 'U2 burns after the return']
+)
+def test_a_near_edge_source_that_answers_only_owed_samples_never_leaves_the_plant_waiting(
+    late_burn,
+):
+    """
+    The feedforward source answers only the samples it owes (near_edge_answer_owed) and
     its wake-ups; answers the plant does not wait for reach it as late as possible (only
     when it next waits). Over kicks both ways (U1, U2, U4, U6, U7), and with a U2 whose burn
     is still pending when the pendulum comes back (cancelled on a sample), the plant never
     waits on a sample the source does not answer, and holds the torque of the reference
-    simulation every tick."""
+    simulation every tick.
+    """
     import dataclasses
 
     from graph_harness import CATCHING_TABLE
@@ -129,13 +180,19 @@ def test_a_near_edge_source_that_answers_only_owed_samples_never_leaves_the_plan
     from pendulum_ros.core.feedback import FeedbackController
     from pendulum_ros.core.protocols import load_table
     from pendulum_ros.core.sensing import observe
-    from pendulum_ros.core.simulator import Kick as SimKick, simulate
+    from pendulum_ros.core.simulator import Kick as SimKick
+    from pendulum_ros.core.simulator import simulate
 
     table = load_table(CATCHING_TABLE)
     if late_burn:
-        rows = tuple(dataclasses.replace(p, t1=2.5, tau=0.1) if p.name == 'U2' else p for p in table.protocols)
+        rows = tuple(
+            dataclasses.replace(p, t1=2.5, tau=0.1) if p.name == 'U2' else p
+            for p in table.protocols
+        )
         table = dataclasses.replace(table, protocols=rows)
-    kicks = [SimKick(0.5 + 2.5 * i, size) for i, size in enumerate([3.0, -2.2, 3.8, -4.4, 1.9, -3.0])]
+    kicks = [
+        SimKick(0.5 + 2.5 * i, size) for i, size in enumerate([3.0, -2.2, 3.8, -4.4, 1.9, -3.0])
+    ]
     reference = simulate(PARAMS, table, (math.pi, 0.0), 16.0, kicks)
     trigger, feedback = FeedforwardTrigger(PARAMS, table), FeedbackController(PARAMS)
     book = CommandBook(['feedback', 'feedforward'], PARAMS)
@@ -164,10 +221,16 @@ def test_a_near_edge_source_that_answers_only_owed_samples_never_leaves_the_plan
         m = observe(t_ns, float(traj.theta[k]), float(traj.omega[k]), PARAMS)
         if m is not None:
             awaited = book.awaited_on_sample(m.theta, m.omega, t_ns)
-            cancelled |= trigger.on_sample(m).cancelled is not None and trigger.firing is None and held
-            owed = near_edge_answer_owed(m.theta, m.omega, t_ns, PARAMS, trigger.holds_action_at(t_ns), held)
+            cancelled |= (
+                trigger.on_sample(m).cancelled is not None and trigger.firing is None and held
+            )
+            owed = near_edge_answer_owed(
+                m.theta, m.omega, t_ns, PARAMS, trigger.holds_action_at(t_ns), held
+            )
             if 'feedforward' in awaited:
-                assert owed, f'the plant waits at t = {t:.3f} s for an answer the source leaves out'
+                assert owed, (
+                    f'the plant waits at t = {t:.3f} s for an answer the source leaves out'
+                )
                 awaited_samples += 1
             if owed:
                 send(t_ns)
@@ -184,25 +247,37 @@ def test_a_near_edge_source_that_answers_only_owed_samples_never_leaves_the_plan
 
 
 def test_a_near_edge_source_revived_with_an_old_answer_is_dropped_from_a_wait_its_newer_answer_ends():
-    """A source that was stale speaks again with an answer from before (a wake-up the plant
+    """
+    A source that was stale speaks again with an answer from before (a wake-up the plant
     has passed): the plant awaits it on the next sample. Once its newer answer, stamped
     before that sample, says it holds nothing, a sample that is neither near the edge nor
-    a sync sample no longer waits for it; near the edge, or on a sync sample, it still does."""
+    a sync sample no longer waits for it; near the edge, or on a sync sample, it still does.
+    """
     book = CommandBook(['feedback', 'feedforward'], PARAMS)
     book.receive('feedback', 0, 0.0, None)
     book.receive('feedforward', 0, 0.0, None, near_edge_only=True)
     book.mark_stale('feedforward')
-    book.receive('feedforward', 5 * MS, 0.0, 9 * MS, near_edge_only=True)  # revived: a wake-up now past
+    book.receive(
+        'feedforward', 5 * MS, 0.0, 9 * MS, near_edge_only=True
+    )  # revived: a wake-up now past
     t = 21 * MS
     awaited = book.awaited_on_sample(math.pi, 0.0, t)
     assert awaited == ['feedback', 'feedforward']
-    book.receive('feedforward', 9 * MS, 0.0, None, near_edge_only=True)  # its answer at that wake-up
+    book.receive(
+        'feedforward', 9 * MS, 0.0, None, near_edge_only=True
+    )  # its answer at that wake-up
     assert book.still_awaited_on_sample(awaited, math.pi, 0.0, t) == ['feedback']
-    assert book.still_awaited_on_sample(awaited, math.pi + 0.2999, 1.0, t) == awaited  # near the edge
-    assert book.still_awaited_on_sample(awaited, math.pi, 0.0, SYNC_EVERY * MS) == awaited  # a sync sample
+    assert (
+        book.still_awaited_on_sample(awaited, math.pi + 0.2999, 1.0, t) == awaited
+    )  # near the edge
+    assert (
+        book.still_awaited_on_sample(awaited, math.pi, 0.0, SYNC_EVERY * MS) == awaited
+    )  # a sync sample
 
 
 def test_a_source_that_does_not_declare_itself_is_awaited_on_every_sample():
     book = CommandBook(['learner'], PARAMS)
     book.receive('learner', 0, 0.0, None)
-    assert all(book.awaited_on_sample(math.pi, 0.0, k * MS) == ['learner'] for k in range(3 * SYNC_EVERY))
+    assert all(
+        book.awaited_on_sample(math.pi, 0.0, k * MS) == ['learner'] for k in range(3 * SYNC_EVERY)
+    )

@@ -1,38 +1,53 @@
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """The reference simulator reproduces the paper's facts, in both swing directions."""
 
 import math
 
 import numpy as np
-import pytest
-
-from pendulum_ros.core.controller import Mode, boundary_state
+from pendulum_ros.core.controller import boundary_state, Mode
 from pendulum_ros.core.errors import PendulumError, StateError
 from pendulum_ros.core.evaluate import evaluate_protocols
 from pendulum_ros.core.params import PendulumParams
 from pendulum_ros.core.protocols import load_table, make_table
 from pendulum_ros.core.simulator import Kick, simulate, simulate_from_boundary
 from pendulum_ros.paths import default_table_file
+import pytest
 
 PARAMS = PendulumParams()
 NO_BURN = make_table([(0.0, 10.0, 0.0, 0.0)])
 
 
-@pytest.mark.parametrize("speed", [0.5, 1.0, 1.5, 1.8, -0.5, -1.0, -1.5, -1.8])
-def test_without_any_burn_every_speed_up_to_1_8_comes_back_into_the_feedback_region_and_is_caught(speed):
+@pytest.mark.parametrize('speed', [0.5, 1.0, 1.5, 1.8, -0.5, -1.0, -1.5, -1.8])
+def test_without_any_burn_every_speed_up_to_1_8_comes_back_into_the_feedback_region_and_is_caught(
+    speed,
+):
     result = simulate_from_boundary(PARAMS, NO_BURN, speed, duration=6.0)
-    assert result.returns[0]["in_feedback_region"]
+    assert result.returns[0]['in_feedback_region']
     assert result.caught
 
 
-@pytest.mark.parametrize("speed", [2.0, -2.0])
+@pytest.mark.parametrize('speed', [2.0, -2.0])
 def test_without_any_burn_2_rad_s_is_not_caught(speed):
     result = simulate_from_boundary(PARAMS, NO_BURN, speed, duration=6.0)
-    assert not result.returns[0]["in_feedback_region"]
+    assert not result.returns[0]['in_feedback_region']
     assert not result.caught
 
 
 def _catching_protocols(speed):
-    t1, tau = np.meshgrid(np.arange(0.0, 1.2, 0.02), np.arange(0.0, 2.0, 0.02), indexing="ij")
+    t1, tau = np.meshgrid(np.arange(0.0, 1.2, 0.02), np.arange(0.0, 2.0, 0.02), indexing='ij')
     return evaluate_protocols(speed, t1, tau, PARAMS, horizon=3.0).caught.sum()
 
 
@@ -66,15 +81,17 @@ def test_a_mirrored_start_gives_the_mirrored_trajectory():
     assert np.array_equal(left.mode, right.mode)
 
 
-@pytest.mark.parametrize("speed, t1, tau", [(3.1, 0.06, 0.36), (-4.2, 0.02, 0.48), (-4.2, 0.3, 0.3), (3.1, 0.3, 0.15)])
+@pytest.mark.parametrize(
+    'speed, t1, tau', [(3.1, 0.06, 0.36), (-4.2, 0.02, 0.48), (-4.2, 0.3, 0.3), (3.1, 0.3, 0.15)]
+)
 def test_the_batch_evaluator_and_the_simulator_agree_on_one_trip(speed, t1, tau):
     table = make_table([(0.0, 10.0, t1, tau)])
     result = simulate_from_boundary(PARAMS, table, speed, duration=3.0)
     outcome = evaluate_protocols(speed, t1, tau, PARAMS)
     back = result.returns[0]
-    assert outcome.return_time == pytest.approx(back["t"], abs=1e-12)
-    assert outcome.return_omega == pytest.approx(back["omega"], abs=1e-12)
-    assert bool(outcome.caught) == back["in_feedback_region"]
+    assert outcome.return_time == pytest.approx(back['t'], abs=1e-12)
+    assert outcome.return_omega == pytest.approx(back['omega'], abs=1e-12)
+    assert bool(outcome.caught) == back['in_feedback_region']
 
 
 def test_the_fig4_scenario_kick_is_caught_after_one_revolution_with_one_burn():
@@ -84,14 +101,19 @@ def test_the_fig4_scenario_kick_is_caught_after_one_revolution_with_one_burn():
     (firing,) = result.firings
     assert firing.burns and firing.torque == -3.0
     burn = result.trajectory.torque[result.trajectory.mode == Mode.FEEDFORWARD_BURN]
-    assert len(burn) == pytest.approx(firing.tau / PARAMS.control_period, abs=1) and np.all(burn == -3.0)
+    assert len(burn) == pytest.approx(firing.tau / PARAMS.control_period, abs=1) and np.all(
+        burn == -3.0
+    )
     assert result.catch_time > firing.burn_end_ns * 1e-9
 
 
 def test_the_same_scenario_twice_gives_identical_trajectories():
     table = load_table(default_table_file())
-    runs = [simulate(PARAMS, table, (math.pi, 0.0), 4.0, kicks=[Kick(0.2, -3.5)]).trajectory for _ in range(2)]
-    for name in ("t", "theta", "omega", "torque", "mode", "visible"):
+    runs = [
+        simulate(PARAMS, table, (math.pi, 0.0), 4.0, kicks=[Kick(0.2, -3.5)]).trajectory
+        for _ in range(2)
+    ]
+    for name in ('t', 'theta', 'omega', 'torque', 'mode', 'visible'):
         assert np.array_equal(getattr(runs[0], name), getattr(runs[1], name))
 
 
@@ -109,7 +131,7 @@ def test_bad_states_and_durations_are_refused_with_a_clear_error():
         simulate(PARAMS, NO_BURN, (math.nan, 0.0), 1.0)
     with pytest.raises(StateError, match="'omega'"):
         simulate(PARAMS, NO_BURN, (0.0, math.inf), 1.0)
-    with pytest.raises(PendulumError, match="duration"):
+    with pytest.raises(PendulumError, match='duration'):
         simulate(PARAMS, NO_BURN, (math.pi, 0.0), -1.0)
-    with pytest.raises(PendulumError, match="kick"):
+    with pytest.raises(PendulumError, match='kick'):
         simulate(PARAMS, NO_BURN, (math.pi, 0.0), 1.0, kicks=[Kick(math.nan, 1.0)])

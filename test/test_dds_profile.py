@@ -1,10 +1,26 @@
-"""The Fast DDS profile every pendulum_ros process loads, and how a participant stops.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The Fast DDS profile every pendulum_ros process loads, and how a participant stops.
 
 config/fastdds.xml shortens the reliable writers' heartbeat (repairs and the acks
 before exit take 0.1 s instead of 3 s). Fast DDS reports a profile it cannot parse
 and carries on with its defaults, so a typo in the file would only make things
 slow; these tests catch that, and that the variable named is the one Fast DDS reads.
 """
+
 import os
 import signal
 import subprocess
@@ -12,7 +28,7 @@ import sys
 import time
 
 from graph_harness import start, stop
-from pendulum_ros.paths import FASTDDS_PROFILE_VARIABLE, fastdds_profile_file
+from pendulum_ros.paths import fastdds_profile_file, FASTDDS_PROFILE_VARIABLE
 
 PROBE = """
 import rclpy
@@ -27,8 +43,13 @@ print('participant made')
 
 
 def participant_output(env: dict, profile) -> str:
-    done = subprocess.run([sys.executable, '-c', PROBE], env={**env, FASTDDS_PROFILE_VARIABLE: str(profile)},
-                          capture_output=True, text=True, timeout=60)
+    done = subprocess.run(
+        [sys.executable, '-c', PROBE],
+        env={**env, FASTDDS_PROFILE_VARIABLE: str(profile)},
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert done.returncode == 0, done.stderr
     assert 'participant made' in done.stdout
     return done.stdout + done.stderr
@@ -56,10 +77,14 @@ def test_a_node_sets_the_profile_unless_the_caller_chose_one(monkeypatch, tmp_pa
     assert os.environ[FASTDDS_PROFILE_VARIABLE] == str(own)
 
 
-def test_a_controller_stopped_by_sigterm_or_sigint_exits_cleanly_while_it_waits_for_recorders(ros_env, tmp_path):
-    """Controllers take SIGINT/SIGTERM themselves (to flush what their recorders have not
+def test_a_controller_stopped_by_sigterm_or_sigint_exits_cleanly_while_it_waits_for_recorders(
+    ros_env, tmp_path
+):
+    """
+    Controllers take SIGINT/SIGTERM themselves (to flush what their recorders have not
     acknowledged): a signal must still end one promptly, with exit code 0, while it waits
-    for its start (the graph tests stop running ones the same way, and check their codes)."""
+    for its start (the graph tests stop running ones the same way, and check their codes).
+    """
     for number in (signal.SIGTERM, signal.SIGINT):
         feedback = start('feedback', ros_env, tmp_path, use_sim_time=True, wait_for_recorders=1)
         deadline = time.monotonic() + 30

@@ -1,4 +1,19 @@
-"""The learner node in the live lockstep graph (plant, feedback, feedforward, learner processes).
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The learner node in the live lockstep graph (plant, feedback, feedforward, learner processes).
 
 * a session over a reduced range equals the in-process ``run_learning_session``
   trial for trial (same trials, same learned table), its table catches the whole
@@ -9,15 +24,15 @@
   when killed out of view in the middle of an over-bleeding trip;
 * a table update arriving during a burn takes effect only after it.
 """
+
+from dataclasses import asdict
 import json
+from pathlib import Path
 import signal
 import time
-from dataclasses import asdict
-from pathlib import Path
-
-import numpy as np
 
 from graph_harness import CATCHING_TABLE, Recorder, run_graph, start, stop
+import numpy as np
 from pendulum_ros.core.learning import LearnerConfig, OnlineLearner, OverBleedFirstStrategy
 from pendulum_ros.core.learning_session import run_learning_session
 from pendulum_ros.core.params import load_params
@@ -35,7 +50,14 @@ def start_graph(env, log_dir: Path, learner: dict, stale_timeout: float = 30.0) 
         'feedback': start('feedback', env, log_dir, use_sim_time=True),
         'feedforward': start('feedforward', env, log_dir, use_sim_time=True),
         'learner': start('learner', env, log_dir, use_sim_time=True, **learner),
-        'plant': start('plant', env, log_dir, clock_mode='lockstep', command_sources=SOURCES, stale_timeout=stale_timeout),
+        'plant': start(
+            'plant',
+            env,
+            log_dir,
+            clock_mode='lockstep',
+            command_sources=SOURCES,
+            stale_timeout=stale_timeout,
+        ),
     }
 
 
@@ -46,7 +68,11 @@ def finish_graph(processes: dict, log_dir: Path, timeout: float = 120.0) -> dict
         codes = {name: stop(p) for name, p in processes.items()}
     logs = {name: (log_dir / f'{name}.log').read_text() for name in processes}
     lines = [line for line in logs['learner'].splitlines() if line.startswith('LEARNER_SUMMARY ')]
-    return {'summary': json.loads(lines[-1].split(' ', 1)[1]) if lines else None, 'logs': logs, 'codes': codes}
+    return {
+        'summary': json.loads(lines[-1].split(' ', 1)[1]) if lines else None,
+        'logs': logs,
+        'codes': codes,
+    }
 
 
 def stored_trials(path: Path) -> list[dict]:
@@ -65,9 +91,14 @@ def subscribers_of_ground_truth_and_learner_topics(timeout: float = 20.0):
         while time.monotonic() < deadline:
             names = {n for n, _ in node.get_node_names_and_namespaces()}
             if 'learner' in names:
-                learner_topics = {t for t, _ in node.get_subscriber_names_and_types_by_node('learner', '/')}
+                learner_topics = {
+                    t for t, _ in node.get_subscriber_names_and_types_by_node('learner', '/')
+                }
                 if learner_topics:
-                    truth = {info.node_name for info in node.get_subscriptions_info_by_topic('/pendulum/ground_truth')}
+                    truth = {
+                        info.node_name
+                        for info in node.get_subscriptions_info_by_topic('/pendulum/ground_truth')
+                    }
                     return truth, learner_topics
             time.sleep(0.05)
         raise AssertionError('the learner node never appeared in the graph')
@@ -76,10 +107,14 @@ def subscribers_of_ground_truth_and_learner_topics(timeout: float = 20.0):
         rclpy.shutdown(context=context)
 
 
-def test_lockstep_learning_session_equals_in_process_catches_its_range_and_never_reads_ground_truth(ros_env, tmp_path):
+def test_lockstep_learning_session_equals_in_process_catches_its_range_and_never_reads_ground_truth(
+    ros_env, tmp_path
+):
     config = LearnerConfig(v_min=1.6, v_max=2.4, seed=1)
     state = tmp_path / 'learner.json'
-    processes = start_graph(ros_env, tmp_path, dict(v_min=1.6, v_max=2.4, seed=1, state_file=str(state)))
+    processes = start_graph(
+        ros_env, tmp_path, dict(v_min=1.6, v_max=2.4, seed=1, state_file=str(state))
+    )
     truth_readers, learner_topics = subscribers_of_ground_truth_and_learner_topics()
     result = finish_graph(processes, tmp_path)
     assert result['summary'] is not None, result['logs']['learner'][-3000:]
@@ -87,7 +122,9 @@ def test_lockstep_learning_session_equals_in_process_catches_its_range_and_never
     assert '/joint_states' in learner_topics
 
     reference = run_learning_session(PARAMS, config)
-    assert stored_trials(state) == [asdict(t) for t in reference.learner.trials]  # trial for trial, bit for bit
+    assert stored_trials(state) == [
+        asdict(t) for t in reference.learner.trials
+    ]  # trial for trial, bit for bit
     learned = load_table(tmp_path / 'learned_table.yaml')
     assert table_to_yaml(learned) == table_to_yaml(reference.learner.learned_table())
     assert result['summary'] == reference.learner.summary() and result['summary']['complete']
@@ -103,21 +140,40 @@ def test_lockstep_learning_session_equals_in_process_catches_its_range_and_never
 def test_a_forced_over_bleeding_trial_is_detected_and_recovered_in_the_graph(ros_env, tmp_path):
     config = LearnerConfig(v_min=2.0, v_max=2.4, seed=1)
     state = tmp_path / 'learner.json'
-    processes = start_graph(ros_env, tmp_path, dict(v_min=2.0, v_max=2.4, seed=1, state_file=str(state), force_overbleed=True))
+    processes = start_graph(
+        ros_env,
+        tmp_path,
+        dict(v_min=2.0, v_max=2.4, seed=1, state_file=str(state), force_overbleed=True),
+    )
     result = finish_graph(processes, tmp_path)
     assert result['summary'] is not None, result['logs']['learner'][-3000:]
     trials = stored_trials(state)
     first = next(t for t in trials if t['tau'] == OverBleedFirstStrategy.OVERBLEED[1])
-    assert first['stuck'] and first['recovered'] and not first['caught'] and first['energy_back'] is None
-    assert any(t['index'] > first['index'] and t['purpose'] != 'free' and t['caught'] for t in trials)
+    assert (
+        first['stuck']
+        and first['recovered']
+        and not first['caught']
+        and first['energy_back'] is None
+    )
+    assert any(
+        t['index'] > first['index'] and t['purpose'] != 'free' and t['caught'] for t in trials
+    )
     assert result['summary']['recovered'] == 1 and result['summary']['complete']
     # The recovery ran on the learner's announced wake-ups exactly as in process.
     window = OnlineLearner(PARAMS, config).window
-    reference = run_learning_session(PARAMS, config, learner=OnlineLearner(PARAMS, config, strategy=OverBleedFirstStrategy(PARAMS, config, window)))
+    reference = run_learning_session(
+        PARAMS,
+        config,
+        learner=OnlineLearner(
+            PARAMS, config, strategy=OverBleedFirstStrategy(PARAMS, config, window)
+        ),
+    )
     assert trials == [asdict(t) for t in reference.learner.trials]
 
 
-def test_a_killed_learner_resumes_from_its_file_without_repeating_a_stored_trial(ros_env, tmp_path):
+def test_a_killed_learner_resumes_from_its_file_without_repeating_a_stored_trial(
+    ros_env, tmp_path
+):
     state = tmp_path / 'learner.json'
     parameters = dict(v_min=1.6, v_max=2.8, seed=5, state_file=str(state))
     processes = start_graph(ros_env, tmp_path, parameters)
@@ -134,17 +190,21 @@ def test_a_killed_learner_resumes_from_its_file_without_repeating_a_stored_trial
     assert result['summary'] is not None, result['logs']['learner'][-3000:]
     assert f'resumed {len(stored)} trials' in result['logs']['learner']
     final = stored_trials(state)
-    assert final[:len(stored)] == stored  # kept verbatim, nothing stored is redone
+    assert final[: len(stored)] == stored  # kept verbatim, nothing stored is redone
     assert [t['index'] for t in final] == list(range(len(final)))
     assert len(final) > len(stored) and result['summary']['complete']
     assert result['summary']['trips'] == len(final)
 
 
-def test_a_learner_killed_out_of_view_mid_trip_is_restarted_and_the_session_goes_on_as_if_never_stopped(ros_env, tmp_path):
-    """SIGKILL right after the over-bleeding trip left the window (the pendulum will not come
+def test_a_learner_killed_out_of_view_mid_trip_is_restarted_and_the_session_goes_on_as_if_never_stopped(
+    ros_env, tmp_path
+):
+    """
+    SIGKILL right after the over-bleeding trip left the window (the pendulum will not come
     back by itself), restart: the new learner takes the trip from its file, answers the tick
     the plant is still waiting at, recovers the pendulum, and the stored trials are those of
-    the uninterrupted in-process session."""
+    the uninterrupted in-process session.
+    """
     overbleed_tau = OverBleedFirstStrategy.OVERBLEED[1]
     state = tmp_path / 'learner.json'
     parameters = dict(v_min=2.0, v_max=2.4, seed=1, state_file=str(state), force_overbleed=True)
@@ -171,23 +231,32 @@ def test_a_learner_killed_out_of_view_mid_trip_is_restarted_and_the_session_goes
     assert 'and the trip out of view in progress' in result['logs']['learner']
     config = LearnerConfig(v_min=2.0, v_max=2.4, seed=1)
     window = OnlineLearner(PARAMS, config).window
-    reference = run_learning_session(PARAMS, config, learner=OnlineLearner(PARAMS, config, strategy=OverBleedFirstStrategy(PARAMS, config, window)))
+    reference = run_learning_session(
+        PARAMS,
+        config,
+        learner=OnlineLearner(
+            PARAMS, config, strategy=OverBleedFirstStrategy(PARAMS, config, window)
+        ),
+    )
     assert stored_trials(state) == [asdict(t) for t in reference.learner.trials]
     assert result['summary']['recovered'] == 1 and result['summary']['complete']
     assert result['codes']['plant'] == 0 and not json.loads(state.read_text())['trip']
 
 
 def test_a_table_update_arriving_during_a_burn_takes_effect_only_after_the_burn(ros_env, tmp_path):
-    """Realtime graph: kick into U4 (t1 0.42 s, tau 0.2 s); halfway through its burn a
+    """
+    Realtime graph: kick into U4 (t1 0.42 s, tau 0.2 s); halfway through its burn a
     table with U4's tau doubled arrives on /pendulum/protocol_table. The burn in force
-    keeps its 0.2 s; the next crossing (a second kick) fires the new 0.4 s."""
+    keeps its 0.2 s; the next crossing (a second kick) fires the new 0.4 s.
+    """
+    from pendulum_ros.nodes import common
     from std_msgs.msg import String
 
-    from pendulum_ros.nodes import common
-
     table = load_table(CATCHING_TABLE)
-    longer = table_to_yaml(table).replace('{name: U4, v_min: 3.0, v_max: 3.4, t1: 0.42, tau: 0.2}',
-                                          '{name: U4, v_min: 3.0, v_max: 3.4, t1: 0.42, tau: 0.4}')
+    longer = table_to_yaml(table).replace(
+        '{name: U4, v_min: 3.0, v_max: 3.4, t1: 0.42, tau: 0.2}',
+        '{name: U4, v_min: 3.0, v_max: 3.4, t1: 0.42, tau: 0.4}',
+    )
     assert longer != table_to_yaml(table)
     published = {}
 
@@ -200,27 +269,41 @@ def test_a_table_update_arriving_during_a_burn_takes_effect_only_after_the_burn(
             time.sleep(0.001)
         firing = recorder.record.fired[0].firing
         middle = (firing.burn_start_ns + firing.burn_end_ns) // 2
-        while (not recorder.record.truth or recorder.record.truth[-1][0] < middle) and time.monotonic() < deadline:
+        while (
+            not recorder.record.truth or recorder.record.truth[-1][0] < middle
+        ) and time.monotonic() < deadline:
             time.sleep(0.0005)
         published['ns'] = recorder.record.truth[-1][0]
         publisher.publish(String(data=longer))
 
-    run = run_graph(ros_env, tmp_path, mode='realtime', kicks=[(0.5, 3.0), (4.0, -3.1)], duration=5.5, during=during)
+    run = run_graph(
+        ros_env,
+        tmp_path,
+        mode='realtime',
+        kicks=[(0.5, 3.0), (4.0, -3.1)],
+        duration=5.5,
+        during=during,
+    )
     first = run.record.fired[0].firing
-    assert (first.protocol_name, first.tau) == ('U4', 0.2) and first.burn_start_ns < published['ns'] < first.burn_end_ns
+    assert (first.protocol_name, first.tau) == ('U4', 0.2) and first.burn_start_ns < published[
+        'ns'
+    ] < first.burn_end_ns
     assert any('table accepted from /pendulum/protocol_table' in e for e in run.record.events)
     # Applied torque (ground truth) during the first trip: the 0.2 s burn, not 0.4 s (realtime: a switch may
     # reach the plant a few ticks late on a loaded machine, docs/graph.md; the measured figure is in bench_realtime).
     # (Out of view only: the window ends 0.2 s after the planned burn, long before the return.)
     burn_torque = -3.0 * first.direction
-    burnt = [t for t, _, _, u in run.record.truth if first.crossing_time_ns <= t < first.burn_end_ns + 200_000_000 and u == burn_torque]
+    burnt = [
+        t
+        for t, _, _, u in run.record.truth
+        if first.crossing_time_ns <= t < first.burn_end_ns + 200_000_000 and u == burn_torque
+    ]
     assert abs(len(burnt) - 200) <= 10, len(burnt)
     assert burnt[-1] < first.burn_end_ns + 20_000_000
     # Every later crossing fires from the new table (the second kick's is U4 with 0.4 s in the
     # reference; realtime jitter may add a pass first, so judge each by the new table).
-    import yaml
-
     from pendulum_ros.core.protocols import table_from_dict
+    import yaml
 
     new_table = table_from_dict(yaml.safe_load(longer))
     later = [event.firing for event in run.record.fired[1:]]

@@ -1,17 +1,32 @@
-"""Lockstep: the ROS graph equals the reference simulator, sample for sample, and repeats itself.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Lockstep: the ROS graph equals the reference simulator, sample for sample, and repeats itself.
 
 Each case kicks the pendulum from rest upright (t = 0.5 s) so that it leaves the
 window at a speed covered by a different protocol of the test table, in both
 directions; the graph runs as real node processes over DDS.
 """
-import numpy as np
-import pytest
 
 from graph_harness import CATCHING_TABLE, graph_result, run_graph
+import numpy as np
 from pendulum_ros.core.params import load_params
 from pendulum_ros.core.protocols import load_table
 from pendulum_ros.core.simulator import Kick, simulate
 from pendulum_ros.paths import default_params_file
+import pytest
 
 DURATION = 3.0  # s
 # kick (rad/s) -> protocol fired at the boundary (|theta'0| in its band)
@@ -33,7 +48,11 @@ def assert_equivalent(graph, ref):
     np.testing.assert_array_equal(g.torque, r.torque)  # ...same torque every tick...
     np.testing.assert_array_equal(g.mode, r.mode)  # ...same mode
     assert graph.firings == ref.firings
-    assert (graph.caught, graph.catch_time, graph.returns) == (ref.caught, ref.catch_time, ref.returns)
+    assert (graph.caught, graph.catch_time, graph.returns) == (
+        ref.caught,
+        ref.catch_time,
+        ref.returns,
+    )
 
 
 @pytest.mark.parametrize('kick', list(CASES), ids=[f'kick{k:+g}-{p}' for k, p in CASES.items()])
@@ -54,13 +73,19 @@ def test_lockstep_graph_equals_the_reference_simulator(kick, ros_env, tmp_path):
     awaited = run.summary['awaited_sample_answers']
     assert awaited['feedback'] == run.summary['samples'] == len(ref_samples)
     assert 0 < awaited['feedforward'] < len(ref_samples) / 20, awaited
-    assert awaited['feedforward'] + run.summary['skipped_sample_answers']['feedforward'] == len(ref_samples)
-    assert graph.returns and graph.returns[0]['in_feedback_region'], 'the protocol should bring it back into the region'
+    assert awaited['feedforward'] + run.summary['skipped_sample_answers']['feedforward'] == len(
+        ref_samples
+    )
+    assert graph.returns and graph.returns[0]['in_feedback_region'], (
+        'the protocol should bring it back into the region'
+    )
     assert all(code == 0 for code in run.returncodes.values()), run.returncodes
 
 
 def test_two_lockstep_runs_are_identical(ros_env, tmp_path):
-    runs = [run_graph(ros_env, tmp_path / str(i), kicks=[(0.5, -3.6)], duration=2.5) for i in range(2)]
+    runs = [
+        run_graph(ros_env, tmp_path / str(i), kicks=[(0.5, -3.6)], duration=2.5) for i in range(2)
+    ]
     first, second = (r.record for r in runs)
     assert len(first.truth) == 2500
     assert first.truth == second.truth  # bit-identical states and torques

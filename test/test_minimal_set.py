@@ -1,22 +1,42 @@
-"""The minimal protocol set: the paper's greedy grouping, checked in both directions."""
-import numpy as np
-import pytest
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
 
+"""The minimal protocol set: the paper's greedy grouping, checked in both directions."""
+
+import numpy as np
 from pendulum_ros.cli import main
 from pendulum_ros.core.minimal_set import (
-    build_minimal_set, candidate_pool, greedy_cover, verification_speeds, verify_table,
+    build_minimal_set,
+    candidate_pool,
+    greedy_cover,
+    verification_speeds,
+    verify_table,
 )
 from pendulum_ros.core.optimize import OptimizeSettings
 from pendulum_ros.core.params import PendulumParams
 from pendulum_ros.core.protocols import load_table
 from pendulum_ros.paths import default_table_file
+import pytest
 
 PARAMS = PendulumParams()
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope='module')
 def set_0_to_5():
-    pool = candidate_pool(PARAMS, np.arange(1.9, 5.3, 0.1), margins=(0.0, 0.3), settings=OptimizeSettings(hops=2))
+    pool = candidate_pool(
+        PARAMS, np.arange(1.9, 5.3, 0.1), margins=(0.0, 0.3), settings=OptimizeSettings(hops=2)
+    )
     return build_minimal_set(pool, PARAMS, v_max=5.0, grid_step=0.02, speed_margin=0.04)
 
 
@@ -57,7 +77,7 @@ def test_greedy_takes_the_candidate_reaching_furthest_and_keeps_margins():
 
 def test_shipped_table_is_a_verified_minimal_set():
     table = load_table(default_table_file())
-    assert "pendulum-ros minimal-set" in table.source
+    assert 'pendulum-ros minimal-set' in table.source
     assert table.coverage[0] == 0.0 and table.coverage[1] >= 5.0
     speeds = np.array([0.3, 1.7, 2.3, 3.1, 4.2, 4.9, table.coverage[1] - 0.01])
     check = verify_table(table, PARAMS, speeds)
@@ -65,12 +85,12 @@ def test_shipped_table_is_a_verified_minimal_set():
 
 
 def test_bad_minimal_set_input_is_one_line_and_nothing_written(tmp_path, capsys):
-    bad = tmp_path / "bad.csv"
-    bad.write_text("theta_dot0,t1,tau,cost,caught\n1.0,0.1\n")
-    out = tmp_path / "table.yaml"
-    assert main(["minimal-set", "--input", str(bad), "--out", str(out)]) == 2
-    assert main(["minimal-set", "--input", str(tmp_path / "missing.csv"), "--out", str(out)]) == 2
-    assert main(["minimal-set", "--input", str(bad), "--out", "/nonexistent-folder/t.yaml"]) == 2
+    bad = tmp_path / 'bad.csv'
+    bad.write_text('theta_dot0,t1,tau,cost,caught\n1.0,0.1\n')
+    out = tmp_path / 'table.yaml'
+    assert main(['minimal-set', '--input', str(bad), '--out', str(out)]) == 2
+    assert main(['minimal-set', '--input', str(tmp_path / 'missing.csv'), '--out', str(out)]) == 2
+    assert main(['minimal-set', '--input', str(bad), '--out', '/nonexistent-folder/t.yaml']) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 3
     assert list(tmp_path.iterdir()) == [bad]

@@ -1,20 +1,36 @@
-"""After scripts/setup.sh, pendulum_ros is laid out and found the way ROS expects.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+After scripts/setup.sh, pendulum_ros is laid out and found the way ROS expects.
 
 The lookups are the ones `ros2 run` and `ros2 launch` do, done by hand (neither tool
 is on PyPI), plus one real DDS exchange proving the venv's rclpy + Fast DDS works.
 """
+
 import importlib.metadata
 import os
+from pathlib import Path
 import runpy
 import subprocess
 import sys
 import time
-import xml.etree.ElementTree as ElementTree
-from pathlib import Path
 from unittest import mock
+import xml.etree.ElementTree as ElementTree
 
-import pytest
 from ament_index_python.packages import get_package_prefix, get_package_share_directory
+import pytest
 
 PACKAGE = 'pendulum_ros'
 SOURCE_ROOT = Path(__file__).resolve().parent.parent
@@ -52,7 +68,8 @@ def test_every_declared_executable_is_where_ros2_run_looks(declared_console_scri
     # ros2run.api.get_executable_path: executable files in <prefix>/lib/<package>/.
     executable_dir = Path(get_package_prefix(PACKAGE)) / 'lib' / PACKAGE
     missing = [
-        name for name in declared_console_scripts
+        name
+        for name in declared_console_scripts
         if not (executable_dir / name).is_file() or not os.access(executable_dir / name, os.X_OK)
     ]
     assert declared_console_scripts, 'setup.py declares no console scripts'
@@ -62,7 +79,11 @@ def test_every_declared_executable_is_where_ros2_run_looks(declared_console_scri
 def test_cli_executable_runs_through_its_installed_entry_point(ros_env):
     cli = Path(get_package_prefix(PACKAGE)) / 'lib' / PACKAGE / 'pendulum-ros'
     result = subprocess.run(
-        [str(cli), '--help'], env=ros_env, capture_output=True, text=True, timeout=60,
+        [str(cli), '--help'],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=60,
     )
     assert result.returncode == 0, result.stderr
     assert 'simulate' in result.stdout
@@ -86,7 +107,7 @@ def test_share_directory_holds_package_xml_and_every_config_file():
     assert source_configs <= installed_configs, 'new config file: run scripts/setup.sh'
 
 
-JOINT_STATE_PUBLISHER = '''
+JOINT_STATE_PUBLISHER = """
 import sys, time
 import rclpy
 from sensor_msgs.msg import JointState
@@ -103,7 +124,7 @@ for index in range(int(sys.argv[2])):
     publisher.publish(message)
     time.sleep(0.02)  # s
 rclpy.shutdown()
-'''
+"""
 
 
 def test_joint_states_reach_another_process_over_dds_in_the_session_domain_only(ros_env):
@@ -129,7 +150,10 @@ def test_joint_states_reach_another_process_over_dds_in_the_session_domain_only(
     other, other_executor, overheard = listener(other_domain)
     publisher = subprocess.Popen(
         [sys.executable, '-c', JOINT_STATE_PUBLISHER, topic, '1000'],
-        env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        env=ros_env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
     )
     try:
         deadline = time.monotonic() + 30.0  # s, discovery on a loaded machine

@@ -1,3 +1,17 @@
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
 """Argument helpers shared by the subcommands: files, finite numbers, outputs."""
 
 from __future__ import annotations
@@ -7,8 +21,8 @@ import math
 import os
 from pathlib import Path
 
-from ..core.params import PendulumParams, eigenvector_aligned_rate_gain, load_params
-from ..core.protocols import ProtocolTable, load_table
+from ..core.params import eigenvector_aligned_rate_gain, load_params, PendulumParams
+from ..core.protocols import load_table, ProtocolTable
 from ..paths import default_params_file, default_table_file
 
 
@@ -17,57 +31,65 @@ class UsageError(Exception):
 
 
 def finite_float(text: str) -> float:
-    """argparse type: a finite float (refuses nan and inf with a clear message)."""
+    """Argparse type: a finite float (refuses nan and inf with a clear message)."""
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
     if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+        raise argparse.ArgumentTypeError(f'{text!r} is not a finite number')
     return value
 
 
 def positive_float(text: str) -> float:
     value = finite_float(text)
     if value <= 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be > 0")
+        raise argparse.ArgumentTypeError(f'{text!r} must be > 0')
     return value
 
 
 def writable_path(text: str) -> Path:
-    """argparse type: a file path whose folder exists and is writable."""
+    """Argparse type: a file path whose folder exists and is writable."""
     path = Path(text)
-    folder = path.parent if str(path.parent) else Path(".")
+    folder = path.parent if str(path.parent) else Path('.')
     if path.is_dir():
-        raise argparse.ArgumentTypeError(f"{text!r} is a directory, expected a file path")
+        raise argparse.ArgumentTypeError(f'{text!r} is a directory, expected a file path')
     if not folder.is_dir():
-        raise argparse.ArgumentTypeError(f"folder {str(folder)!r} does not exist")
+        raise argparse.ArgumentTypeError(f'folder {str(folder)!r} does not exist')
     if not os.access(folder, os.W_OK):
-        raise argparse.ArgumentTypeError(f"folder {str(folder)!r} is not writable")
+        raise argparse.ArgumentTypeError(f'folder {str(folder)!r} is not writable')
     return path
 
 
 def add_model_arguments(parser: argparse.ArgumentParser) -> None:
     """--params, --table and --gain-design: what every simulating command needs."""
     parser.add_argument(
-        "--params", type=Path, default=None, metavar="FILE",
-        help="parameter file (ROS 2 params YAML); default: the shipped config/pendulum.yaml",
+        '--params',
+        type=Path,
+        default=None,
+        metavar='FILE',
+        help='parameter file (ROS 2 params YAML); default: the shipped config/pendulum.yaml',
     )
     parser.add_argument(
-        "--table", type=Path, default=None, metavar="FILE",
-        help="protocol table YAML; default: the shipped config/protocols.yaml",
+        '--table',
+        type=Path,
+        default=None,
+        metavar='FILE',
+        help='protocol table YAML; default: the shipped config/protocols.yaml',
     )
     parser.add_argument(
-        "--gain-design", choices=("printed", "eigenvector"), default="printed",
+        '--gain-design',
+        choices=('printed', 'eigenvector'),
+        default='printed',
         help="feedback gain k2: the paper's printed 309.9 (default) or k1/sqrt(-g/l), "
-        "which aligns a closed-loop eigenvector with the homoclinic orbit",
+        'which aligns a closed-loop eigenvector with the homoclinic orbit',
     )
 
 
 def model_from_arguments(args: argparse.Namespace) -> tuple[PendulumParams, ProtocolTable, Path]:
     """Load the parameters and table named by :func:`add_model_arguments`."""
     params = load_params(args.params or default_params_file())
-    if args.gain_design == "eigenvector":
+    if args.gain_design == 'eigenvector':
         params = params.replace(feedback_gain_rate=eigenvector_aligned_rate_gain(params))
     table_path = args.table or default_table_file()
     return params, load_table(table_path), table_path

@@ -1,4 +1,19 @@
-"""``pendulum-ros dp``: the full-information optimal bang-bang policy (the paper's Fig. 1).
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+``pendulum-ros dp``: the full-information optimal bang-bang policy (the paper's Fig. 1).
 
 Value iteration (semi-Lagrangian, bilinear interpolation) over (theta, theta')
 with u in {-u_max, 0, u_max} and the paper's running cost; saves value and
@@ -11,43 +26,97 @@ import argparse
 import json
 from pathlib import Path
 
-from ..core.dp import FIG1_STARTS, DPSettings, save_npz, simulate_policy, solve
+from .common import positive_float, UsageError, writable_path
+from ..core.dp import DPSettings, FIG1_STARTS, save_npz, simulate_policy, solve
 from ..core.optimize import stderr_progress
 from ..core.params import load_params
 from ..paths import default_params_file
-from .common import UsageError, positive_float, writable_path
 
 
 def register(subparsers) -> None:
-    parser = subparsers.add_parser("dp", help="dynamic-programming benchmark policy", description=__doc__.split("\n\n")[1])
-    parser.add_argument("--n-theta", type=int, default=DPSettings.n_theta, help="grid points in theta (default %(default)s)")
-    parser.add_argument("--n-omega", type=int, default=DPSettings.n_omega, help="grid points in theta' (default %(default)s)")
-    parser.add_argument("--omega-max", type=positive_float, default=DPSettings.omega_max, metavar="RAD_S", help="grid covers |theta'| <= this (default %(default)s)")
-    parser.add_argument("--dt", type=positive_float, default=DPSettings.dt, metavar="S", help="DP time step (default %(default)s s)")
-    parser.add_argument("--duration", type=positive_float, default=20.0, metavar="S", help="length of the Fig. 1 runs (default 20 s)")
-    parser.add_argument("--params", type=Path, default=None, metavar="FILE", help="parameter file (default: config/pendulum.yaml)")
-    parser.add_argument("--out", type=writable_path, metavar="FILE.npz", help="write value function and policy (NPZ)")
-    parser.add_argument("--json", action="store_true", help="JSON summary on stdout")
+    parser = subparsers.add_parser(
+        'dp', help='dynamic-programming benchmark policy', description=__doc__.split('\n\n')[1]
+    )
+    parser.add_argument(
+        '--n-theta',
+        type=int,
+        default=DPSettings.n_theta,
+        help='grid points in theta (default %(default)s)',
+    )
+    parser.add_argument(
+        '--n-omega',
+        type=int,
+        default=DPSettings.n_omega,
+        help="grid points in theta' (default %(default)s)",
+    )
+    parser.add_argument(
+        '--omega-max',
+        type=positive_float,
+        default=DPSettings.omega_max,
+        metavar='RAD_S',
+        help="grid covers |theta'| <= this (default %(default)s)",
+    )
+    parser.add_argument(
+        '--dt',
+        type=positive_float,
+        default=DPSettings.dt,
+        metavar='S',
+        help='DP time step (default %(default)s s)',
+    )
+    parser.add_argument(
+        '--duration',
+        type=positive_float,
+        default=20.0,
+        metavar='S',
+        help='length of the Fig. 1 runs (default 20 s)',
+    )
+    parser.add_argument(
+        '--params',
+        type=Path,
+        default=None,
+        metavar='FILE',
+        help='parameter file (default: config/pendulum.yaml)',
+    )
+    parser.add_argument(
+        '--out',
+        type=writable_path,
+        metavar='FILE.npz',
+        help='write value function and policy (NPZ)',
+    )
+    parser.add_argument('--json', action='store_true', help='JSON summary on stdout')
     parser.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
     if args.n_theta < 8 or args.n_omega < 5:
-        raise UsageError("pendulum-ros dp: error: --n-theta must be >= 8 and --n-omega >= 5")
+        raise UsageError('pendulum-ros dp: error: --n-theta must be >= 8 and --n-omega >= 5')
     params = load_params(args.params or default_params_file())
-    settings = DPSettings(n_theta=args.n_theta, n_omega=args.n_omega, omega_max=args.omega_max, dt=args.dt)
+    settings = DPSettings(
+        n_theta=args.n_theta, n_omega=args.n_omega, omega_max=args.omega_max, dt=args.dt
+    )
     result = solve(params, settings, progress=stderr_progress)
     if args.out:
         save_npz(result, args.out)
-    runs = {name: simulate_policy(result, params, start, args.duration).summary() for name, start in FIG1_STARTS.items()}
-    summary = {**result.summary(), "runs": runs, "out": str(args.out) if args.out else None}
+    runs = {
+        name: simulate_policy(result, params, start, args.duration).summary()
+        for name, start in FIG1_STARTS.items()
+    }
+    summary = {**result.summary(), 'runs': runs, 'out': str(args.out) if args.out else None}
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
         s = result.summary()
-        print(f"DP on {s['grid'][0]} x {s['grid'][1]}: {s['iterations']} iterations, residual {s['residual']:.2g} J, "
-              f"control on at {100 * s['fraction_on']:.1f} % of nodes")
+        print(
+            f'DP on {s["grid"][0]} x {s["grid"][1]}: {s["iterations"]} iterations, residual {s["residual"]:.2g} J, '
+            f'control on at {100 * s["fraction_on"]:.1f} % of nodes'
+        )
         for name, r in runs.items():
-            where = f"enters the feedback region at t = {r['entered_feedback_region_at']:.2f} s" if r["entered_feedback_region_at"] is not None else "never enters the feedback region"
-            print(f"  {name} start {r['start']}: {where}, {'caught' if r['caught'] else 'not caught'}, cost {r['cost_until_region']:.1f}")
+            where = (
+                f'enters the feedback region at t = {r["entered_feedback_region_at"]:.2f} s'
+                if r['entered_feedback_region_at'] is not None
+                else 'never enters the feedback region'
+            )
+            print(
+                f'  {name} start {r["start"]}: {where}, {"caught" if r["caught"] else "not caught"}, cost {r["cost_until_region"]:.1f}'
+            )
     return 0

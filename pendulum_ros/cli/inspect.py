@@ -1,4 +1,19 @@
-"""``pendulum-ros inspect RUN``: what a recorded run holds, from the file alone.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+``pendulum-ros inspect RUN``: what a recorded run holds, from the file alone.
 
 RUN is a bag folder (``runs/<name>/``) or its ``.mcap`` file. Prints topics,
 types, message counts, the time span, and the run's protocol firings and
@@ -11,8 +26,8 @@ corrupt one is one line on stderr and exit status 2.
 from __future__ import annotations
 
 import argparse
-import json
 from collections import Counter
+import json
 from pathlib import Path
 
 from ..core.params import load_params
@@ -21,12 +36,25 @@ from ..paths import default_params_file, default_table_file
 
 
 def register(subparsers) -> None:
-    parser = subparsers.add_parser("inspect", help="summarise a recorded run (MCAP)", description=__doc__.split("\n\n")[1])
-    parser.add_argument("path", type=Path, metavar="RUN", help="run folder or .mcap file")
-    parser.add_argument("--params", type=Path, default=None, metavar="FILE", help="parameter file (default: config/pendulum.yaml)")
-    parser.add_argument("--table", type=Path, default=None, metavar="FILE",
-                        help="table for re-derived firings (default: the run's recorded table, else config/protocols.yaml)")
-    parser.add_argument("--json", action="store_true", help="JSON on stdout instead of text")
+    parser = subparsers.add_parser(
+        'inspect', help='summarise a recorded run (MCAP)', description=__doc__.split('\n\n')[1]
+    )
+    parser.add_argument('path', type=Path, metavar='RUN', help='run folder or .mcap file')
+    parser.add_argument(
+        '--params',
+        type=Path,
+        default=None,
+        metavar='FILE',
+        help='parameter file (default: config/pendulum.yaml)',
+    )
+    parser.add_argument(
+        '--table',
+        type=Path,
+        default=None,
+        metavar='FILE',
+        help="table for re-derived firings (default: the run's recorded table, else config/protocols.yaml)",
+    )
+    parser.add_argument('--json', action='store_true', help='JSON on stdout instead of text')
     parser.set_defaults(run=run)
 
 
@@ -34,9 +62,9 @@ def run(args: argparse.Namespace) -> int:
     from ..recording.reader import truncation_status
 
     info = inspect_run(args.path, args.params, args.table)
-    mcap = info.pop("_mcap")
+    mcap = info.pop('_mcap')
     print(json.dumps(info, indent=2) if args.json else format_text(info), flush=True)
-    return truncation_status(mcap, "pendulum-ros inspect")
+    return truncation_status(mcap, 'pendulum-ros inspect')
 
 
 def inspect_run(path: Path, params_path: Path | None, table_path: Path | None) -> dict:
@@ -51,66 +79,91 @@ def inspect_run(path: Path, params_path: Path | None, table_path: Path | None) -
     last = max((m.log_time for m in mcap.messages), default=None)
     topics = []
     for channel in sorted(mcap.channels.values(), key=lambda c: c.topic):
-        topics.append({"topic": channel.topic, "type": mcap.type_of(channel), "messages": counts.get(channel.id, 0)})
+        topics.append(
+            {
+                'topic': channel.topic,
+                'type': mcap.type_of(channel),
+                'messages': counts.get(channel.id, 0),
+            }
+        )
     origin = recorded.origin_ns
     if recorded.recorded_firings():
-        source = "recorded events"
+        source = 'recorded events'
         firings = [
-            {"protocol": e.get("protocol"), "boundary_speed": float(e.get("boundary_speed_rad_s", "nan")),
-             "direction": int(e.get("direction", "0") or 0),
-             "crossing_time": (int(e["crossing_time_ns"]) - origin) * 1e-9, "t1": float(e.get("t1_s", "nan")),
-             "tau": float(e.get("tau_s", "nan")),
-             "burn_on": (int(e["burn_start_ns"]) - origin) * 1e-9, "burn_off": (int(e["burn_end_ns"]) - origin) * 1e-9}
+            {
+                'protocol': e.get('protocol'),
+                'boundary_speed': float(e.get('boundary_speed_rad_s', 'nan')),
+                'direction': int(e.get('direction', '0') or 0),
+                'crossing_time': (int(e['crossing_time_ns']) - origin) * 1e-9,
+                't1': float(e.get('t1_s', 'nan')),
+                'tau': float(e.get('tau_s', 'nan')),
+                'burn_on': (int(e['burn_start_ns']) - origin) * 1e-9,
+                'burn_off': (int(e['burn_end_ns']) - origin) * 1e-9,
+            }
             for e in recorded.recorded_firings()
         ]
     else:
-        table = load_table(table_path) if table_path else (recorded_table(recorded) or load_table(default_table_file()))
-        source = "derived from /joint_states with the core trigger"
+        table = (
+            load_table(table_path)
+            if table_path
+            else (recorded_table(recorded) or load_table(default_table_file()))
+        )
+        source = 'derived from /joint_states with the core trigger'
         firings = []
         for f in derived_firings(recorded, params, table):
             entry = firing_summary(f)
-            for key in ("crossing_time", "burn_on", "burn_off"):
+            for key in ('crossing_time', 'burn_on', 'burn_off'):
                 entry[key] -= origin * 1e-9
             firings.append(entry)
     returns = catches(recorded, params)
     return {
-        "run": str(mcap.path),
-        "profile": mcap.profile,
-        "recovery": mcap.recovery.describe(),
-        "complete": mcap.recovery.complete,
-        "messages": len(mcap.messages),
-        "log_time_start_ns": first,
-        "log_time_end_ns": last,
-        "duration_s": ((last - first) * 1e-9) if first is not None else 0.0,
-        "topics": topics,
-        "samples": int(len(recorded.sample_ns)),
-        "firings_source": source,
-        "firings": firings,
-        "returns": returns,
-        "catches": [r for r in returns if r["caught"]],
-        "kicks": [{"t": (t - origin) * 1e-9, "delta_omega": v} for t, v in recorded.kicks],
-        "_mcap": mcap,
+        'run': str(mcap.path),
+        'profile': mcap.profile,
+        'recovery': mcap.recovery.describe(),
+        'complete': mcap.recovery.complete,
+        'messages': len(mcap.messages),
+        'log_time_start_ns': first,
+        'log_time_end_ns': last,
+        'duration_s': ((last - first) * 1e-9) if first is not None else 0.0,
+        'topics': topics,
+        'samples': int(len(recorded.sample_ns)),
+        'firings_source': source,
+        'firings': firings,
+        'returns': returns,
+        'catches': [r for r in returns if r['caught']],
+        'kicks': [{'t': (t - origin) * 1e-9, 'delta_omega': v} for t, v in recorded.kicks],
+        '_mcap': mcap,
     }
 
 
 def format_text(info: dict) -> str:
-    lines = [f"run: {info['run']} (profile {info['profile']}; {info['recovery']})"]
-    lines.append(f"time span: {info['duration_s']:.3f} s of log time, {info['messages']} messages")
-    width = max([len(t["topic"]) for t in info["topics"]] + [5])
-    type_width = max([len(t["type"]) for t in info["topics"]] + [4])
-    for t in info["topics"]:
-        lines.append(f"  {t['topic']:<{width}}  {t['type']:<{type_width}}  {t['messages']:>9} msgs")
-    for kick in info["kicks"]:
-        lines.append(f"  t = {kick['t']:8.3f} s  kick {kick['delta_omega']:+.3f} rad/s")
-    lines.append(f"firings ({info['firings_source']}): {len(info['firings'])}")
-    for f in info["firings"]:
+    lines = [f'run: {info["run"]} (profile {info["profile"]}; {info["recovery"]})']
+    lines.append(f'time span: {info["duration_s"]:.3f} s of log time, {info["messages"]} messages')
+    width = max([len(t['topic']) for t in info['topics']] + [5])
+    type_width = max([len(t['type']) for t in info['topics']] + [4])
+    for t in info['topics']:
+        lines.append(
+            f'  {t["topic"]:<{width}}  {t["type"]:<{type_width}}  {t["messages"]:>9} msgs'
+        )
+    for kick in info['kicks']:
+        lines.append(f'  t = {kick["t"]:8.3f} s  kick {kick["delta_omega"]:+.3f} rad/s')
+    lines.append(f'firings ({info["firings_source"]}): {len(info["firings"])}')
+    for f in info['firings']:
         lines.append(
             f"  t = {f['crossing_time']:8.3f} s  left view at |theta'0| = {f['boundary_speed']:.3f} rad/s "
-            f"({'+' if f['direction'] > 0 else '-'}); {f['protocol']}: t1 = {f['t1']:.3f} s, tau = {f['tau']:.3f} s, "
-            f"burn {f['burn_on']:.3f}-{f['burn_off']:.3f} s")
-    lines.append(f"returns into view: {len(info['returns'])}, caught: {len(info['catches'])}")
-    for r in info["returns"]:
-        verdict = (f"caught, settled at t = {r['settled_at']:.3f} s" if r["caught"]
-                   else "in the feedback region, not settled" if r["in_feedback_region"] else "outside the feedback region")
-        lines.append(f"  t = {r['t']:8.3f} s  back in view at theta = {r['theta']:.4f} rad, theta' = {r['omega']:+.3f} rad/s: {verdict}")
-    return "\n".join(lines)
+            f'({"+" if f["direction"] > 0 else "-"}); {f["protocol"]}: t1 = {f["t1"]:.3f} s, tau = {f["tau"]:.3f} s, '
+            f'burn {f["burn_on"]:.3f}-{f["burn_off"]:.3f} s'
+        )
+    lines.append(f'returns into view: {len(info["returns"])}, caught: {len(info["catches"])}')
+    for r in info['returns']:
+        verdict = (
+            f'caught, settled at t = {r["settled_at"]:.3f} s'
+            if r['caught']
+            else 'in the feedback region, not settled'
+            if r['in_feedback_region']
+            else 'outside the feedback region'
+        )
+        lines.append(
+            f"  t = {r['t']:8.3f} s  back in view at theta = {r['theta']:.4f} rad, theta' = {r['omega']:+.3f} rad/s: {verdict}"
+        )
+    return '\n'.join(lines)

@@ -1,4 +1,19 @@
-"""``pendulum-ros minimal-set``: the paper's minimal protocol set (Fig. 3c-d).
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+``pendulum-ros minimal-set``: the paper's minimal protocol set (Fig. 3c-d).
 
 Greedy grouping of optimised protocols into the fewest rows that bring every
 boundary speed of the range into the feedback region, in both directions,
@@ -15,72 +30,166 @@ from pathlib import Path
 
 import numpy as np
 
+from .common import finite_float, positive_float, UsageError, writable_path
 from ..core.errors import PendulumError
-from ..core.minimal_set import Candidate, build_minimal_set, candidate_pool, verification_speeds, verify_table
-from ..core.optimize import OptimizeSettings, load_result, stderr_progress
+from ..core.minimal_set import (
+    build_minimal_set,
+    Candidate,
+    candidate_pool,
+    verification_speeds,
+    verify_table,
+)
+from ..core.optimize import load_result, OptimizeSettings, stderr_progress
 from ..core.params import load_params
 from ..core.protocols import save_table
 from ..paths import default_params_file
-from .common import UsageError, finite_float, positive_float, writable_path
 
 
 def register(subparsers) -> None:
-    parser = subparsers.add_parser("minimal-set", help="group protocols into the minimal set and write a protocol table",
-                                   description=__doc__.split("\n\n")[1])
-    parser.add_argument("--input", type=Path, metavar="FILE.csv", help="candidate protocols: an optimize result table")
-    parser.add_argument("--v-max", type=positive_float, default=None, metavar="RAD_S",
-                        help="cover 0..RAD_S (default: as far as physics allows)")
-    parser.add_argument("--pool-step", type=positive_float, default=0.05, metavar="RAD_S", help="speed step of the own candidate optimisation (default 0.05)")
-    parser.add_argument("--pool-max", type=positive_float, default=6.15, metavar="RAD_S", help="highest speed of the own candidate optimisation (default 6.15)")
-    parser.add_argument("--grid-step", type=positive_float, default=0.01, metavar="RAD_S", help="speed grid of the catch check (default 0.01)")
-    parser.add_argument("--speed-margin", type=finite_float, default=0.05, metavar="RAD_S", help="margin inside each protocol's catch interval (default 0.05)")
-    parser.add_argument("--verify-step", type=positive_float, default=0.02, metavar="RAD_S", help="speed step of the reference-simulator check (default 0.02)")
-    parser.add_argument("--no-verify", action="store_true", help="skip the reference-simulator check")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the candidate optimisation (default 0)")
-    parser.add_argument("--params", type=Path, default=None, metavar="FILE", help="parameter file (default: config/pendulum.yaml)")
-    parser.add_argument("--out", type=writable_path, required=True, metavar="FILE.yaml", help="protocol table to write (e.g. config/protocols.yaml)")
-    parser.add_argument("--json", action="store_true", help="JSON summary on stdout")
+    parser = subparsers.add_parser(
+        'minimal-set',
+        help='group protocols into the minimal set and write a protocol table',
+        description=__doc__.split('\n\n')[1],
+    )
+    parser.add_argument(
+        '--input',
+        type=Path,
+        metavar='FILE.csv',
+        help='candidate protocols: an optimize result table',
+    )
+    parser.add_argument(
+        '--v-max',
+        type=positive_float,
+        default=None,
+        metavar='RAD_S',
+        help='cover 0..RAD_S (default: as far as physics allows)',
+    )
+    parser.add_argument(
+        '--pool-step',
+        type=positive_float,
+        default=0.05,
+        metavar='RAD_S',
+        help='speed step of the own candidate optimisation (default 0.05)',
+    )
+    parser.add_argument(
+        '--pool-max',
+        type=positive_float,
+        default=6.15,
+        metavar='RAD_S',
+        help='highest speed of the own candidate optimisation (default 6.15)',
+    )
+    parser.add_argument(
+        '--grid-step',
+        type=positive_float,
+        default=0.01,
+        metavar='RAD_S',
+        help='speed grid of the catch check (default 0.01)',
+    )
+    parser.add_argument(
+        '--speed-margin',
+        type=finite_float,
+        default=0.05,
+        metavar='RAD_S',
+        help="margin inside each protocol's catch interval (default 0.05)",
+    )
+    parser.add_argument(
+        '--verify-step',
+        type=positive_float,
+        default=0.02,
+        metavar='RAD_S',
+        help='speed step of the reference-simulator check (default 0.02)',
+    )
+    parser.add_argument(
+        '--no-verify', action='store_true', help='skip the reference-simulator check'
+    )
+    parser.add_argument(
+        '--seed', type=int, default=0, help='seed of the candidate optimisation (default 0)'
+    )
+    parser.add_argument(
+        '--params',
+        type=Path,
+        default=None,
+        metavar='FILE',
+        help='parameter file (default: config/pendulum.yaml)',
+    )
+    parser.add_argument(
+        '--out',
+        type=writable_path,
+        required=True,
+        metavar='FILE.yaml',
+        help='protocol table to write (e.g. config/protocols.yaml)',
+    )
+    parser.add_argument('--json', action='store_true', help='JSON summary on stdout')
     parser.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    prog = "pendulum-ros minimal-set"
+    prog = 'pendulum-ros minimal-set'
     if args.speed_margin < 0:
-        raise UsageError(f"{prog}: error: --speed-margin must be >= 0 rad/s")
+        raise UsageError(f'{prog}: error: --speed-margin must be >= 0 rad/s')
     params = load_params(args.params or default_params_file())
     if args.input:
         rows = load_result(args.input)
-        candidates = [Candidate(0.0, 0.0, 0.0)] + [Candidate(abs(v), t1, tau) for v, t1, tau, _, caught in rows if caught and tau > 0]
-        origin = f"--input {args.input}"
+        candidates = [Candidate(0.0, 0.0, 0.0)] + [
+            Candidate(abs(v), t1, tau) for v, t1, tau, _, caught in rows if caught and tau > 0
+        ]
+        origin = f'--input {args.input}'
     else:
         speeds = np.arange(0.5, args.pool_max + 1e-9, args.pool_step)
         if speeds.size == 0:
-            raise UsageError(f"{prog}: error: --pool-max must be >= 0.5 rad/s")
-        candidates = candidate_pool(params, speeds, seed=args.seed, settings=OptimizeSettings(tau_max=2.0), progress=stderr_progress)
-        origin = f"--pool-step {args.pool_step:g} --pool-max {args.pool_max:g} --seed {args.seed}"
-    target = f" --v-max {args.v_max:g}" if args.v_max else ""
-    source = (f"pendulum-ros minimal-set {origin}{target} --grid-step {args.grid_step:g} "
-              f"--speed-margin {args.speed_margin:g} (greedy grouping, both directions)")
-    result = build_minimal_set(candidates, params, v_max=args.v_max, grid_step=args.grid_step,
-                               speed_margin=args.speed_margin, source=source, progress=stderr_progress)
+            raise UsageError(f'{prog}: error: --pool-max must be >= 0.5 rad/s')
+        candidates = candidate_pool(
+            params,
+            speeds,
+            seed=args.seed,
+            settings=OptimizeSettings(tau_max=2.0),
+            progress=stderr_progress,
+        )
+        origin = f'--pool-step {args.pool_step:g} --pool-max {args.pool_max:g} --seed {args.seed}'
+    target = f' --v-max {args.v_max:g}' if args.v_max else ''
+    source = (
+        f'pendulum-ros minimal-set {origin}{target} --grid-step {args.grid_step:g} '
+        f'--speed-margin {args.speed_margin:g} (greedy grouping, both directions)'
+    )
+    result = build_minimal_set(
+        candidates,
+        params,
+        v_max=args.v_max,
+        grid_step=args.grid_step,
+        speed_margin=args.speed_margin,
+        source=source,
+        progress=stderr_progress,
+    )
     if len(result.table) == 0:
-        raise PendulumError("no candidate catches the lowest speeds: no table written")
+        raise PendulumError('no candidate catches the lowest speeds: no table written')
     summary = result.summary()
     if not args.no_verify:
-        check = verify_table(result.table, params, verification_speeds(result.table, args.verify_step), progress=stderr_progress)
-        summary["verification"] = check.summary()
+        check = verify_table(
+            result.table,
+            params,
+            verification_speeds(result.table, args.verify_step),
+            progress=stderr_progress,
+        )
+        summary['verification'] = check.summary()
         if not check.all_caught:
-            print(f"{prog}: error: reference simulator misses {check.failures()} rad/s; table not written", flush=True,
-                  file=__import__("sys").stderr)
+            print(
+                f'{prog}: error: reference simulator misses {check.failures()} rad/s; table not written',
+                flush=True,
+                file=__import__('sys').stderr,
+            )
             if args.json:
                 print(json.dumps(summary, indent=2))
             return 1
     save_table(result.table, args.out)
-    summary["out"] = str(args.out)
+    summary['out'] = str(args.out)
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
         for p in result.table:
-            print(f"{p.name:>4}: {p.v_min:5.2f} <= |theta'0| < {p.v_max:5.2f} rad/s  t1 = {p.t1:.3f} s  tau = {p.tau:.3f} s")
-        print(f"{len(result.table)} protocols cover 0..{result.covered[1]:.2f} rad/s; written to {args.out}")
+            print(
+                f"{p.name:>4}: {p.v_min:5.2f} <= |theta'0| < {p.v_max:5.2f} rad/s  t1 = {p.t1:.3f} s  tau = {p.tau:.3f} s"
+            )
+        print(
+            f'{len(result.table)} protocols cover 0..{result.covered[1]:.2f} rad/s; written to {args.out}'
+        )
     return 0

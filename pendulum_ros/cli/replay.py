@@ -1,4 +1,19 @@
-"""``pendulum-ros replay RUN``: publish a recorded run again on ROS 2, or check it against the core.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+``pendulum-ros replay RUN``: publish a recorded run again on ROS 2, or check it against the core.
 
 Replay publishes each recorded message's CDR bytes unchanged (rclpy publishers
 take serialized bytes) on its recorded topic, type and QoS (reliability and
@@ -16,27 +31,54 @@ import argparse
 import json
 from pathlib import Path
 
+from .common import finite_float, positive_float, UsageError
 from ..core.params import load_params
 from ..core.protocols import load_table
 from ..paths import default_params_file, default_table_file
-from .common import UsageError, finite_float, positive_float
 
 
 def register(subparsers) -> None:
-    parser = subparsers.add_parser("replay", help="republish a recorded run, or --check it against the core",
-                                   description=__doc__.split("\n\n")[1])
-    parser.add_argument("path", type=Path, metavar="RUN", help="run folder or .mcap file")
-    parser.add_argument("--rate", type=positive_float, default=1.0, help="playback speed factor (default 1)")
-    parser.add_argument("--loop", action="store_true", help="start again at the end (until Ctrl-C)")
-    parser.add_argument("--topics", nargs="+", metavar="TOPIC", help="only these topics")
-    parser.add_argument("--start", type=finite_float, default=0.0, metavar="S", help="skip the first S seconds of log time")
-    parser.add_argument("--wait-subscribers", type=int, default=0, metavar="N",
-                        help="wait (up to 10 s) until every topic has N subscribers before starting")
-    parser.add_argument("--check", action="store_true", help="check recorded commands against the core controllers")
-    parser.add_argument("--params", type=Path, default=None, metavar="FILE", help="parameter file for --check")
-    parser.add_argument("--table", type=Path, default=None, metavar="FILE",
-                        help="table for --check (default: the run's recorded table, else config/protocols.yaml)")
-    parser.add_argument("--json", action="store_true", help="JSON summary on stdout")
+    parser = subparsers.add_parser(
+        'replay',
+        help='republish a recorded run, or --check it against the core',
+        description=__doc__.split('\n\n')[1],
+    )
+    parser.add_argument('path', type=Path, metavar='RUN', help='run folder or .mcap file')
+    parser.add_argument(
+        '--rate', type=positive_float, default=1.0, help='playback speed factor (default 1)'
+    )
+    parser.add_argument(
+        '--loop', action='store_true', help='start again at the end (until Ctrl-C)'
+    )
+    parser.add_argument('--topics', nargs='+', metavar='TOPIC', help='only these topics')
+    parser.add_argument(
+        '--start',
+        type=finite_float,
+        default=0.0,
+        metavar='S',
+        help='skip the first S seconds of log time',
+    )
+    parser.add_argument(
+        '--wait-subscribers',
+        type=int,
+        default=0,
+        metavar='N',
+        help='wait (up to 10 s) until every topic has N subscribers before starting',
+    )
+    parser.add_argument(
+        '--check', action='store_true', help='check recorded commands against the core controllers'
+    )
+    parser.add_argument(
+        '--params', type=Path, default=None, metavar='FILE', help='parameter file for --check'
+    )
+    parser.add_argument(
+        '--table',
+        type=Path,
+        default=None,
+        metavar='FILE',
+        help="table for --check (default: the run's recorded table, else config/protocols.yaml)",
+    )
+    parser.add_argument('--json', action='store_true', help='JSON summary on stdout')
     parser.set_defaults(run=run)
 
 
@@ -61,19 +103,30 @@ def run_check(args: argparse.Namespace) -> int:
             table, origin = load_table(default_table_file()), str(default_table_file())
     report = check_run(recorded, params, table)
     if args.json:
-        print(json.dumps({"checked": report.checked, "skipped": report.skipped, "differences": report.differences,
-                          "table": origin}, indent=2))
+        print(
+            json.dumps(
+                {
+                    'checked': report.checked,
+                    'skipped': report.skipped,
+                    'differences': report.differences,
+                    'table': origin,
+                },
+                indent=2,
+            )
+        )
     else:
-        checked = ", ".join(f"{k} {v}" for k, v in report.checked.items()) or "nothing"
-        print(f"check: {recorded.mcap.path} against the core with {origin}: checked {checked}; "
-              f"{len(report.differences)} difference(s)")
+        checked = ', '.join(f'{k} {v}' for k, v in report.checked.items()) or 'nothing'
+        print(
+            f'check: {recorded.mcap.path} against the core with {origin}: checked {checked}; '
+            f'{len(report.differences)} difference(s)'
+        )
         for line in report.differences[:50]:
-            print(f"  {line}")
+            print(f'  {line}')
         if len(report.differences) > 50:
-            print(f"  ... and {len(report.differences) - 50} more")
+            print(f'  ... and {len(report.differences) - 50} more')
     from ..recording.reader import truncation_status
 
-    return truncation_status(recorded.mcap, "pendulum-ros replay") or (0 if report.ok else 1)
+    return truncation_status(recorded.mcap, 'pendulum-ros replay') or (0 if report.ok else 1)
 
 
 def run_replay(args: argparse.Namespace) -> int:
@@ -84,14 +137,20 @@ def run_replay(args: argparse.Namespace) -> int:
     selected = set(args.topics) if args.topics else set(topics)
     unknown = selected - set(topics)
     if unknown:
-        raise UsageError(f"pendulum-ros replay: error: not in the run: {', '.join(sorted(unknown))}; "
-                         f"it has {', '.join(sorted(topics))}")
-    messages = [m for m in mcap.in_log_time_order() if mcap.channels[m.channel_id].topic in selected]
+        raise UsageError(
+            f'pendulum-ros replay: error: not in the run: {", ".join(sorted(unknown))}; '
+            f'it has {", ".join(sorted(topics))}'
+        )
+    messages = [
+        m for m in mcap.in_log_time_order() if mcap.channels[m.channel_id].topic in selected
+    ]
     if messages:
         begin = messages[0].log_time + int(round(args.start * 1e9))
         messages = [m for m in messages if m.log_time >= begin]
     if not messages:
-        raise UsageError("pendulum-ros replay: error: no messages to replay (check --topics and --start)")
+        raise UsageError(
+            'pendulum-ros replay: error: no messages to replay (check --topics and --start)'
+        )
     from ..nodes.replayer import Replayer
 
     replayer = Replayer(mcap, selected)
@@ -99,9 +158,11 @@ def run_replay(args: argparse.Namespace) -> int:
         replayer.wait_for_subscribers(args.wait_subscribers)
         while True:
             stats = replayer.play(messages, args.rate)
-            line = (f"replay: published {stats['published']} messages on {len(selected)} topics in "
-                    f"{stats['wall_s']:.3f} s; lateness median {stats['late_median_us']:.0f} us, "
-                    f"max {stats['late_max_us']:.0f} us")
+            line = (
+                f'replay: published {stats["published"]} messages on {len(selected)} topics in '
+                f'{stats["wall_s"]:.3f} s; lateness median {stats["late_median_us"]:.0f} us, '
+                f'max {stats["late_max_us"]:.0f} us'
+            )
             print(json.dumps(stats) if args.json else line, flush=True)
             if not args.loop or replayer.stopped:
                 break
@@ -109,4 +170,4 @@ def run_replay(args: argparse.Namespace) -> int:
         replayer.close()
     from ..recording.reader import truncation_status
 
-    return truncation_status(mcap, "pendulum-ros replay")
+    return truncation_status(mcap, 'pendulum-ros replay')

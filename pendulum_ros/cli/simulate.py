@@ -1,4 +1,19 @@
-"""``pendulum-ros simulate``: the in-process reference simulation.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+``pendulum-ros simulate``: the in-process reference simulation.
 
 Default scenario (the paper's Fig. 4): the pendulum rests upright under
 feedback, a velocity kick throws it out of the feedback region, it leaves the
@@ -12,10 +27,17 @@ import argparse
 import json
 import math
 
+from .common import (
+    add_model_arguments,
+    finite_float,
+    model_from_arguments,
+    positive_float,
+    UsageError,
+    writable_path,
+)
 from ..core.controller import boundary_state
 from ..core.files import atomic_write_text
-from ..core.simulator import Kick, SimulationResult, simulate
-from .common import UsageError, add_model_arguments, finite_float, model_from_arguments, positive_float, writable_path
+from ..core.simulator import Kick, simulate, SimulationResult
 
 #: Fig. 4-like default: a kick of 3 rad/s from rest upright leaves the window
 #: at about 3.15 rad/s, inside the band of a burning protocol.
@@ -25,37 +47,73 @@ DEFAULT_KICK_TIME = 0.5  # s
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
-        "simulate",
-        help="run the reference simulator (plant + hybrid controller in one process)",
-        description=__doc__.split("\n\n")[1],
+        'simulate',
+        help='run the reference simulator (plant + hybrid controller in one process)',
+        description=__doc__.split('\n\n')[1],
     )
     add_model_arguments(parser)
-    start = parser.add_argument_group("scenario")
+    start = parser.add_argument_group('scenario')
     start.add_argument(
-        "--boundary-speed", type=finite_float, metavar="RAD_S",
+        '--boundary-speed',
+        type=finite_float,
+        metavar='RAD_S',
         help="start on the decision boundary leaving with this theta' (sign = direction); no kick",
     )
-    start.add_argument("--theta", type=finite_float, default=math.pi, metavar="RAD", help="initial angle (default pi, upright)")
-    start.add_argument("--omega", type=finite_float, default=0.0, metavar="RAD_S", help="initial angular velocity (default 0)")
     start.add_argument(
-        "--kick", type=finite_float, default=None, metavar="RAD_S",
-        help=f"velocity kick (default {DEFAULT_KICK} rad/s, or none with --boundary-speed)",
+        '--theta',
+        type=finite_float,
+        default=math.pi,
+        metavar='RAD',
+        help='initial angle (default pi, upright)',
     )
-    start.add_argument("--kick-time", type=finite_float, default=DEFAULT_KICK_TIME, metavar="S", help="when the kick hits (default 0.5 s)")
-    start.add_argument("--duration", type=positive_float, default=10.0, metavar="S", help="simulated time (default 10 s)")
-    output = parser.add_argument_group("output")
-    output.add_argument("--json", action="store_true", help="print a JSON summary on stdout instead of text")
-    output.add_argument("--out", type=writable_path, metavar="FILE.csv", help="write the trajectory (one row per control step) as CSV")
+    start.add_argument(
+        '--omega',
+        type=finite_float,
+        default=0.0,
+        metavar='RAD_S',
+        help='initial angular velocity (default 0)',
+    )
+    start.add_argument(
+        '--kick',
+        type=finite_float,
+        default=None,
+        metavar='RAD_S',
+        help=f'velocity kick (default {DEFAULT_KICK} rad/s, or none with --boundary-speed)',
+    )
+    start.add_argument(
+        '--kick-time',
+        type=finite_float,
+        default=DEFAULT_KICK_TIME,
+        metavar='S',
+        help='when the kick hits (default 0.5 s)',
+    )
+    start.add_argument(
+        '--duration',
+        type=positive_float,
+        default=10.0,
+        metavar='S',
+        help='simulated time (default 10 s)',
+    )
+    output = parser.add_argument_group('output')
+    output.add_argument(
+        '--json', action='store_true', help='print a JSON summary on stdout instead of text'
+    )
+    output.add_argument(
+        '--out',
+        type=writable_path,
+        metavar='FILE.csv',
+        help='write the trajectory (one row per control step) as CSV',
+    )
     parser.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
     params, table, table_path = model_from_arguments(args)
     if args.kick_time < 0:
-        raise_usage("--kick-time must be >= 0 s")
+        raise_usage('--kick-time must be >= 0 s')
     if args.boundary_speed is not None:
         if args.boundary_speed == 0:
-            raise_usage("--boundary-speed must be non-zero")
+            raise_usage('--boundary-speed must be non-zero')
         initial = boundary_state(args.boundary_speed, params)
         kick_size = args.kick if args.kick is not None else 0.0
     else:
@@ -67,8 +125,8 @@ def run(args: argparse.Namespace) -> int:
         atomic_write_text(args.out, result.trajectory.to_csv())
     if args.json:
         summary = result.summary()
-        summary["table"] = str(table_path)
-        summary["kicks"] = [{"t": k.t, "delta_omega": k.delta_omega} for k in kicks]
+        summary['table'] = str(table_path)
+        summary['kicks'] = [{'t': k.t, 'delta_omega': k.delta_omega} for k in kicks]
         print(json.dumps(summary, indent=2))
     else:
         print(describe(result, kicks, table, table_path))
@@ -76,7 +134,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def raise_usage(message: str):
-    raise UsageError(f"pendulum-ros simulate: error: {message}")
+    raise UsageError(f'pendulum-ros simulate: error: {message}')
 
 
 def describe(result: SimulationResult, kicks, table, table_path) -> str:
@@ -84,33 +142,44 @@ def describe(result: SimulationResult, kicks, table, table_path) -> str:
     params = result.params
     low, high = table.coverage
     lines = [
-        f"reference simulation: {result.duration:.2f} s at dt = {params.control_period * 1e3:g} ms, "
-        f"K = [{params.feedback_gain_angle:g}, {params.feedback_gain_rate:g}], "
-        f"table {table_path} ({len(table)} protocols, {low:.2f}-{high:.2f} rad/s)"
+        f'reference simulation: {result.duration:.2f} s at dt = {params.control_period * 1e3:g} ms, '
+        f'K = [{params.feedback_gain_angle:g}, {params.feedback_gain_rate:g}], '
+        f'table {table_path} ({len(table)} protocols, {low:.2f}-{high:.2f} rad/s)'
     ]
-    events = [(k.t, f"kick {k.delta_omega:+.3f} rad/s") for k in kicks]
+    events = [(k.t, f'kick {k.delta_omega:+.3f} rad/s') for k in kicks]
     for f in result.firings:
         crossing = f.crossing_time_ns * 1e-9
         if f.protocol_index is None:
-            what = "no protocol covers this speed: nothing fired"
+            what = 'no protocol covers this speed: nothing fired'
         elif not f.burns:
-            what = f"fired {f.protocol_name} (no burn)"
+            what = f'fired {f.protocol_name} (no burn)'
         else:
             what = (
-                f"fired {f.protocol_name}: burn {f.torque:+.0f} N m for {f.t1:.3f} <= t - t_c < {f.t1 + f.tau:.3f} s "
-                f"(t1 = {f.t1:.3f} s, tau = {f.tau:.3f} s)"
+                f'fired {f.protocol_name}: burn {f.torque:+.0f} N m for {f.t1:.3f} <= t - t_c < {f.t1 + f.tau:.3f} s '
+                f'(t1 = {f.t1:.3f} s, tau = {f.tau:.3f} s)'
             )
-        sign = "+" if f.direction > 0 else "-"
-        events.append((crossing, f"left view at |theta'0| = {f.boundary_speed:.3f} rad/s ({sign}); {what}"))
+        sign = '+' if f.direction > 0 else '-'
+        events.append(
+            (crossing, f"left view at |theta'0| = {f.boundary_speed:.3f} rad/s ({sign}); {what}")
+        )
     for r in result.returns:
-        where = "inside the feedback region" if r["in_feedback_region"] else "outside the feedback region"
-        events.append((r["t"], f"back in view at theta = {r['theta']:.3f} rad, theta' = {r['omega']:+.3f} rad/s, {where}"))
+        where = (
+            'inside the feedback region'
+            if r['in_feedback_region']
+            else 'outside the feedback region'
+        )
+        events.append(
+            (
+                r['t'],
+                f"back in view at theta = {r['theta']:.3f} rad, theta' = {r['omega']:+.3f} rad/s, {where}",
+            )
+        )
     for t, text in sorted(events, key=lambda e: e[0]):
-        lines.append(f"  t = {t:7.3f} s  {text}")
+        lines.append(f'  t = {t:7.3f} s  {text}')
     theta, omega = result.final_state
-    outcome = f"caught at t = {result.catch_time:.3f} s" if result.caught else "NOT caught"
+    outcome = f'caught at t = {result.catch_time:.3f} s' if result.caught else 'NOT caught'
     lines.append(
-        f"{outcome}; {result.revolutions} revolution(s), {result.excursions} excursion(s) out of view; "
+        f'{outcome}; {result.revolutions} revolution(s), {result.excursions} excursion(s) out of view; '
         f"cost J = {result.cost:.2f}; final theta = {theta:.5f} rad, theta' = {omega:+.5f} rad/s"
     )
-    return "\n".join(lines)
+    return '\n'.join(lines)

@@ -1,4 +1,19 @@
-"""The hybrid feedback/feedforward controller of the paper's Algorithm 1.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The hybrid feedback/feedforward controller of the paper's Algorithm 1.
 
 Two decision pieces, each a pure state machine (time and measurement in,
 torque out), so that the ROS nodes and the in-process reference simulator run
@@ -20,16 +35,15 @@ burn's switching instants compare exactly between the graph and the reference.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from enum import IntEnum
+import math
 
 from .dynamics import saturate
 from .feedback import FeedbackController, FeedbackRegion
 from .params import PendulumParams
 from .protocols import ProtocolTable
 from .sensing import Measurement, predicted_exit_time_ns
-
 
 BOUNDARY_INSET = 1e-9  # rad, see boundary_state
 
@@ -46,7 +60,8 @@ class Mode(IntEnum):
 
 @dataclass(frozen=True)
 class Firing:
-    """A protocol chosen at a decision-boundary crossing.
+    """
+    A protocol chosen at a decision-boundary crossing.
 
     ``protocol_index`` is None when the crossing speed lies outside the table
     (nothing is burnt). Times in ns, speeds in rad/s, t1/tau in s, torque N m.
@@ -77,7 +92,8 @@ class SampleOutcome:
 
 
 class FeedforwardTrigger:
-    """Chooses and times feedforward burns from the visible samples alone.
+    """
+    Chooses and times feedforward burns from the visible samples alone.
 
     Rules:
 
@@ -112,7 +128,7 @@ class FeedforwardTrigger:
         index = self.table.lookup(omega)
         direction = 1 if omega > 0.0 else -1
         if index is None:
-            name, t1, tau = "uncovered", 0.0, 0.0
+            name, t1, tau = 'uncovered', 0.0, 0.0
         else:
             row = self.table[index]
             name, t1, tau = row.name, row.t1, row.tau
@@ -140,7 +156,8 @@ class FeedforwardTrigger:
         return self.firing.torque if self.burning(t_ns) else 0.0
 
     def next_switch_ns(self, t_ns: int) -> int | None:
-        """Earliest time after ``t_ns`` at which the torque changes without a sample.
+        """
+        Earliest time after ``t_ns`` at which the torque changes without a sample.
 
         The conservative lookahead a lockstep plant needs: until then this
         controller cannot act unless a sample arrives.
@@ -154,8 +171,10 @@ class FeedforwardTrigger:
         return None
 
     def holds_action_at(self, t_ns: int) -> bool:
-        """Does an answer at ``t_ns`` carry something: a non-zero torque or a next switch?
-        (What a lockstep plant must wait on, ``core.lockstep.near_edge_answer_owed``.)"""
+        """
+        Does an answer at ``t_ns`` carry something: a non-zero torque or a next switch?
+        (What a lockstep plant must wait on, ``core.lockstep.near_edge_answer_owed``.)
+        """
         return self.torque_at(t_ns) != 0.0 or self.next_switch_ns(t_ns) is not None
 
     def pending(self, t_ns: int) -> bool:
@@ -165,7 +184,10 @@ class FeedforwardTrigger:
 
 
 def controller_mode(
-    measurement: Measurement | None, in_feedback_region: bool, trigger: FeedforwardTrigger, t_ns: int
+    measurement: Measurement | None,
+    in_feedback_region: bool,
+    trigger: FeedforwardTrigger,
+    t_ns: int,
 ) -> Mode:
     """The :class:`Mode` for a step, from what the controllers know at ``t_ns``."""
     if measurement is not None:
@@ -185,14 +207,17 @@ class ControlOutput:
 
 
 class HybridController:
-    """Algorithm 1: feedback and feedforward trigger, summed like the plant sums.
+    """
+    Algorithm 1: feedback and feedforward trigger, summed like the plant sums.
 
     Call :meth:`update` once per control step with the step's time and the
     sensor's measurement (None when out of view). The feedback command is
     held between samples, exactly as the plant holds the last command it got.
     """
 
-    def __init__(self, params: PendulumParams, table: ProtocolTable, region: FeedbackRegion | None = None):
+    def __init__(
+        self, params: PendulumParams, table: ProtocolTable, region: FeedbackRegion | None = None
+    ):
         self.params = params
         self.feedback = FeedbackController(params, region)
         self.trigger = FeedforwardTrigger(params, table)
@@ -206,17 +231,22 @@ class HybridController:
             self.feedback_command = self.feedback.command(measurement.theta, measurement.omega)
             sample = self.trigger.on_sample(measurement)
         torque = float(saturate(self.feedback_command + self.trigger.torque_at(t_ns), self.params))
-        return ControlOutput(torque, controller_mode(measurement, in_region, self.trigger, t_ns), sample)
+        return ControlOutput(
+            torque, controller_mode(measurement, in_region, self.trigger, t_ns), sample
+        )
 
 
 def boundary_state(boundary_speed: float, params: PendulumParams) -> tuple[float, float]:
-    """(theta, theta') on the decision boundary leaving the window at ``boundary_speed``.
+    """
+    (theta, theta') on the decision boundary leaving the window at ``boundary_speed``.
 
     Positive speeds leave through theta = pi + w, negative through pi - w. The
     angle sits 1 nrad inside the edge so that the sample at t = 0 is visible
     whatever the rounding of pi + w; the crossing follows within nanoseconds.
     """
     if boundary_speed == 0.0 or not math.isfinite(boundary_speed):
-        raise ValueError(f"boundary speed must be a finite non-zero rad/s value, got {boundary_speed!r}")
+        raise ValueError(
+            f'boundary speed must be a finite non-zero rad/s value, got {boundary_speed!r}'
+        )
     inside_edge = params.visible_half_width - BOUNDARY_INSET
     return (math.pi + math.copysign(inside_edge, boundary_speed), float(boundary_speed))

@@ -1,4 +1,19 @@
-"""The full-information benchmark (paper, Fig. 1): optimal bang-bang policy by DP.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The full-information benchmark (paper, Fig. 1): optimal bang-bang policy by DP.
 
 Value iteration with a semi-Lagrangian scheme on a grid over (theta, theta')::
 
@@ -28,25 +43,25 @@ Saved as NPZ (``save_npz``):
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 import json
 import math
 import os
-import tempfile
-from dataclasses import dataclass
 from pathlib import Path
+import tempfile
 from typing import Callable
 
 import numpy as np
 
-from .dynamics import TWO_PI, energy_error, rk4_step
+from .dynamics import energy_error, rk4_step, TWO_PI
 from .errors import PendulumError
-from .feedback import FeedbackRegion, feedback_law
-from .params import PendulumParams, params_from_mapping
+from .feedback import feedback_law, FeedbackRegion
+from .params import params_from_mapping, PendulumParams
 
 #: The two Fig. 1 starts (the paper shows them but does not print numbers): at
 #: the bottom, one with far too little energy (pumped up over several swings),
 #: one with far too much (bled down).
-FIG1_STARTS = {"low_energy": (0.0, 2.0), "high_energy": (0.0, 7.5)}  # (rad, rad/s)
+FIG1_STARTS = {'low_energy': (0.0, 2.0), 'high_energy': (0.0, 7.5)}  # (rad, rad/s)
 
 
 @dataclass(frozen=True)
@@ -61,14 +76,18 @@ class DPSettings:
 
     def __post_init__(self) -> None:
         ok = (
-            isinstance(self.n_theta, int) and self.n_theta >= 8
-            and isinstance(self.n_omega, int) and self.n_omega >= 5
+            isinstance(self.n_theta, int)
+            and self.n_theta >= 8
+            and isinstance(self.n_omega, int)
+            and self.n_omega >= 5
             and all(math.isfinite(v) and v > 0 for v in (self.omega_max, self.dt, self.tolerance))
-            and isinstance(self.substeps, int) and self.substeps >= 1
-            and isinstance(self.max_iterations, int) and self.max_iterations >= 1
+            and isinstance(self.substeps, int)
+            and self.substeps >= 1
+            and isinstance(self.max_iterations, int)
+            and self.max_iterations >= 1
         )
         if not ok:
-            raise PendulumError(f"DP settings out of range: {self}")
+            raise PendulumError(f'DP settings out of range: {self}')
 
 
 @dataclass
@@ -87,26 +106,30 @@ class DPResult:
         step = TWO_PI / self.theta.size
         i = np.rint(np.mod(theta, TWO_PI) / step).astype(int) % self.theta.size
         span = self.omega[-1] - self.omega[0]
-        j = np.clip(np.rint((omega - self.omega[0]) / span * (self.omega.size - 1)).astype(int), 0, self.omega.size - 1)
+        j = np.clip(
+            np.rint((omega - self.omega[0]) / span * (self.omega.size - 1)).astype(int),
+            0,
+            self.omega.size - 1,
+        )
         return self.policy[i, j]
 
     def summary(self) -> dict:
         u = self.params.max_torque
         return {
-            "grid": [int(self.theta.size), int(self.omega.size)],
-            "omega_max": float(self.omega[-1]),
-            "dt": self.dt,
-            "iterations": self.iterations,
-            "residual": self.residual,
-            "fraction_on": float(np.mean(self.policy != 0)),
-            "fraction_plus": float(np.mean(self.policy == u)),
-            "fraction_minus": float(np.mean(self.policy == -u)),
-            "asymmetric_nodes": int(np.count_nonzero(self.policy != -mirror(self.policy))),
+            'grid': [int(self.theta.size), int(self.omega.size)],
+            'omega_max': float(self.omega[-1]),
+            'dt': self.dt,
+            'iterations': self.iterations,
+            'residual': self.residual,
+            'fraction_on': float(np.mean(self.policy != 0)),
+            'fraction_plus': float(np.mean(self.policy == u)),
+            'fraction_minus': float(np.mean(self.policy == -u)),
+            'asymmetric_nodes': int(np.count_nonzero(self.policy != -mirror(self.policy))),
         }
 
 
 def mirror(array: np.ndarray) -> np.ndarray:
-    """array at the mirrored node (theta, theta') -> (-theta, -theta') of the DP grid."""
+    """Array at the mirrored node (theta, theta') -> (-theta, -theta') of the DP grid."""
     n_theta = array.shape[0]
     return array[(-np.arange(n_theta)) % n_theta][:, ::-1]
 
@@ -129,7 +152,7 @@ def solve(
     n_t, n_w = settings.n_theta, settings.n_omega
     theta = TWO_PI * np.arange(n_t) / n_t
     omega = np.linspace(-settings.omega_max, settings.omega_max, n_w)
-    grid_t, grid_w = np.meshgrid(theta, omega, indexing="ij")
+    grid_t, grid_w = np.meshgrid(theta, omega, indexing='ij')
     actions = np.array([-params.max_torque, 0.0, params.max_torque])
     e0 = energy_error(grid_t, grid_w, params)
     d_w = omega[1] - omega[0]
@@ -139,14 +162,21 @@ def solve(
     for a, u in enumerate(actions):
         th, om = _landing(grid_t, grid_w, u, params, settings)
         e1 = energy_error(th, om, params)
-        stage[a] = ((params.energy_weight * 0.5 * (e0**2 + e1**2) + params.effort_weight * u**2) * settings.dt).ravel()
+        stage[a] = (
+            (params.energy_weight * 0.5 * (e0**2 + e1**2) + params.effort_weight * u**2)
+            * settings.dt
+        ).ravel()
         ft = np.mod(th, TWO_PI) / (TWO_PI / n_t)
         fw = np.clip((om - omega[0]) / d_w, 0.0, n_w - 1.000001)
         it, iw = np.floor(ft).astype(np.int64), np.floor(fw).astype(np.int64)
         wt, ww = ft - it, fw - iw
         it0, it1 = it % n_t, (it + 1) % n_t
-        index[a] = np.stack([it0 * n_w + iw, it1 * n_w + iw, it0 * n_w + iw + 1, it1 * n_w + iw + 1]).reshape(4, -1)
-        weight[a] = np.stack([(1 - wt) * (1 - ww), wt * (1 - ww), (1 - wt) * ww, wt * ww]).reshape(4, -1)
+        index[a] = np.stack(
+            [it0 * n_w + iw, it1 * n_w + iw, it0 * n_w + iw + 1, it1 * n_w + iw + 1]
+        ).reshape(4, -1)
+        weight[a] = np.stack([(1 - wt) * (1 - ww), wt * (1 - ww), (1 - wt) * ww, wt * ww]).reshape(
+            4, -1
+        )
     # The feedback region is absorbing (V = 0): there the feedback takes over.
     # Without it V grows without bound, because grid nodes next to the
     # homoclinic orbit pay a small e^2 forever under interpolation.
@@ -155,22 +185,25 @@ def solve(
     residual = math.inf
     iterations = 0
     for iterations in range(1, settings.max_iterations + 1):
-        q = stage + np.einsum("akn,akn->an", weight, value[index])
+        q = stage + np.einsum('akn,akn->an', weight, value[index])
         new = np.where(target, 0.0, q.min(axis=0))
         residual = float(np.max(np.abs(new - value)))
         value = new
         if residual < settings.tolerance:
             break
         if iterations % 500 == 0:
-            report(f"dp: iteration {iterations}, max |dV| = {residual:.3g} J")
-    report(f"dp: {iterations} iterations, max |dV| = {residual:.3g} J")
-    q = stage + np.einsum("akn,akn->an", weight, value[index])
+            report(f'dp: iteration {iterations}, max |dV| = {residual:.3g} J')
+    report(f'dp: {iterations} iterations, max |dV| = {residual:.3g} J')
+    q = stage + np.einsum('akn,akn->an', weight, value[index])
     policy = _symmetric_argmin(q, actions, n_t, n_w)
-    return DPResult(theta, omega, value.reshape(n_t, n_w), policy, settings.dt, iterations, residual, params)
+    return DPResult(
+        theta, omega, value.reshape(n_t, n_w), policy, settings.dt, iterations, residual, params
+    )
 
 
 def _symmetric_argmin(q: np.ndarray, actions: np.ndarray, n_t: int, n_w: int) -> np.ndarray:
-    """Optimal action per node, ties broken so that the policy is odd under the mirror.
+    """
+    Optimal action per node, ties broken so that the policy is odd under the mirror.
 
     Values within a relative 1e-9 count as equal. Among equal actions u = 0
     wins; between +-u_max the one pushing with the motion (sign theta') is
@@ -178,23 +211,38 @@ def _symmetric_argmin(q: np.ndarray, actions: np.ndarray, n_t: int, n_w: int) ->
     """
     best = q.min(axis=0)
     tie = np.abs(q - best) <= 1e-9 * np.maximum(1.0, np.abs(best))
-    grid_t, grid_w = np.meshgrid(np.arange(n_t), np.arange(n_w), indexing="ij")
-    upper = ((grid_w.ravel() > (n_w - 1) / 2) | ((grid_w.ravel() == (n_w - 1) / 2) & (grid_t.ravel() < n_t / 2)))
-    policy = np.where(tie[1], 0.0, np.where(tie[0] & tie[2], np.where(upper, actions[2], actions[0]),
-                                            np.where(tie[0], actions[0], actions[2])))
+    grid_t, grid_w = np.meshgrid(np.arange(n_t), np.arange(n_w), indexing='ij')
+    upper = (grid_w.ravel() > (n_w - 1) / 2) | (
+        (grid_w.ravel() == (n_w - 1) / 2) & (grid_t.ravel() < n_t / 2)
+    )
+    policy = np.where(
+        tie[1],
+        0.0,
+        np.where(
+            tie[0] & tie[2],
+            np.where(upper, actions[2], actions[0]),
+            np.where(tie[0], actions[0], actions[2]),
+        ),
+    )
     return policy.reshape(n_t, n_w)
 
 
 def save_npz(result: DPResult, path: str | Path) -> None:
     """Write the result atomically (temporary file in the same folder, then rename)."""
     path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".npz", dir=folder)
+    folder = path.parent if str(path.parent) else Path('.')
+    handle, temporary = tempfile.mkstemp(prefix=f'.{path.name}.', suffix='.npz', dir=folder)
     os.close(handle)
     try:
         np.savez_compressed(
-            temporary, theta=result.theta, omega=result.omega, value=result.value, policy=result.policy,
-            dt=result.dt, iterations=result.iterations, residual=result.residual,
+            temporary,
+            theta=result.theta,
+            omega=result.omega,
+            value=result.value,
+            policy=result.policy,
+            dt=result.dt,
+            iterations=result.iterations,
+            residual=result.residual,
             params=json.dumps(result.params.to_dict()),
         )
         os.chmod(temporary, 0o644)
@@ -209,14 +257,22 @@ def load_npz(path: str | Path) -> DPResult:
     try:
         with np.load(path, allow_pickle=False) as data:
             result = DPResult(
-                theta=data["theta"], omega=data["omega"], value=data["value"], policy=data["policy"],
-                dt=float(data["dt"]), iterations=int(data["iterations"]), residual=float(data["residual"]),
-                params=params_from_mapping(json.loads(str(data["params"])), source=str(path)),
+                theta=data['theta'],
+                omega=data['omega'],
+                value=data['value'],
+                policy=data['policy'],
+                dt=float(data['dt']),
+                iterations=int(data['iterations']),
+                residual=float(data['residual']),
+                params=params_from_mapping(json.loads(str(data['params'])), source=str(path)),
             )
     except (OSError, ValueError, KeyError) as error:
-        raise PendulumError(f"{path}: not a readable DP result ({error})") from None
-    if result.policy.shape != (result.theta.size, result.omega.size) or result.value.shape != result.policy.shape:
-        raise PendulumError(f"{path}: DP arrays have inconsistent shapes")
+        raise PendulumError(f'{path}: not a readable DP result ({error})') from None
+    if (
+        result.policy.shape != (result.theta.size, result.omega.size)
+        or result.value.shape != result.policy.shape
+    ):
+        raise PendulumError(f'{path}: DP arrays have inconsistent shapes')
     return result
 
 
@@ -234,12 +290,12 @@ class PolicyRun:
 
     def summary(self) -> dict:
         return {
-            "start": [float(self.theta[0]), float(self.omega[0])],
-            "entered_feedback_region_at": self.entered_region_at,
-            "caught": self.caught,
-            "cost_until_region": self.cost,
-            "control_on_fraction": float(np.mean(self.torque != 0)),
-            "swings": int(np.count_nonzero(np.diff(np.sign(self.omega)) != 0)),
+            'start': [float(self.theta[0]), float(self.omega[0])],
+            'entered_feedback_region_at': self.entered_region_at,
+            'caught': self.caught,
+            'cost_until_region': self.cost,
+            'control_on_fraction': float(np.mean(self.torque != 0)),
+            'swings': int(np.count_nonzero(np.diff(np.sign(self.omega)) != 0)),
         }
 
 
@@ -250,7 +306,8 @@ def simulate_policy(
     duration: float = 20.0,
     region: FeedbackRegion | None = None,
 ) -> PolicyRun:
-    """Full-information run from ``start`` (rad, rad/s) at the control period, RK4.
+    """
+    Full-information run from ``start`` (rad, rad/s) at the control period, RK4.
 
     The DP policy acts until the state first enters the feedback region; from
     then on the saturated feedback law holds it (no sensing limits: this is
@@ -265,11 +322,17 @@ def simulate_policy(
     for k in range(steps):
         if entered is None and region.contains(theta, omega):
             entered = k * params.control_period
-        u = float(feedback_law(theta, omega, params)) if entered is not None else float(result.torque(theta, omega))
+        u = (
+            float(feedback_law(theta, omega, params))
+            if entered is not None
+            else float(result.torque(theta, omega))
+        )
         ts[k], thetas[k], omegas[k], torques[k] = k * params.control_period, theta, omega, u
         if entered is None:
             e = float(energy_error(theta, omega, params))
-            cost += (params.energy_weight * e * e + params.effort_weight * u * u) * params.control_period
+            cost += (
+                params.energy_weight * e * e + params.effort_weight * u * u
+            ) * params.control_period
         theta, omega = (float(v) for v in rk4_step(theta, omega, u, params))
     offset = (theta % TWO_PI) - math.pi
     caught = entered is not None and abs(offset) < 0.01 and abs(omega) < 0.05

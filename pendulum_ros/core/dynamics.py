@@ -1,4 +1,19 @@
-"""Pendulum dynamics, energy and the fixed-step RK4 integrator.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Pendulum dynamics, energy and the fixed-step RK4 integrator.
 
 Equation of motion (paper, eq. 1), with x1 = theta (rad), x2 = theta' (rad/s)::
 
@@ -25,32 +40,35 @@ TWO_PI = 2.0 * math.pi
 
 
 def angle_from_upright(theta):
-    """theta - pi wrapped to [-pi, pi), rad; 0 at upright, +-pi hanging down."""
+    """Theta - pi wrapped to [-pi, pi), rad; 0 at upright, +-pi hanging down."""
     return theta % TWO_PI - math.pi
 
 
 def wrap_angle(theta):
-    """theta wrapped to [0, 2 pi), rad, so the visible window is [pi - w, pi + w]."""
+    """Theta wrapped to [0, 2 pi), rad, so the visible window is [pi - w, pi + w]."""
     return theta % TWO_PI
 
 
 def angular_acceleration(theta, torque, params: PendulumParams):
-    """theta'' in rad/s^2 for angle ``theta`` (rad) and torque ``torque`` (N m)."""
+    """Theta'' in rad/s^2 for angle ``theta`` (rad) and torque ``torque`` (N m)."""
     return params.gravity_over_length * np.sin(theta) + torque / params.inertia
 
 
 def energy(theta, omega, params: PendulumParams):
     """Mechanical energy E = 1/2 m l^2 omega^2 + m g l cos(theta), J."""
-    return 0.5 * params.inertia * omega**2 + params.mass * params.gravity * params.length * np.cos(theta)
+    return 0.5 * params.inertia * omega**2 + params.mass * params.gravity * params.length * np.cos(
+        theta
+    )
 
 
 def energy_error(theta, omega, params: PendulumParams):
-    """e = E - E_upright, J: zero on the homoclinic orbit, the cost's state term."""
+    """E = E - E_upright, J: zero on the homoclinic orbit, the cost's state term."""
     return energy(theta, omega, params) - params.upright_energy
 
 
 def homoclinic_speed(theta, params: PendulumParams):
-    """|theta'| in rad/s of the homoclinic orbit (E = E_upright) at angle ``theta``.
+    """
+    |theta'| in rad/s of the homoclinic orbit (E = E_upright) at angle ``theta``.
 
     Closed form sqrt(2 (-g/l) (1 + cos theta)); 0.9452 rad/s at the edge of
     the default window (theta = pi -+ 0.3).
@@ -70,7 +88,8 @@ def running_cost(theta, omega, torque, params: PendulumParams):
 
 
 def rk4_step(theta, omega, torque, params: PendulumParams, dt: float | None = None):
-    """Advance (theta, omega) by one step with the torque held constant.
+    """
+    Advance (theta, omega) by one step with the torque held constant.
 
     Classic fourth-order Runge-Kutta with a zero-order hold on ``torque``.
 
@@ -107,7 +126,8 @@ def rk4_step(theta, omega, torque, params: PendulumParams, dt: float | None = No
 
 
 def rollout(theta, omega, torques, params: PendulumParams):
-    """Integrate through a sequence of held torques; returns the states after each.
+    """
+    Integrate through a sequence of held torques; returns the states after each.
 
     ``torques`` has shape (steps, *batch) (or (steps,) for one trajectory);
     the result is two arrays of that shape: states at the end of every step.

@@ -1,4 +1,19 @@
-"""Batch evaluation of feedforward protocols over one trip out of view.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Batch evaluation of feedforward protocols over one trip out of view.
 
 For arrays of (theta'_0, t1, tau) -- broadcast together -- every trajectory
 starts on the decision boundary (:func:`~pendulum_ros.core.controller.boundary_state`),
@@ -13,22 +28,23 @@ what makes the offline optimisation fast.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
-from .controller import FeedforwardTrigger, boundary_state
+from .controller import boundary_state, FeedforwardTrigger
 from .dynamics import energy_error, rk4_step, running_cost
 from .feedback import FeedbackRegion
 from .params import PendulumParams
 from .protocols import make_table
-from .sensing import Measurement, is_visible
+from .sensing import is_visible, Measurement
 
 
 @dataclass(frozen=True)
 class ReturnOutcome:
-    """Per candidate (arrays of the broadcast input shape).
+    """
+    Per candidate (arrays of the broadcast input shape).
 
     ``returned``: came back into view within the horizon; ``caught``: came
     back inside the feedback region; ``cost``: sum of (Q e^2 + R u^2) dt from
@@ -45,13 +61,17 @@ class ReturnOutcome:
     return_omega: np.ndarray
 
 
-def burn_schedule_ns(boundary_speed: np.ndarray, t1: np.ndarray, tau: np.ndarray, params: PendulumParams):
+def burn_schedule_ns(
+    boundary_speed: np.ndarray, t1: np.ndarray, tau: np.ndarray, params: PendulumParams
+):
     """Burn start and end (integer ns after the first sample) as the trigger computes them."""
     crossing = {}
     for speed in np.unique(boundary_speed):
         theta, omega = boundary_state(float(speed), params)
         trigger = FeedforwardTrigger(params, make_table([]))
-        crossing[float(speed)] = trigger.on_sample(Measurement(0, theta, omega)).fired.crossing_time_ns
+        crossing[float(speed)] = trigger.on_sample(
+            Measurement(0, theta, omega)
+        ).fired.crossing_time_ns
     crossing_ns = np.vectorize(lambda v: crossing[float(v)], otypes=[np.int64])(boundary_speed)
     start = crossing_ns + np.rint(t1 * 1e9).astype(np.int64)
     end = start + np.rint(tau * 1e9).astype(np.int64)
@@ -66,7 +86,8 @@ def evaluate_protocols(
     region: FeedbackRegion | None = None,
     horizon: float = 10.0,
 ) -> ReturnOutcome:
-    """Simulate every (theta'_0, t1, tau) combination for one trip out of view.
+    """
+    Simulate every (theta'_0, t1, tau) combination for one trip out of view.
 
     Parameters
     ----------
@@ -80,14 +101,20 @@ def evaluate_protocols(
     """
     region = region or FeedbackRegion.for_params(params)
     speed, t1, tau = np.broadcast_arrays(
-        np.asarray(boundary_speed, dtype=float), np.asarray(t1, dtype=float), np.asarray(tau, dtype=float)
+        np.asarray(boundary_speed, dtype=float),
+        np.asarray(t1, dtype=float),
+        np.asarray(tau, dtype=float),
     )
     shape = speed.shape
     speed, t1, tau = speed.ravel(), t1.ravel(), tau.ravel()
     if np.any(speed == 0) or not np.all(np.isfinite(speed)):
-        raise ValueError("boundary speeds must be finite and non-zero (rad/s)")
-    if np.any(t1 < 0) or np.any(tau < 0) or not (np.all(np.isfinite(t1)) and np.all(np.isfinite(tau))):
-        raise ValueError("t1 and tau must be finite and >= 0 (s)")
+        raise ValueError('boundary speeds must be finite and non-zero (rad/s)')
+    if (
+        np.any(t1 < 0)
+        or np.any(tau < 0)
+        or not (np.all(np.isfinite(t1)) and np.all(np.isfinite(tau)))
+    ):
+        raise ValueError('t1 and tau must be finite and >= 0 (s)')
 
     burn_start, burn_end = burn_schedule_ns(speed, t1, tau, params)
     burn_torque = -np.sign(speed) * params.max_torque
@@ -124,7 +151,12 @@ def evaluate_protocols(
             return_omega[returned_now] = omega[back]
             keep = ~done
             index, theta, omega, visible, left_view, trip_cost = (
-                index[keep], theta[keep], omega[keep], visible[keep], left_view[keep], trip_cost[keep]
+                index[keep],
+                theta[keep],
+                omega[keep],
+                visible[keep],
+                left_view[keep],
+                trip_cost[keep],
             )
             burn_start, burn_end, burn_torque = burn_start[keep], burn_end[keep], burn_torque[keep]
             if not index.size:

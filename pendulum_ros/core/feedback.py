@@ -1,4 +1,19 @@
-"""Saturated state feedback near upright and its feedback region.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Saturated state feedback near upright and its feedback region.
 
 Control law (paper, section II-A), x = (theta - pi, theta')::
 
@@ -29,7 +44,8 @@ from .sensing import is_visible
 
 @dataclass(frozen=True)
 class FeedbackRegion:
-    """The paper's parallelogram feedback region (Fig. 3c).
+    """
+    The paper's parallelogram feedback region (Fig. 3c).
 
     ``half_width`` (rad) is its extent in theta - pi, ``edge_speed`` (rad/s)
     the height h of its vertical edges at theta = pi -+ half_width.
@@ -39,7 +55,7 @@ class FeedbackRegion:
     edge_speed: float = 1.88  # rad/s
 
     @classmethod
-    def for_params(cls, params: PendulumParams, edge_speed: float = 1.88) -> "FeedbackRegion":
+    def for_params(cls, params: PendulumParams, edge_speed: float = 1.88) -> 'FeedbackRegion':
         return cls(half_width=params.visible_half_width, edge_speed=edge_speed)
 
     @property
@@ -67,7 +83,8 @@ def feedback_law(theta, omega, params: PendulumParams):
 
 
 class FeedbackController:
-    """The feedback half of Algorithm 1: saturated -Kx in the region, zero outside.
+    """
+    The feedback half of Algorithm 1: saturated -Kx in the region, zero outside.
 
     Stateless apart from its configuration; the feedback node calls
     :meth:`command` on every sample, and so does the reference simulator.
@@ -89,7 +106,8 @@ class FeedbackController:
 
 @dataclass(frozen=True)
 class BasinMeasurement:
-    """Result of :func:`measure_basin` on a grid of (theta - pi, theta').
+    """
+    Result of :func:`measure_basin` on a grid of (theta - pi, theta').
 
     ``captured[i, j]`` is True when the state (pi + offsets[i], rates[j]) is
     brought within the tolerance of upright without leaving the visible window.
@@ -108,7 +126,8 @@ def measure_basin(
     angle_tolerance: float = 1e-3,
     rate_tolerance: float = 1e-2,
 ) -> BasinMeasurement:
-    """Measure which in-window states the saturated feedback brings upright.
+    """
+    Measure which in-window states the saturated feedback brings upright.
 
     Every grid state is simulated at once (batch RK4, ``params.control_period``
     steps) under the saturated law for ``horizon`` s. A state counts as
@@ -127,12 +146,14 @@ def measure_basin(
         rates = np.linspace(-4.0, 4.0, 121)
     offsets = np.asarray(offsets, dtype=float)
     rates = np.asarray(rates, dtype=float)
-    grid_offset, grid_rate = np.meshgrid(offsets, rates, indexing="ij")
+    grid_offset, grid_rate = np.meshgrid(offsets, rates, indexing='ij')
     theta = np.pi + grid_offset
     omega = grid_rate.copy()
     stayed_visible = np.ones(theta.shape, dtype=bool)
     for _ in range(int(round(horizon / params.control_period))):
         theta, omega = rk4_step(theta, omega, feedback_law(theta, omega, params), params)
         stayed_visible &= is_visible(theta, params)
-    settled = (np.abs(angle_from_upright(theta)) <= angle_tolerance) & (np.abs(omega) <= rate_tolerance)
+    settled = (np.abs(angle_from_upright(theta)) <= angle_tolerance) & (
+        np.abs(omega) <= rate_tolerance
+    )
     return BasinMeasurement(offsets, rates, stayed_visible & settled)

@@ -1,4 +1,19 @@
-"""Online learning of feedforward protocols from what the sensor sees.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Online learning of feedforward protocols from what the sensor sees.
 
 The paper's continuous exploration (section "Learning timing-triggered
 control", Fig. 5), done without resetting the simulation: every trip out of
@@ -46,25 +61,25 @@ Strategies (see docs/learning.md for measurements):
 
 from __future__ import annotations
 
+from dataclasses import asdict, dataclass, field, fields
 import json
 import math
-from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .controller import Firing, FeedforwardTrigger
+from .controller import FeedforwardTrigger, Firing
 from .dynamics import angle_from_upright, energy_error, rk4_step
 from .errors import PendulumError
 from .feedback import FeedbackController, FeedbackRegion
 from .files import atomic_write_text
 from .params import PendulumParams
 from .protocols import MAX_BOUNDARY_SPEED, Protocol, ProtocolTable
-from .sensing import Measurement, is_visible
+from .sensing import is_visible, Measurement
 
-STATE_FORMAT = "pendulum_ros/learner_state/1"
-STRATEGIES = ("bisect", "paper")
+STATE_FORMAT = 'pendulum_ros/learner_state/1'
+STRATEGIES = ('bisect', 'paper')
 
 
 class LearnerStateError(PendulumError):
@@ -78,7 +93,7 @@ class LearnerConfig:
     v_min: float = 0.0  # rad/s, lowest boundary speed to cover
     v_max: float = 5.0  # rad/s, highest
     bin_width: float = 0.4  # rad/s (the paper's)
-    strategy: str = "bisect"
+    strategy: str = 'bisect'
     seed: int = 0
     energy_margin: float = 0.05  # J kept inside the catch window on both sides
     edge_inset: float = 0.005  # rad/s: verification speeds sit this far inside a bin
@@ -90,17 +105,27 @@ class LearnerConfig:
 
     def __post_init__(self) -> None:
         if self.strategy not in STRATEGIES:
-            raise PendulumError(f"strategy {self.strategy!r} is unknown; choose one of {', '.join(STRATEGIES)}")
+            raise PendulumError(
+                f'strategy {self.strategy!r} is unknown; choose one of {", ".join(STRATEGIES)}'
+            )
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name == "strategy":
+            if f.name == 'strategy':
                 continue
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise PendulumError(f"learner setting '{f.name}' must be a finite number, got {value!r}")
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float))
+                or not math.isfinite(value)
+            ):
+                raise PendulumError(
+                    f"learner setting '{f.name}' must be a finite number, got {value!r}"
+                )
         if not 0.0 <= self.v_min < self.v_max:
-            raise PendulumError(f"learning range must have 0 <= v_min < v_max, got {self.v_min:g}..{self.v_max:g} rad/s")
+            raise PendulumError(
+                f'learning range must have 0 <= v_min < v_max, got {self.v_min:g}..{self.v_max:g} rad/s'
+            )
         if self.bin_width <= 0 or self.min_bin_width <= 0:
-            raise PendulumError("bin_width and min_bin_width must be > 0 rad/s")
+            raise PendulumError('bin_width and min_bin_width must be > 0 rad/s')
 
     def bins(self) -> list[tuple[float, float]]:
         """Bin edges over [v_min, v_max], the last one clipped at v_max."""
@@ -155,7 +180,8 @@ class Trial:
 def estimate_trial_cost(
     e0: float, e1: float, t1: float, tau: float, trip_time: float, params: PendulumParams
 ) -> float:
-    """The paper's cost of one trip, from what the sensor saw (J).
+    """
+    The paper's cost of one trip, from what the sensor saw (J).
 
     Coasting keeps the energy error constant: e0 before the burn, e1 after
     it. Across the burn e is taken as linear from e0 to e1, whose square
@@ -169,7 +195,8 @@ def estimate_trial_cost(
 
 
 class CatchWindow:
-    """Energy errors at the return that land in the feedback region (J).
+    """
+    Energy errors at the return that land in the feedback region (J).
 
     Returning toward upright at the window edge with speed s has
     e = 1/2 m l^2 s^2 + e_edge, where e_edge = E(pi -+ w, 0) - E_upright < 0.
@@ -183,7 +210,7 @@ class CatchWindow:
         self.high = self.edge + 0.5 * params.inertia * region.edge_speed**2 - margin
 
     def exit_energy(self, speed: float) -> float:
-        """e0 of a crossing at |theta'_0| = speed (rad/s)."""
+        """E0 of a crossing at |theta'_0| = speed (rad/s)."""
         return 0.5 * self.params.inertia * speed**2 + self.edge
 
     def removal_interval(self, v_low: float, v_high: float) -> tuple[float, float]:
@@ -208,7 +235,7 @@ class BinState:
 class Strategy:
     """Proposes trials for one bin at a time; pure function of the trials seen."""
 
-    name = "base"
+    name = 'base'
     verifies = False  # checks bin edges (and so may split a bin whose edges fail)
 
     def __init__(self, params: PendulumParams, config: LearnerConfig, window: CatchWindow):
@@ -221,7 +248,8 @@ class Strategy:
         self.free_trips.append((abs(speed), trip_time))
 
     def bottom_time(self, speed: float) -> float | None:
-        """Time from the crossing to the bottom of the swing, from measured free trips.
+        """
+        Time from the crossing to the bottom of the swing, from measured free trips.
 
         An unburnt trip is symmetric about the bottom, so the bottom comes at
         half the trip time; interpolate between the measured speeds.
@@ -248,25 +276,31 @@ class Strategy:
 
 
 class PaperStrategy(Strategy):
-    """The paper's exploration: per bin, for each t1 of a grid, tau grows from 0 in
+    """
+    The paper's exploration: per bin, for each t1 of a grid, tau grows from 0 in
     0.05 s steps until the pendulum is caught (or over-bleeds); the bin's protocol
-    is the cheapest caught trial."""
+    is the cheapest caught trial.
+    """
 
-    name = "paper"
+    name = 'paper'
     T1_GRID = tuple(round(0.2 + 0.05 * i, 2) for i in range(9))  # s
     TAU_STEP = 0.05  # s
     TAU_MAX = 0.6  # s
 
     def propose(self, state: BinState, rng: np.random.Generator) -> TrialPlan | None:
         for t1 in self.T1_GRID:
-            tried = [t for t in state.trials if t.purpose == "search" and t.t1 == t1]
-            if any(t.caught for t in tried) or any(t.stuck or _fell_short(t, self.window) for t in tried):
+            tried = [t for t in state.trials if t.purpose == 'search' and t.t1 == t1]
+            if any(t.caught for t in tried) or any(
+                t.stuck or _fell_short(t, self.window) for t in tried
+            ):
                 continue
             tau = round(len(tried) * self.TAU_STEP, 2)
             if tau > self.TAU_MAX + 1e-9:
                 continue
-            return TrialPlan(state.v_low, state.v_high, _search_speed(state, rng), t1, tau, "search")
-        caught = [t for t in state.trials if t.caught and t.purpose == "search"]
+            return TrialPlan(
+                state.v_low, state.v_high, _search_speed(state, rng), t1, tau, 'search'
+            )
+        caught = [t for t in state.trials if t.caught and t.purpose == 'search']
         if caught:
             best = min(caught, key=lambda t: t.estimated_cost)
             state.protocol = (best.t1, best.tau)
@@ -275,12 +309,14 @@ class PaperStrategy(Strategy):
 
 
 class BisectStrategy(Strategy):
-    """Centre the burn on the bottom of the swing and solve for tau on the
+    """
+    Centre the burn on the bottom of the swing and solve for tau on the
     measured energy removed (secant inside a bracket), then descend in cost at
     the bin's fast edge and verify both edges; split a bin whose edges one
-    protocol cannot both catch, and a bin whose slow part needs no burn."""
+    protocol cannot both catch, and a bin whose slow part needs no burn.
+    """
 
-    name = "bisect"
+    name = 'bisect'
     verifies = True
     TAU_MAX = 1.5  # s
     ENERGY_TOLERANCE = 0.12  # J on the energy removed at the bin's speed
@@ -288,11 +324,13 @@ class BisectStrategy(Strategy):
     def propose(self, state: BinState, rng: np.random.Generator) -> TrialPlan | None:
         low, high = self.window.removal_interval(state.v_low, state.v_high)
         target = low + REMOVAL_FRACTION * (high - low)
-        searches = [t for t in state.trials if t.purpose == "search"]
+        searches = [t for t in state.trials if t.purpose == 'search']
         if low <= 0.0:
             # Removing nothing lands the whole bin in the window: no burn (it also costs nothing).
             if not searches:
-                return TrialPlan(state.v_low, state.v_high, _search_speed(state, rng), 0.0, 0.0, "search")
+                return TrialPlan(
+                    state.v_low, state.v_high, _search_speed(state, rng), 0.0, 0.0, 'search'
+                )
             state.protocol = (0.0, 0.0)
             return self._verify_or_finish(state, rng)
         split = self._no_burn_split(state)
@@ -307,19 +345,23 @@ class BisectStrategy(Strategy):
             bottom = self.bottom_time(speed)
             if bottom is None:
                 # Measure the free trip at this speed first: it tells where the bottom is.
-                return TrialPlan(state.v_low, state.v_high, speed, 0.0, 0.0, "search")
+                return TrialPlan(state.v_low, state.v_high, speed, 0.0, 0.0, 'search')
             tau = self._next_tau(searches, target, speed)
             if tau is None:
                 state.protocol = self._best(searches, target)
             else:
                 t1 = max(0.0, bottom - tau / 2.0)
-                return TrialPlan(state.v_low, state.v_high, speed, round(t1, 4), round(tau, 4), "search")
+                return TrialPlan(
+                    state.v_low, state.v_high, speed, round(t1, 4), round(tau, 4), 'search'
+                )
         return self._verify_or_finish(state, rng)
 
     def no_burn_limit(self) -> float:
-        """The fastest exit (rad/s) that returns inside the catch window without a burn.
+        """
+        The fastest exit (rad/s) that returns inside the catch window without a burn.
 
-        Coasting keeps the energy, so the return energy is the exit energy."""
+        Coasting keeps the energy, so the return energy is the exit energy.
+        """
         return math.sqrt(2.0 * (self.window.high - self.window.edge) / self.params.inertia)
 
     def _no_burn_split(self, state: BinState) -> float | None:
@@ -332,14 +374,26 @@ class BisectStrategy(Strategy):
         return None
 
     def _next_tau(self, searches: list[Trial], target: float, speed: float) -> float | None:
-        """tau for the next search trial, or None when the last one hit the target."""
+        """Tau for the next search trial, or None when the last one hit the target."""
         burnt = [t for t in searches if t.tau > 0]
-        points = [(0.0, 0.0)] + [(t.tau, t.energy_removed) for t in burnt if t.energy_removed is not None]
-        over = [t.tau for t in burnt if t.stuck or (t.energy_back is not None and t.energy_back < self.window.low)]
-        under = [t.tau for t in burnt if t.energy_back is not None and t.energy_back > self.window.high]
+        points = [(0.0, 0.0)] + [
+            (t.tau, t.energy_removed) for t in burnt if t.energy_removed is not None
+        ]
+        over = [
+            t.tau
+            for t in burnt
+            if t.stuck or (t.energy_back is not None and t.energy_back < self.window.low)
+        ]
+        under = [
+            t.tau for t in burnt if t.energy_back is not None and t.energy_back > self.window.high
+        ]
         if burnt:
             last = burnt[-1]
-            if last.caught and last.energy_removed is not None and abs(last.energy_removed - target) <= self.ENERGY_TOLERANCE:
+            if (
+                last.caught
+                and last.energy_removed is not None
+                and abs(last.energy_removed - target) <= self.ENERGY_TOLERANCE
+            ):
                 return None
             if len(burnt) >= 8:
                 return None  # give up refining; take the best caught so far
@@ -349,7 +403,9 @@ class BisectStrategy(Strategy):
             # Work = torque x angle: remove `target` J by sweeping target/u_max rad at the
             # bottom, where the pendulum is fastest (its speed there follows from e0).
             e0 = self.window.exit_energy(speed)
-            bottom_speed = math.sqrt(2.0 * (e0 + 2.0 * self.params.upright_energy) / self.params.inertia)
+            bottom_speed = math.sqrt(
+                2.0 * (e0 + 2.0 * self.params.upright_energy) / self.params.inertia
+            )
             guess = target / self.params.max_torque / bottom_speed
         else:
             guess = _secant(points, target)
@@ -358,8 +414,10 @@ class BisectStrategy(Strategy):
         return float(min(max(guess, 0.001), self.TAU_MAX))
 
     def _best(self, searches: list[Trial], target: float) -> tuple[float, float] | None:
-        """The caught burn that removed closest to ``target`` J: the one with most margin
-        on both bin edges (the cheapest catch sits at an edge of the window)."""
+        """
+        The caught burn that removed closest to ``target`` J: the one with most margin
+        on both bin edges (the cheapest catch sits at an edge of the window).
+        """
         caught = [t for t in searches if t.caught and t.tau > 0 and t.energy_removed is not None]
         if not caught:
             return None
@@ -368,10 +426,14 @@ class BisectStrategy(Strategy):
 
     def _edges(self, state: BinState) -> tuple[float, float]:
         """The bin's slow and fast verification speeds (rad/s)."""
-        return (max(state.v_low + self.config.edge_inset, MIN_VERIFY_SPEED), state.v_high - self.config.edge_inset)
+        return (
+            max(state.v_low + self.config.edge_inset, MIN_VERIFY_SPEED),
+            state.v_high - self.config.edge_inset,
+        )
 
     def _verify_or_finish(self, state: BinState, rng: np.random.Generator) -> TrialPlan | None:
-        """After the search: descend at the fast edge, then check the slow edge.
+        """
+        After the search: descend at the fast edge, then check the slow edge.
 
         The slow edge is checked swinging one way, the fast edge the other, so that
         every bin's protocol has been seen to work in both directions.
@@ -381,19 +443,21 @@ class BisectStrategy(Strategy):
             return None
         found = state.protocol
         slow, fast = self._edges(state)
-        checks = [t for t in state.trials if t.purpose in ("verify", "descend")]
+        checks = [t for t in state.trials if t.purpose in ('verify', 'descend')]
         at_fast = [t for t in checks if t.target_speed == fast]
         candidate, chosen = (found, None) if not at_fast else self._descend(at_fast, fast, found)
         if candidate is not None:
-            purpose = "verify" if not at_fast else "descend"
+            purpose = 'verify' if not at_fast else 'descend'
             return TrialPlan(state.v_low, state.v_high, fast, *candidate, purpose, -1)
         # The cheapest protocol that landed the fast edge, else the search's own if it was
         # caught there; the first of them the slow edge also catches is the bin's.
         candidates = [p for p in dict.fromkeys((chosen, found)) if p is not None]
-        for protocol in (p for p in candidates if any(t.caught for t in at_fast if (t.t1, t.tau) == p)):
+        for protocol in (
+            p for p in candidates if any(t.caught for t in at_fast if (t.t1, t.tau) == p)
+        ):
             at_slow = [t for t in checks if t.target_speed == slow and (t.t1, t.tau) == protocol]
             if not at_slow:
-                return TrialPlan(state.v_low, state.v_high, slow, *protocol, "verify", 1)
+                return TrialPlan(state.v_low, state.v_high, slow, *protocol, 'verify', 1)
             if at_slow[0].caught:
                 state.protocol = protocol
                 state.verified = True
@@ -402,7 +466,8 @@ class BisectStrategy(Strategy):
         return None
 
     def _descend(self, at_fast: list[Trial], speed: float, found: tuple[float, float]):
-        """Cost descent at the fast edge: (next (t1, tau) to try, None) or (None, the chosen one).
+        """
+        Cost descent at the fast edge: (next (t1, tau) to try, None) or (None, the chosen one).
 
         Burn time costs R u_max^2 = 900 J/s here, so the cheapest protocol removes no more
         energy than brings the bin's fast edge back just inside the catch window, the
@@ -416,7 +481,9 @@ class BisectStrategy(Strategy):
         e_nominal = self.window.exit_energy(speed)
         goal = e_nominal - (self.window.high - DESCENT_AIM)  # J to remove at the fast edge
         measured = [t for t in at_fast if t.energy_removed is not None and not t.stuck]
-        landed = [t for t in measured if t.caught and e_nominal - t.energy_removed <= self.window.high]
+        landed = [
+            t for t in measured if t.caught and e_nominal - t.energy_removed <= self.window.high
+        ]
         chosen = min(((t.t1, t.tau) for t in landed), key=lambda p: p[1], default=None)
         if any(e_nominal - t.energy_removed >= self.window.high - DESCENT_BAND for t in landed):
             return None, chosen
@@ -424,7 +491,11 @@ class BisectStrategy(Strategy):
             return None, chosen
         points = [(0.0, 0.0)] + [(t.tau, t.energy_removed) for t in measured]
         under = [t.tau for t in measured if e_nominal - t.energy_removed > self.window.high]
-        over = [t.tau for t in at_fast if t.stuck or (t.energy_back is not None and t.energy_back < self.window.low)]
+        over = [
+            t.tau
+            for t in at_fast
+            if t.stuck or (t.energy_back is not None and t.energy_back < self.window.low)
+        ]
         over += [t.tau for t in landed]  # landed with room to spare: less burn will do
         bracket_low, bracket_high = max(under, default=0.0), min(over, default=self.TAU_MAX)
         # The plant holds each command for a control period, so a burn lasts whole periods
@@ -467,8 +538,11 @@ SPLIT_RESOLUTION = 0.01  # rad/s
 
 def _burn_range(plan: TrialPlan) -> tuple[float, float]:
     """Exit speeds (rad/s) for which the working table fires the plan's (t1, tau)."""
-    if plan.purpose in ("verify", "descend"):
-        return (max(plan.v_low, plan.target_speed - VERIFY_WINDOW), min(plan.v_high, plan.target_speed + VERIFY_WINDOW))
+    if plan.purpose in ('verify', 'descend'):
+        return (
+            max(plan.v_low, plan.target_speed - VERIFY_WINDOW),
+            min(plan.v_high, plan.target_speed + VERIFY_WINDOW),
+        )
     return (plan.v_low, plan.v_high)
 
 
@@ -483,7 +557,7 @@ def _fell_short(trial: Trial, window: CatchWindow) -> bool:
 
 
 def _secant(points: list[tuple[float, float]], target: float) -> float:
-    """tau (s) at which the line through the two points nearest ``target`` removes ``target`` J."""
+    """Tau (s) at which the line through the two points nearest ``target`` removes ``target`` J."""
     (tau_a, e_a), (tau_b, e_b) = _closest_pair(sorted(points), target)
     return tau_b if e_b == e_a else tau_a + (target - e_a) * (tau_b - tau_a) / (e_b - e_a)
 
@@ -499,16 +573,20 @@ def _closest_pair(points: list[tuple[float, float]], target: float):
 
 
 class OverBleedFirstStrategy(BisectStrategy):
-    """Test-only: the first trial of each bin burns far too long (the pendulum is
-    then lost out of view and must be recovered); afterwards plain ``bisect``."""
+    """
+    Test-only: the first trial of each bin burns far too long (the pendulum is
+    then lost out of view and must be recovered); afterwards plain ``bisect``.
+    """
 
-    name = "bisect"
+    name = 'bisect'
     OVERBLEED = (0.1, 0.8)  # s: t1, tau (bleeds ~ all the energy of a 2-2.4 rad/s exit)
 
     def propose(self, state: BinState, rng: np.random.Generator) -> TrialPlan | None:
         if not state.trials:
             t1, tau = self.OVERBLEED
-            return TrialPlan(state.v_low, state.v_high, 0.5 * (state.v_low + state.v_high), t1, tau, "search")
+            return TrialPlan(
+                state.v_low, state.v_high, 0.5 * (state.v_low + state.v_high), t1, tau, 'search'
+            )
         return super().propose(state, rng)
 
 
@@ -520,7 +598,7 @@ class OverBleedFirstStrategy(BisectStrategy):
 #: a bin edge by the exact evaluator; 0.5 missed none (docs/learning.md).
 REMOVAL_FRACTION = 0.5
 
-STRATEGY_CLASSES = {"bisect": BisectStrategy, "paper": PaperStrategy}
+STRATEGY_CLASSES = {'bisect': BisectStrategy, 'paper': PaperStrategy}
 
 
 # --------------------------------------------------------------------------- the learner
@@ -539,7 +617,8 @@ class _Trip:
 
 
 class OnlineLearner:
-    """The learner as a state machine: samples in; its command and the table out.
+    """
+    The learner as a state machine: samples in; its command and the table out.
 
     Per control step the caller (the reference learning session, or the
     learner node) calls :meth:`on_sample` when there is a sample, then reads
@@ -631,7 +710,9 @@ class OnlineLearner:
             if state.protocol is not None:
                 t1, tau = state.protocol
                 rows.append((state.v_low, state.v_high, t1, tau))
-        return _named_table(rows, f"learned online ({self.config.strategy}, seed {self.config.seed})")
+        return _named_table(
+            rows, f'learned online ({self.config.strategy}, seed {self.config.seed})'
+        )
 
     def minimal_table(self) -> ProtocolTable:
         """Adjacent bins whose protocols are equal merged (the no-burn bins become one U0)."""
@@ -642,98 +723,131 @@ class OnlineLearner:
             t1, tau = state.protocol
             previous = rows[-1] if rows else None
             adjacent = previous is not None and previous[1] == state.v_low
-            same = previous is not None and (previous[3] == tau == 0.0 or (previous[2], previous[3]) == (t1, tau))
+            same = previous is not None and (
+                previous[3] == tau == 0.0 or (previous[2], previous[3]) == (t1, tau)
+            )
             if adjacent and same:
                 previous[1] = state.v_high
             else:
                 rows.append([state.v_low, state.v_high, 0.0 if tau == 0.0 else t1, tau])
-        return _named_table([tuple(r) for r in rows], f"learned online ({self.config.strategy}, seed {self.config.seed}), merged")
+        return _named_table(
+            [tuple(r) for r in rows],
+            f'learned online ({self.config.strategy}, seed {self.config.seed}), merged',
+        )
 
     def summary(self) -> dict[str, Any]:
-        designed = [t for t in self.trials if t.purpose != "free"]
+        designed = [t for t in self.trials if t.purpose != 'free']
         return {
-            "strategy": self.config.strategy,
-            "seed": self.config.seed,
-            "range": [self.config.v_min, self.config.v_max],
-            "trials": len(designed),
-            "trips": len(self.trials),
-            "failed": sum(1 for t in designed if not t.caught),
-            "stuck": sum(1 for t in self.trials if t.stuck),
-            "recovered": sum(1 for t in self.trials if t.recovered),
-            "bins_covered": sum(1 for b in self.bins if b.protocol is not None),
-            "bins_unverified": sum(1 for b in self.bins if self.strategy.verifies and b.protocol is not None and not b.verified),
-            "plans_given_up": len(self.abandoned),
-            "bins": len(self.bins),
-            "complete": all(b.protocol is not None for b in self.bins),
+            'strategy': self.config.strategy,
+            'seed': self.config.seed,
+            'range': [self.config.v_min, self.config.v_max],
+            'trials': len(designed),
+            'trips': len(self.trials),
+            'failed': sum(1 for t in designed if not t.caught),
+            'stuck': sum(1 for t in self.trials if t.stuck),
+            'recovered': sum(1 for t in self.trials if t.recovered),
+            'bins_covered': sum(1 for b in self.bins if b.protocol is not None),
+            'bins_unverified': sum(
+                1
+                for b in self.bins
+                if self.strategy.verifies and b.protocol is not None and not b.verified
+            ),
+            'plans_given_up': len(self.abandoned),
+            'bins': len(self.bins),
+            'complete': all(b.protocol is not None for b in self.bins),
         }
 
     # ------------------------------------------------------------- persistence
 
     def state_document(self) -> dict[str, Any]:
-        """Everything a restarted learner needs: every trial, and the trip out of view in
+        """
+        Everything a restarted learner needs: every trial, and the trip out of view in
         progress (its exit sample and firing, and when its recovery was planned), from
-        which the deadline and the recovery are recomputed exactly."""
+        which the deadline and the recovery are recomputed exactly.
+        """
         trip = None
         if self.trip is not None:
             m = self.trip.exit_sample
             trip = {
-                "exit_sample": {"t_ns": m.t_ns, "theta": m.theta, "omega": m.omega},
-                "firing": asdict(self.trip.firing),
-                "recovery_from_ns": self.trip.recovery_from_ns,
+                'exit_sample': {'t_ns': m.t_ns, 'theta': m.theta, 'omega': m.omega},
+                'firing': asdict(self.trip.firing),
+                'recovery_from_ns': self.trip.recovery_from_ns,
             }
         return {
-            "format": STATE_FORMAT,
-            "params": self.params.to_dict(),
-            "config": asdict(self.config),
-            "trials": [asdict(t) for t in self.trials],
-            "trip": trip,
+            'format': STATE_FORMAT,
+            'params': self.params.to_dict(),
+            'config': asdict(self.config),
+            'trials': [asdict(t) for t in self.trials],
+            'trip': trip,
         }
 
     def save(self, path: str | Path) -> None:
         """Write :meth:`state_document`, atomically (JSON)."""
-        atomic_write_text(path, json.dumps(self.state_document(), indent=1) + "\n")
+        atomic_write_text(path, json.dumps(self.state_document(), indent=1) + '\n')
 
     @classmethod
     def resume(
-        cls, path: str | Path, params: PendulumParams, config: LearnerConfig, strategy: Strategy | None = None
-    ) -> "OnlineLearner":
+        cls,
+        path: str | Path,
+        params: PendulumParams,
+        config: LearnerConfig,
+        strategy: Strategy | None = None,
+    ) -> 'OnlineLearner':
         """A learner that continues from a state file (refused if corrupt or mismatched)."""
         path = Path(path)
         try:
             document = json.loads(path.read_text())
         except OSError as error:
-            raise LearnerStateError(f"{path}: cannot read learner state ({error.strerror})") from None
+            raise LearnerStateError(
+                f'{path}: cannot read learner state ({error.strerror})'
+            ) from None
         except json.JSONDecodeError as error:
-            raise LearnerStateError(f"{path}: corrupt learner state, not JSON ({error.msg} at line {error.lineno})") from None
+            raise LearnerStateError(
+                f'{path}: corrupt learner state, not JSON ({error.msg} at line {error.lineno})'
+            ) from None
         return cls.from_document(document, params, config, strategy, origin=str(path))
 
     @classmethod
     def from_document(
-        cls, document: Any, params: PendulumParams, config: LearnerConfig, strategy: Strategy | None = None,
-        origin: str = "learner state",
-    ) -> "OnlineLearner":
+        cls,
+        document: Any,
+        params: PendulumParams,
+        config: LearnerConfig,
+        strategy: Strategy | None = None,
+        origin: str = 'learner state',
+    ) -> 'OnlineLearner':
         """A learner that continues from a :meth:`state_document` (``origin`` names it in errors)."""
-        if not isinstance(document, dict) or document.get("format") != STATE_FORMAT:
-            raise LearnerStateError(f"{origin}: not a learner state file (format must be {STATE_FORMAT!r})")
-        if document.get("params") != params.to_dict():
-            raise LearnerStateError(f"{origin}: learner state was made with other physical parameters; refusing to mix")
-        if document.get("config") != asdict(config):
-            raise LearnerStateError(f"{origin}: learner state was made with another learner configuration; refusing to mix")
+        if not isinstance(document, dict) or document.get('format') != STATE_FORMAT:
+            raise LearnerStateError(
+                f'{origin}: not a learner state file (format must be {STATE_FORMAT!r})'
+            )
+        if document.get('params') != params.to_dict():
+            raise LearnerStateError(
+                f'{origin}: learner state was made with other physical parameters; refusing to mix'
+            )
+        if document.get('config') != asdict(config):
+            raise LearnerStateError(
+                f'{origin}: learner state was made with another learner configuration; refusing to mix'
+            )
         learner = cls(params, config, strategy=strategy)
         try:
-            trials = [Trial(**t) for t in document["trials"]]
+            trials = [Trial(**t) for t in document['trials']]
         except (KeyError, TypeError) as error:
-            raise LearnerStateError(f"{origin}: corrupt trial record ({error})") from None
-        trip = document.get("trip")  # absent in files written before trips were kept
+            raise LearnerStateError(f'{origin}: corrupt trial record ({error})') from None
+        trip = document.get('trip')  # absent in files written before trips were kept
         try:
             if trip is not None:
-                sample = trip["exit_sample"]
-                exit_sample = Measurement(int(sample["t_ns"]), float(sample["theta"]), float(sample["omega"]))
-                firing = Firing(**trip["firing"])
-                recovery_from = trip["recovery_from_ns"]
+                sample = trip['exit_sample']
+                exit_sample = Measurement(
+                    int(sample['t_ns']), float(sample['theta']), float(sample['omega'])
+                )
+                firing = Firing(**trip['firing'])
+                recovery_from = trip['recovery_from_ns']
                 recovery_from = None if recovery_from is None else int(recovery_from)
         except (KeyError, TypeError, ValueError) as error:
-            raise LearnerStateError(f"{origin}: corrupt record of the trip in progress ({error})") from None
+            raise LearnerStateError(
+                f'{origin}: corrupt record of the trip in progress ({error})'
+            ) from None
         for trial in trials:
             learner._record(trial)
         if trip is not None:  # the same trip, deadline and recovery as before the restart
@@ -771,8 +885,10 @@ class OnlineLearner:
             self.trigger.set_table(table)
 
     def _maybe_split(self, state: BinState) -> None:
-        """Split a finished bin where its strategy asks, or, if its verification failed, into
-        two halves (not finer than ``min_bin_width``)."""
+        """
+        Split a finished bin where its strategy asks, or, if its verification failed, into
+        two halves (not finer than ``min_bin_width``).
+        """
         if not state.done:
             return
         if state.split_at is not None:
@@ -784,11 +900,16 @@ class OnlineLearner:
         else:
             return
         index = self.bins.index(state)
-        self.bins[index : index + 1] = [BinState(state.v_low, middle), BinState(middle, state.v_high)]
+        self.bins[index:index + 1] = [
+            BinState(state.v_low, middle),
+            BinState(middle, state.v_high),
+        ]
 
     def _table_for(self, plan: TrialPlan | None) -> ProtocolTable:
-        """No burn everywhere except the plan's row (kept even when tau = 0, so that
-        the firing, and the trial, carry the planned t1)."""
+        """
+        No burn everywhere except the plan's row (kept even when tau = 0, so that
+        the firing, and the trial, carry the planned t1).
+        """
         top = MAX_BOUNDARY_SPEED
         rows = []
         if plan is None:
@@ -809,12 +930,14 @@ class OnlineLearner:
                 rows.append((0.0, low, 0.0, 0.0))
             rows.append((low, high, plan.t1, plan.tau))
             rows.append((high, top, 0.0, 0.0))
-        return _named_table(rows, "learner working table")
+        return _named_table(rows, 'learner working table')
 
     def _open_trip(self, m: Measurement, firing: Firing) -> None:
         plan = self.plan
         low, high = _burn_range(plan) if plan is not None else (0.0, 0.0)
-        if plan is not None and not (low <= firing.boundary_speed < high and plan.direction in (0, firing.direction)):
+        if plan is not None and not (
+            low <= firing.boundary_speed < high and plan.direction in (0, firing.direction)
+        ):
             plan = None  # left at another speed or the other way than planned: a free trip
         # Overdue = no sample by the dead-reckoned return (or, if the model says it
         # cannot return, by the end of the burn) plus a margin, capped by max_trip_time.
@@ -822,8 +945,12 @@ class OnlineLearner:
         if expected is None:
             expected = max(firing.burn_end_ns - firing.crossing_time_ns, 0)
         expected = min(expected, int(self.config.max_trip_time * 1e9))
-        deadline = firing.crossing_time_ns + expected + int(round(self.config.overdue_margin * 1e9))
-        self.trip = _Trip(firing, m, float(energy_error(m.theta, m.omega, self.params)), plan, deadline)
+        deadline = (
+            firing.crossing_time_ns + expected + int(round(self.config.overdue_margin * 1e9))
+        )
+        self.trip = _Trip(
+            firing, m, float(energy_error(m.theta, m.omega, self.params)), plan, deadline
+        )
         self.state_version += 1
 
     def _expected_trip_ns(self, m: Measurement, firing: Firing) -> int | None:
@@ -841,7 +968,11 @@ class OnlineLearner:
             if left and visible:
                 return t_ns - firing.crossing_time_ns
             left |= not visible
-            if t_ns >= firing.burn_end_ns and left and energy_error(theta, omega, self.params) < self.window.edge:
+            if (
+                t_ns >= firing.burn_end_ns
+                and left
+                and energy_error(theta, omega, self.params) < self.window.edge
+            ):
                 return None  # too little energy left to reach the window ever again
         return None
 
@@ -854,7 +985,7 @@ class OnlineLearner:
         e1 = None if recovered else float(energy_error(m.theta, m.omega, self.params))
         caught = (not recovered) and self.feedback.in_region(m.theta, m.omega)
         firing = trip.firing
-        purpose = trip.plan.purpose if trip.plan is not None else "free"
+        purpose = trip.plan.purpose if trip.plan is not None else 'free'
         trial = Trial(
             index=len(self.trials),
             purpose=purpose,
@@ -884,7 +1015,7 @@ class OnlineLearner:
         self.state_version += 1
         if trial.tau == 0.0 and trial.energy_back is not None and not trial.stuck:
             self.strategy.observe_free_trip(trial.boundary_speed, trial.trip_time)
-        if trial.purpose != "free":
+        if trial.purpose != 'free':
             for state in self.bins:
                 if state.v_low == trial.v_low and state.v_high == trial.v_high:
                     self.strategy.record(state, trial)
@@ -903,13 +1034,14 @@ class OnlineLearner:
         count = 0
         start = self.abandoned[-1] if self.abandoned else 0
         for trial in reversed(self.trials[start:]):
-            if trial.purpose != "free":
+            if trial.purpose != 'free':
                 break
             count += 1
         return count
 
     def _pump(self, m: Measurement) -> float:
-        """In view: steer the energy toward the plan's exit energy; returns the relative command.
+        """
+        In view: steer the energy toward the plan's exit energy; returns the relative command.
 
         The energy at the exit is the energy now plus the work u * (angle) still
         done before the edge. Energy is added at once; it is removed as late as
@@ -952,7 +1084,9 @@ class OnlineLearner:
                 pump = 0.0
         theta_next, _ = rk4_step(m.theta, m.omega, pump, self.params)
         if not is_visible(theta_next, self.params):
-            pump = 0.0  # never push it across the edge: the trigger's exit estimate assumes no torque
+            pump = (
+                0.0  # never push it across the edge: the trigger's exit estimate assumes no torque
+            )
         return pump - feedback_command
 
     def _start_recovery(self, t_ns: int) -> None:
@@ -971,7 +1105,11 @@ class OnlineLearner:
         current = None
         limit = k_ns + int(20.0 * 1e9)
         while k_ns < limit and float(energy_error(theta, omega, self.params)) < target:
-            torque = math.copysign(self.params.max_torque, omega) if omega != 0 else self.params.max_torque
+            torque = (
+                math.copysign(self.params.max_torque, omega)
+                if omega != 0
+                else self.params.max_torque
+            )
             if torque != current:
                 schedule.append((k_ns, torque))
                 current = torque
@@ -984,5 +1122,8 @@ class OnlineLearner:
 
 
 def _named_table(rows, source: str) -> ProtocolTable:
-    protocols = tuple(Protocol(f"U{i}", float(a), float(b), float(t1), float(tau)) for i, (a, b, t1, tau) in enumerate(rows))
+    protocols = tuple(
+        Protocol(f'U{i}', float(a), float(b), float(t1), float(tau))
+        for i, (a, b, t1, tau) in enumerate(rows)
+    )
     return ProtocolTable(protocols, source=source)

@@ -1,4 +1,19 @@
-"""How good a learned table is: its true cost per bin against the offline optima.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+How good a learned table is: its true cost per bin against the offline optima.
 
 Ground truth is fine here: this judges a finished table, it never feeds the
 learner. All costs are true costs from the exact batch evaluator
@@ -28,7 +43,6 @@ from .optimize import optimize_speeds
 from .params import PendulumParams
 from .protocols import ProtocolTable
 
-
 BIN_SPEEDS = 5  # speeds per row at which the bin optimum is judged
 COARSE_T1 = np.arange(0.0, 1.0001, 0.02)  # s
 COARSE_TAU = np.arange(0.0, 0.8001, 0.01)  # s
@@ -46,7 +60,9 @@ def _mean_cost(speeds: np.ndarray, t1: np.ndarray, tau: np.ndarray, params: Pend
     return outcome.cost.mean(axis=1), outcome.caught.all(axis=1)
 
 
-def bin_optimum(v_low: float, v_high: float, params: PendulumParams) -> tuple[float, float, float, bool]:
+def bin_optimum(
+    v_low: float, v_high: float, params: PendulumParams
+) -> tuple[float, float, float, bool]:
     """(t1, tau, mean cost J, feasible) of the best single protocol for the row (grid, then refined)."""
     speeds = bin_speeds(v_low, v_high)
     best = None
@@ -62,15 +78,19 @@ def bin_optimum(v_low: float, v_high: float, params: PendulumParams) -> tuple[fl
             i = int(np.argmin(np.where(caught, cost, np.inf)))
             if best is None or cost[i] < best[2]:
                 best = (float(t1[i]), float(tau[i]), float(cost[i]), True)
-    return best or (0.0, 0.0, float("nan"), False)
+    return best or (0.0, 0.0, float('nan'), False)
 
 
-def table_cost(table: ProtocolTable, speeds: np.ndarray, params: PendulumParams) -> tuple[float, bool, list]:
-    """Mean true cost (J) of what ``table`` fires at ``speeds``, whether it caught them all,
-    and the rows it used; a speed no row covers counts as not caught (cost NaN)."""
+def table_cost(
+    table: ProtocolTable, speeds: np.ndarray, params: PendulumParams
+) -> tuple[float, bool, list]:
+    """
+    Mean true cost (J) of what ``table`` fires at ``speeds``, whether it caught them all,
+    and the rows it used; a speed no row covers counts as not caught (cost NaN).
+    """
     rows = [table.lookup(v) for v in speeds]
     if any(r is None for r in rows):
-        return float("nan"), False, sorted({r for r in rows if r is not None})
+        return float('nan'), False, sorted({r for r in rows if r is not None})
     t1 = np.array([table[r].t1 for r in rows])
     tau = np.array([table[r].tau for r in rows])
     outcome = evaluate_protocols(speeds, t1, tau, params, horizon=6.0)
@@ -96,7 +116,7 @@ class BinCost:
 
     @property
     def excess(self) -> float | None:
-        """learned / bin optimum - 1 (None where no single protocol catches the bin)."""
+        """Learned / bin optimum - 1 (None where no single protocol catches the bin)."""
         if not self.optimum_feasible or self.optimum_cost <= 0:
             return None
         return self.cost / self.optimum_cost - 1.0
@@ -120,7 +140,8 @@ def cost_against_optimum(
     seed: int = 0,
     cache: dict | None = None,
 ) -> list[BinCost]:
-    """True cost of ``table`` over every bin beside the optima (see the module docstring).
+    """
+    True cost of ``table`` over every bin beside the optima (see the module docstring).
 
     ``bins`` defaults to the table's own rows. ``cache`` (a dict the caller keeps)
     saves the optima of bins and speeds seen before: judging many tables of the same
@@ -130,51 +151,61 @@ def cost_against_optimum(
     if bins is None:
         bins = [(p.v_min, p.v_max) for p in table.protocols if p.v_max > p.v_min]
     all_speeds = sorted({float(v) for low, high in bins for v in bin_speeds(low, high)})
-    new_speeds = [v for v in all_speeds if ("speed", v) not in cache]
+    new_speeds = [v for v in all_speeds if ('speed', v) not in cache]
     if new_speeds:
         for row in optimize_speeds(new_speeds, params, seed=seed).rows:
-            cache[("speed", row.speed)] = row.cost
+            cache[('speed', row.speed)] = row.cost
     result = []
     for low, high in bins:
         speeds = bin_speeds(low, high)
-        key = ("bin", low, high)
+        key = ('bin', low, high)
         if key not in cache:
             cache[key] = bin_optimum(low, high, params)
         cost, caught, used = table_cost(table, speeds, params)
         reference_cost, reference_caught = (None, None)
         if reference is not None:
             reference_cost, reference_caught, _ = table_cost(reference, speeds, params)
-        per_speed = float(np.mean([cache[("speed", float(v))] for v in speeds]))
-        result.append(BinCost(
-            low, high, tuple((table[r].t1, table[r].tau) for r in used), cost, caught, *cache[key],
-            per_speed, reference_cost, reference_caught,
-        ))
+        per_speed = float(np.mean([cache[('speed', float(v))] for v in speeds]))
+        result.append(
+            BinCost(
+                low,
+                high,
+                tuple((table[r].t1, table[r].tau) for r in used),
+                cost,
+                caught,
+                *cache[key],
+                per_speed,
+                reference_cost,
+                reference_caught,
+            )
+        )
     return result
 
 
 def format_bin_costs(costs: list[BinCost]) -> list[str]:
     """A printable table, one line per bin, and a closing line with the worst excess."""
+
     def pct(x):
-        return "      n/a" if x is None else f"{100 * x:+8.2f}%"
+        return '      n/a' if x is None else f'{100 * x:+8.2f}%'
 
     with_reference = any(c.reference_cost is not None for c in costs)
-    header = "  bin rad/s  learned (t1, tau) s                | mean J: learned   bin optimum (t1, tau)      excess | per-speed opt    excess"
-    lines = [header + (" | offline table    excess" if with_reference else "")]
+    header = '  bin rad/s  learned (t1, tau) s                | mean J: learned   bin optimum (t1, tau)      excess | per-speed opt    excess'
+    lines = [header + (' | offline table    excess' if with_reference else '')]
     for c in costs:
-        used = " + ".join(f"({t1:.3f}, {tau:.3f})" for t1, tau in c.protocols) or "none"
+        used = ' + '.join(f'({t1:.3f}, {tau:.3f})' for t1, tau in c.protocols) or 'none'
         line = (
-            f"  {c.v_low:4.2f}-{c.v_high:4.2f}  {used:<34s} | {c.cost:14.3f}{' ' if c.caught else '!'} "
-            f"{c.optimum_cost:8.3f} ({c.optimum_t1:.3f}, {c.optimum_tau:.3f}) {pct(c.excess)} "
-            f"| {c.per_speed_cost:13.3f} {pct(c.per_speed_excess)}"
+            f'  {c.v_low:4.2f}-{c.v_high:4.2f}  {used:<34s} | {c.cost:14.3f}{" " if c.caught else "!"} '
+            f'{c.optimum_cost:8.3f} ({c.optimum_t1:.3f}, {c.optimum_tau:.3f}) {pct(c.excess)} '
+            f'| {c.per_speed_cost:13.3f} {pct(c.per_speed_excess)}'
         )
         if with_reference:
-            mark = "" if c.reference_caught in (None, True) else "!"
-            line += f" | {c.reference_cost:12.3f}{mark:1s} {pct(c.reference_excess)}"
+            mark = '' if c.reference_caught in (None, True) else '!'
+            line += f' | {c.reference_cost:12.3f}{mark:1s} {pct(c.reference_excess)}'
         lines.append(line)
     feasible = [c.excess for c in costs if c.excess is not None]
     if feasible:
         lines.append(
-            f"  worst excess over the bin optimum: {100 * max(feasible):+.2f} % ({len(feasible)} bins with a feasible optimum; "
+            f'  worst excess over the bin optimum: {100 * max(feasible):+.2f} % ({len(feasible)} bins with a feasible optimum; '
             "'!' = the table misses a sampled speed)"
         )
     return lines

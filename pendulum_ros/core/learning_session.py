@@ -1,4 +1,19 @@
-"""A whole online learning session in one process: plant, feedback, trigger, learner.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+A whole online learning session in one process: plant, feedback, trigger, learner.
 
 The in-process reference for the learner node, as :mod:`simulator` is for the
 control graph: per control step the plant is observed, the feedback and the
@@ -10,9 +25,9 @@ of the held commands.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 import json
 import math
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
@@ -33,7 +48,7 @@ class LearningSessionResult:
     trajectory: dict[str, np.ndarray] | None  # t, theta, omega, torque, learner_torque (decimated)
 
     def summary(self) -> dict:
-        return {**self.learner.summary(), "sim_time": self.sim_time}
+        return {**self.learner.summary(), 'sim_time': self.sim_time}
 
 
 def run_learning_session(
@@ -47,7 +62,8 @@ def run_learning_session(
     initial_state: tuple[float, float] = (math.pi, 0.0),
     restart: Callable[[OnlineLearner, int], bool] | None = None,
 ) -> LearningSessionResult:
-    """Learn from rest upright until every bin is done (or ``max_sim_time`` s).
+    """
+    Learn from rest upright until every bin is done (or ``max_sim_time`` s).
 
     ``learner`` continues an existing (e.g. resumed) learner; ``state_path``
     saves the learner after every trial; ``stop(learner)`` ends the session
@@ -66,13 +82,17 @@ def run_learning_session(
     dt_ns = params.control_period_ns
     steps = int(max_sim_time / params.control_period)
     trials_seen = len(learner.trials)
-    recorded: dict[str, list] = {k: [] for k in ("t", "theta", "omega", "torque", "learner_torque")}
+    recorded: dict[str, list] = {
+        k: [] for k in ('t', 'theta', 'omega', 'torque', 'learner_torque')
+    }
     k = 0
     for k in range(steps):
         t_ns = k * dt_ns
         if restart is not None and restart(learner, t_ns):
             strategy = type(learner.strategy)(params, config, learner.window)
-            document = json.loads(json.dumps(learner.state_document()))  # through the file's format
+            document = json.loads(
+                json.dumps(learner.state_document())
+            )  # through the file's format
             learner = OnlineLearner.from_document(document, params, config, strategy)
         m = observe(t_ns, theta, omega, params)
         if m is not None:
@@ -84,7 +104,9 @@ def run_learning_session(
         if learner.table_version != table_version:
             trigger.set_table(learner.table)
             table_version = learner.table_version
-        torque = float(saturate(feedback_command + trigger.torque_at(t_ns) + learner_command, params))
+        torque = float(
+            saturate(feedback_command + trigger.torque_at(t_ns) + learner_command, params)
+        )
         if record_every and k % record_every == 0:
             for key, value in zip(recorded, (t_ns * 1e-9, theta, omega, torque, learner_command)):
                 recorded[key].append(value)
@@ -102,4 +124,4 @@ def run_learning_session(
     return LearningSessionResult(learner, (k + 1) * params.control_period, trajectory)
 
 
-__all__ = ["LearningSessionResult", "Trial", "run_learning_session"]
+__all__ = ['LearningSessionResult', 'Trial', 'run_learning_session']

@@ -1,4 +1,19 @@
-"""Lockstep bookkeeping of the plant: who must answer at a tick, what torque it holds.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Lockstep bookkeeping of the plant: who must answer at a tick, what torque it holds.
 
 The plant node runs the control loop over ROS; this class is its ROS-free
 ledger, one entry per command source (a controller node), so that the rules
@@ -47,7 +62,9 @@ from .dynamics import angle_from_upright, saturate
 from .params import PendulumParams
 
 SYNC_EVERY = 200  # ticks: a near-edge source is waited for on every sample at a multiple of this (sensor depth is 1000)
-ROUNDING_MARGIN = 1e-9  # rad: the reach bound is widened by this much against floating-point rounding
+ROUNDING_MARGIN = (
+    1e-9  # rad: the reach bound is widened by this much against floating-point rounding
+)
 
 
 @dataclass
@@ -59,8 +76,12 @@ class SourceState:
     received: int = 0  # answers received so far
     ready: bool = False  # has answered at least once (start-up handshake)
     stale: bool = False
-    near_edge_only: bool = False  # declared by the source in its latest answer (see the module docstring)
-    next_command: float | None = None  # N m from next_wake_ns on, as announced (points[1]), if known
+    near_edge_only: bool = (
+        False  # declared by the source in its latest answer (see the module docstring)
+    )
+    next_command: float | None = (
+        None  # N m from next_wake_ns on, as announced (points[1]), if known
+    )
 
     def holds_action(self) -> bool:
         """A non-zero command or an announced wake-up: its next answer may change things."""
@@ -68,7 +89,8 @@ class SourceState:
 
 
 def may_leave_window(theta: float, omega: float, params: PendulumParams) -> bool:
-    """Could the pendulum, seen at (theta rad, omega rad/s), be outside the visible
+    """
+    Could the pendulum, seen at (theta rad, omega rad/s), be outside the visible
     window one control step later, whatever torque |u| <= u_max is applied?
 
     Conservative: with |theta''| <= a = |g/l| + u_max/(m l^2), both the exact solution
@@ -83,20 +105,30 @@ def may_leave_window(theta: float, omega: float, params: PendulumParams) -> bool
 
 
 def is_sync_sample(t_ns: int, dt_ns: int) -> bool:
-    """Is a sample at ``t_ns`` one on which every near-edge source is awaited (tick index a
+    """
+    Is a sample at ``t_ns`` one on which every near-edge source is awaited (tick index a
     multiple of SYNC_EVERY)? A function of the time alone, so that plant and source agree
-    without a message; an in-view stretch has one every SYNC_EVERY samples."""
+    without a message; an in-view stretch has one every SYNC_EVERY samples.
+    """
     return (t_ns // dt_ns) % SYNC_EVERY == 0
 
 
-def near_edge_answer_owed(theta: float, omega: float, t_ns: int, params: PendulumParams, holds: bool, held: bool) -> bool:
-    """Must a near-edge-only source answer its sample (theta rad, omega rad/s, t_ns)?
+def near_edge_answer_owed(
+    theta: float, omega: float, t_ns: int, params: PendulumParams, holds: bool, held: bool
+) -> bool:
+    """
+    Must a near-edge-only source answer its sample (theta rad, omega rad/s, t_ns)?
 
     ``holds``: its answer to it carries a non-zero command or a wake-up; ``held``: its
     previous answer did. True on every sample the plant may wait on it (see the module
     docstring), so a source that answers exactly these never leaves the plant waiting.
     """
-    return holds or held or is_sync_sample(t_ns, params.control_period_ns) or may_leave_window(theta, omega, params)
+    return (
+        holds
+        or held
+        or is_sync_sample(t_ns, params.control_period_ns)
+        or may_leave_window(theta, omega, params)
+    )
 
 
 def tick_at_or_after(t_ns: int, dt_ns: int) -> int:
@@ -109,24 +141,31 @@ class CommandBook:
 
     def __init__(self, sources: list[str], params: PendulumParams):
         if len(set(sources)) != len(sources) or not sources:
-            raise ValueError(f"command sources must be distinct and non-empty, got {sources!r}")
+            raise ValueError(f'command sources must be distinct and non-empty, got {sources!r}')
         self.params = params
         self.dt_ns = params.control_period_ns
         self.sources = {name: SourceState(name) for name in sources}
 
     def receive(
-        self, source: str, stamp_ns: int, command: float, next_wake_ns: int | None, near_edge_only: bool = False,
+        self,
+        source: str,
+        stamp_ns: int,
+        command: float,
+        next_wake_ns: int | None,
+        near_edge_only: bool = False,
         next_command: float | None = None,
     ) -> str | None:
-        """Record an answer. Returns 'ready' on a first answer, 'revived' for a stale
+        """
+        Record an answer. Returns 'ready' on a first answer, 'revived' for a stale
         source speaking again, else None. An answer older than the held one is ignored.
-        ``near_edge_only``: the source's declared waiting rule (module docstring)."""
+        ``near_edge_only``: the source's declared waiting rule (module docstring).
+        """
         state = self.sources[source]
         event = None
         if not state.ready:
-            state.ready, event = True, "ready"
+            state.ready, event = True, 'ready'
         elif state.stale:
-            event = "revived"
+            event = 'revived'
         state.stale = False
         state.received += 1
         if state.stamp_ns is not None and stamp_ns < state.stamp_ns:
@@ -135,15 +174,19 @@ class CommandBook:
         state.command = float(command)
         state.next_wake_ns = next_wake_ns
         state.near_edge_only = bool(near_edge_only)
-        state.next_command = None if next_command is None or next_wake_ns is None else float(next_command)
+        state.next_command = (
+            None if next_command is None or next_wake_ns is None else float(next_command)
+        )
         return event
 
     def apply_announced(self, t_ns: int) -> list[tuple[str, int, float]]:
-        """Realtime only: make each announced switch (the answer's next switch and its
+        """
+        Realtime only: make each announced switch (the answer's next switch and its
         effort) take effect at the first tick at or after it -- the tick the reference
         applies it at -- without waiting for the source's own answer at that time, which
         can only arrive later (timer wake-up and delivery). The answer then confirms it
-        and brings the following switch. Returns [(source, switch ns, effort)] applied."""
+        and brings the following switch. Returns [(source, switch ns, effort)] applied.
+        """
         applied = []
         for name, state in self.sources.items():
             wake = state.next_wake_ns
@@ -151,13 +194,19 @@ class CommandBook:
                 continue
             if tick_at_or_after(wake, self.dt_ns) <= t_ns:
                 applied.append((name, wake, state.next_command))
-                state.command, state.next_wake_ns, state.next_command = state.next_command, None, None
+                state.command, state.next_wake_ns, state.next_command = (
+                    state.next_command,
+                    None,
+                    None,
+                )
         return applied
 
     def awaited_on_sample(self, theta: float, omega: float, t_ns: int) -> list[str]:
-        """The live sources the plant must wait for on a sample (theta, omega) at t_ns:
+        """
+        The live sources the plant must wait for on a sample (theta, omega) at t_ns:
         all, except near-edge-only sources while the pendulum cannot leave the window
-        within one step, they hold nothing and it is not a sync sample (module docstring)."""
+        within one step, they hold nothing and it is not a sync sample (module docstring).
+        """
         near_edge = None
         awaited = []
         for name, state in self.sources.items():
@@ -165,20 +214,26 @@ class CommandBook:
                 continue
             if state.near_edge_only and not state.holds_action():
                 if near_edge is None:
-                    near_edge = is_sync_sample(t_ns, self.dt_ns) or may_leave_window(theta, omega, self.params)
+                    near_edge = is_sync_sample(t_ns, self.dt_ns) or may_leave_window(
+                        theta, omega, self.params
+                    )
                 if not near_edge:
                     continue
             awaited.append(name)
         return awaited
 
-    def still_awaited_on_sample(self, sources: list[str], theta: float, omega: float, t_ns: int) -> list[str]:
-        """Of ``sources`` (awaited on the sample at t_ns when it went out), those still to
+    def still_awaited_on_sample(
+        self, sources: list[str], theta: float, omega: float, t_ns: int
+    ) -> list[str]:
+        """
+        Of ``sources`` (awaited on the sample at t_ns when it went out), those still to
         be waited for after the answers received since. A near-edge source awaited only
         because it held something, whose latest answer now holds nothing, is dropped
         when the sample is neither near the edge nor a sync sample: its answer to it, if
         any, is (0, no wake-up). In a healthy run the view never changes while the plant
         waits (module docstring); this keeps a source revived with an old answer (one
-        that was stale, then spoke again) from stalling the plant a second time."""
+        that was stale, then spoke again) from stalling the plant a second time.
+        """
         if not any(self.sources[name].near_edge_only for name in sources):
             return sources
         now = set(self.awaited_on_sample(theta, omega, t_ns))
@@ -199,9 +254,13 @@ class CommandBook:
         return [name for name in self.live() if self.wake_tick_ns(name) == t_ns]
 
     def next_wake_tick_ns(self) -> int | None:
-        """Earliest announced wake-up tick of any live source: how far the plant may
-        integrate without waiting while nothing is visible."""
-        ticks = [tick for tick in (self.wake_tick_ns(name) for name in self.live()) if tick is not None]
+        """
+        Earliest announced wake-up tick of any live source: how far the plant may
+        integrate without waiting while nothing is visible.
+        """
+        ticks = [
+            tick for tick in (self.wake_tick_ns(name) for name in self.live()) if tick is not None
+        ]
         return min(ticks) if ticks else None
 
     def mark(self) -> dict[str, int]:
@@ -210,11 +269,17 @@ class CommandBook:
 
     def answered_since(self, source: str, mark: dict[str, int], t_ns: int) -> bool:
         state = self.sources[source]
-        return state.received > mark[source] and state.stamp_ns is not None and state.stamp_ns >= t_ns
+        return (
+            state.received > mark[source] and state.stamp_ns is not None and state.stamp_ns >= t_ns
+        )
 
     def waiting_for(self, sources: list[str], mark: dict[str, int], t_ns: int) -> list[str]:
         """Of ``sources``, the live ones that have not answered tick ``t_ns`` yet."""
-        return [name for name in sources if not self.sources[name].stale and not self.answered_since(name, mark, t_ns)]
+        return [
+            name
+            for name in sources
+            if not self.sources[name].stale and not self.answered_since(name, mark, t_ns)
+        ]
 
     def mark_stale(self, source: str) -> None:
         state = self.sources[source]

@@ -1,4 +1,19 @@
-"""The minimal protocol set (paper, section IV): few protocols covering many speeds.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The minimal protocol set (paper, section IV): few protocols covering many speeds.
 
 The paper's greedy grouping: start with the lowest-speed protocol, raise the
 boundary speed until it stops catching, and at that limit switch to the
@@ -19,8 +34,8 @@ protocol of the highest speed that still catches it; repeat. Here:
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 from typing import Callable, Sequence
 
 import numpy as np
@@ -28,9 +43,9 @@ import numpy as np
 from .errors import PendulumError
 from .evaluate import evaluate_protocols
 from .feedback import FeedbackRegion
-from .optimize import OptimizeSettings, optimize_speeds
+from .optimize import optimize_speeds, OptimizeSettings
 from .params import PendulumParams
-from .protocols import ProtocolTable, make_table
+from .protocols import make_table, ProtocolTable
 from .simulator import simulate_from_boundary
 
 
@@ -54,12 +69,12 @@ class MinimalSet:
 
     def summary(self) -> dict:
         return {
-            "protocols": len(self.table),
-            "covered": list(self.covered),
-            "grid_step": self.grid_step,
-            "speed_margin": self.speed_margin,
-            "target_reached": self.target_reached,
-            "table": self.table.to_dict()["protocols"],
+            'protocols': len(self.table),
+            'covered': list(self.covered),
+            'grid_step': self.grid_step,
+            'speed_margin': self.speed_margin,
+            'target_reached': self.target_reached,
+            'table': self.table.to_dict()['protocols'],
         }
 
 
@@ -75,7 +90,11 @@ def candidate_pool(
     pool = [Candidate(0.0, 0.0, 0.0)]
     for margin in margins:
         sweep = optimize_speeds(
-            speeds, params, OptimizeSettings(**{**settings.__dict__, "energy_margin": float(margin)}), seed, progress=progress
+            speeds,
+            params,
+            OptimizeSettings(**{**settings.__dict__, 'energy_margin': float(margin)}),
+            seed,
+            progress=progress,
         )
         pool += [Candidate(r.speed, r.t1, r.tau) for r in sweep.rows if r.caught and r.tau > 0]
     unique = {}
@@ -92,7 +111,8 @@ def catch_matrix(
     horizon: float = 4.0,
     region: FeedbackRegion | None = None,
 ) -> np.ndarray:
-    """caught[p, j]: candidate p brings speed grid[j] into the feedback region in both directions.
+    """
+    Caught[p, j]: candidate p brings speed grid[j] into the feedback region in both directions.
 
     Only speeds within ``window`` rad/s of a candidate's own speed are
     evaluated (a protocol's catch interval is far narrower); no-burn
@@ -110,7 +130,9 @@ def catch_matrix(
     t1 = np.array([c.t1 for c in candidates])[rows]
     tau = np.array([c.tau for c in candidates])[rows]
     speed = grid[cols]
-    both = evaluate_protocols(np.concatenate([speed, -speed]), np.tile(t1, 2), np.tile(tau, 2), params, region, horizon)
+    both = evaluate_protocols(
+        np.concatenate([speed, -speed]), np.tile(t1, 2), np.tile(tau, 2), params, region, horizon
+    )
     n = speed.size
     caught[rows, cols] = both.caught[:n] & both.caught[n:]
     return caught
@@ -119,7 +141,8 @@ def catch_matrix(
 def greedy_cover(
     grid: np.ndarray, caught: np.ndarray, margin_cells: int, v_max: float | None = None
 ) -> tuple[list[tuple[int, float, float]], bool]:
-    """The paper's greedy grouping on a speed grid; rows (candidate, v_min, v_max).
+    """
+    The paper's greedy grouping on a speed grid; rows (candidate, v_min, v_max).
 
     The first row starts at 0 rad/s and must catch from the first grid point;
     each next row starts where the previous stops. A candidate may take over
@@ -136,7 +159,7 @@ def greedy_cover(
         best = None
         for p in range(caught.shape[0]):
             low = max(j - m, 0)
-            if not caught[p, low : j + 1].all():
+            if not caught[p, low:j + 1].all():
                 continue
             misses = np.flatnonzero(~caught[p, j:])
             run_end = j + (misses[0] - 1 if misses.size else grid.size - 1 - j)
@@ -169,18 +192,25 @@ def build_minimal_set(
     speed_margin: float = 0.05,
     grid_top: float = 6.5,
     horizon: float = 4.0,
-    source: str = "",
+    source: str = '',
     progress: Callable[[str], None] | None = None,
 ) -> MinimalSet:
     """Greedy minimal set from ``candidates``; ``v_max`` None = as far as any candidate catches."""
     if not candidates:
-        raise PendulumError("no candidate protocols to group")
-    if not (math.isfinite(grid_step) and grid_step > 0 and math.isfinite(speed_margin) and speed_margin >= 0):
-        raise PendulumError("grid step must be > 0 and speed margin >= 0 (rad/s)")
+        raise PendulumError('no candidate protocols to group')
+    if not (
+        math.isfinite(grid_step)
+        and grid_step > 0
+        and math.isfinite(speed_margin)
+        and speed_margin >= 0
+    ):
+        raise PendulumError('grid step must be > 0 and speed margin >= 0 (rad/s)')
     top = grid_top if v_max is None else v_max + speed_margin + grid_step
     grid = np.round(np.arange(1, int(math.floor(top / grid_step)) + 1) * grid_step, 9)
     report = progress or (lambda message: None)
-    report(f"minimal-set: catch matrix of {len(candidates)} candidates on {grid.size} speeds, both directions")
+    report(
+        f'minimal-set: catch matrix of {len(candidates)} candidates on {grid.size} speeds, both directions'
+    )
     caught = catch_matrix(candidates, grid, params, horizon=horizon)
     margin_cells = int(math.ceil(speed_margin / grid_step - 1e-9))
     rows, reached = greedy_cover(grid, caught, margin_cells, v_max)
@@ -206,11 +236,13 @@ class Verification:
 
     def summary(self) -> dict:
         return {
-            "checked_speeds": int(self.speeds.size),
-            "directions": 2,
-            "all_caught": self.all_caught,
-            "failures": self.failures(),
-            "range": [float(self.speeds.min()), float(self.speeds.max())] if self.speeds.size else [],
+            'checked_speeds': int(self.speeds.size),
+            'directions': 2,
+            'all_caught': self.all_caught,
+            'failures': self.failures(),
+            'range': [float(self.speeds.min()), float(self.speeds.max())]
+            if self.speeds.size
+            else [],
         }
 
 
@@ -237,5 +269,7 @@ def verify_table(
         positive[i] = simulate_from_boundary(params, table, float(v), duration).caught
         negative[i] = simulate_from_boundary(params, table, -float(v), duration).caught
         if (i + 1) % 50 == 0 or i + 1 == speeds.size:
-            report(f"minimal-set: verified {i + 1}/{speeds.size} speeds with the reference simulator")
+            report(
+                f'minimal-set: verified {i + 1}/{speeds.size} speeds with the reference simulator'
+            )
     return Verification(speeds, positive, negative)

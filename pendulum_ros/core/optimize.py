@@ -1,4 +1,19 @@
-"""Offline learning of the timed feedforward protocols (paper, section IV, offline).
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Offline learning of the timed feedforward protocols (paper, section IV, offline).
 
 For a boundary speed theta'_0 the protocol (t1, tau) -- burn -u_max sign(theta'_0)
 from t1 to t1 + tau after the crossing -- is chosen to minimise
@@ -25,17 +40,17 @@ re-evaluated with the exact evaluator, whose value is the one reported.
 
 from __future__ import annotations
 
-import math
-import sys
 from dataclasses import dataclass
 from functools import lru_cache
+import math
 from pathlib import Path
+import sys
 from typing import Callable, Sequence
 
 import numpy as np
 from scipy.optimize import basinhopping, minimize
 
-from .controller import FeedforwardTrigger, boundary_state
+from .controller import boundary_state, FeedforwardTrigger
 from .dynamics import energy, rk4_step, running_cost
 from .errors import PendulumError
 from .evaluate import evaluate_protocols
@@ -43,13 +58,13 @@ from .feedback import FeedbackRegion
 from .files import atomic_write_text
 from .params import PendulumParams
 from .protocols import make_table
-from .sensing import Measurement, is_visible
+from .sensing import is_visible, Measurement
 
 #: The paper's sweep: 31 boundary speeds from 0.5 to 5 rad/s.
 PAPER_SPEEDS = np.linspace(0.5, 5.0, 31)  # rad/s
 
-RESULT_FORMAT = "pendulum_ros/optimize_result/1"
-RESULT_COLUMNS = ("theta_dot0", "t1", "tau", "cost", "caught")
+RESULT_FORMAT = 'pendulum_ros/optimize_result/1'
+RESULT_COLUMNS = ('theta_dot0', 't1', 'tau', 'cost', 'caught')
 
 
 class ResultFileError(PendulumError):
@@ -58,7 +73,8 @@ class ResultFileError(PendulumError):
 
 @dataclass(frozen=True)
 class OptimizeSettings:
-    """Search space and optimiser settings (SI units).
+    """
+    Search space and optimiser settings (SI units).
 
     ``energy_margin`` shrinks the catch band of return energies on both sides
     (J): protocols found with a margin land well inside the feedback region and
@@ -79,17 +95,17 @@ class OptimizeSettings:
 
     def __post_init__(self) -> None:
         checks = {
-            "t1_max": self.t1_max > 0,
-            "tau_max": self.tau_max > 0,
-            "miss_penalty": self.miss_penalty > 0,
-            "shaping": self.shaping >= 0,
-            "energy_margin": self.energy_margin >= 0,
-            "hops": self.hops >= 0,
-            "hop_step": self.hop_step > 0,
-            "temperature": self.temperature > 0,
-            "simplex_size": self.simplex_size > 0,
-            "refine_radius": self.refine_radius >= 0,
-            "horizon": self.horizon > 0,
+            't1_max': self.t1_max > 0,
+            'tau_max': self.tau_max > 0,
+            'miss_penalty': self.miss_penalty > 0,
+            'shaping': self.shaping >= 0,
+            'energy_margin': self.energy_margin >= 0,
+            'hops': self.hops >= 0,
+            'hop_step': self.hop_step > 0,
+            'temperature': self.temperature > 0,
+            'simplex_size': self.simplex_size > 0,
+            'refine_radius': self.refine_radius >= 0,
+            'horizon': self.horizon > 0,
         }
         for name, ok in checks.items():
             value = getattr(self, name)
@@ -97,8 +113,11 @@ class OptimizeSettings:
                 raise PendulumError(f"optimiser setting '{name}' = {value!r} is out of range")
 
 
-def catch_energy_band(params: PendulumParams, region: FeedbackRegion, margin: float = 0.0) -> tuple[float, float]:
-    """Return energies (J) whose coast ends in the feedback region.
+def catch_energy_band(
+    params: PendulumParams, region: FeedbackRegion, margin: float = 0.0
+) -> tuple[float, float]:
+    """
+    Return energies (J) whose coast ends in the feedback region.
 
     Entering the window at its edge theta = pi -+ w, the region admits speeds
     0 <= |theta'| <= h (less h^2 dt / 2w for the first sample lying up to one
@@ -106,7 +125,9 @@ def catch_energy_band(params: PendulumParams, region: FeedbackRegion, margin: fl
     reaches the edge.
     """
     edge = math.pi + region.half_width
-    h = region.edge_speed * (1.0 - region.edge_speed * params.control_period / (2.0 * region.half_width))
+    h = region.edge_speed * (
+        1.0 - region.edge_speed * params.control_period / (2.0 * region.half_width)
+    )
     low = float(energy(edge, 0.0, params))
     high = float(energy(edge, h, params))
     return low + margin, high - margin
@@ -114,7 +135,8 @@ def catch_energy_band(params: PendulumParams, region: FeedbackRegion, margin: fl
 
 @dataclass(frozen=True)
 class CostMap:
-    """Surrogate penalised cost on the 1 ms cells of one speed (see module docstring).
+    """
+    Surrogate penalised cost on the 1 ms cells of one speed (see module docstring).
 
     ``values[i, n]``: burn starting at step ``first_start + i`` for ``n`` steps
     (columns beyond ``values.shape[1]`` burn past the point of no return).
@@ -156,7 +178,9 @@ class CostMap:
             return float(self.values[i, n])
         # Past the last column every burn is either below the catch band and
         # sinking or already costlier than the best catch: a bound, never the optimum.
-        return float(self.values[i, columns - 1]) + self.settings.shaping * (n - columns + 1) * 1e-3
+        return (
+            float(self.values[i, columns - 1]) + self.settings.shaping * (n - columns + 1) * 1e-3
+        )
 
     @property
     def no_burn_value(self) -> float:
@@ -166,7 +190,9 @@ class CostMap:
         """The objective of the basin hopping: penalised cost at (t1, tau) s."""
         t1, tau = float(x[0]), float(x[1])
         s = self.settings
-        outside = max(0.0, -t1) + max(0.0, t1 - s.t1_max) + max(0.0, -tau) + max(0.0, tau - s.tau_max)
+        outside = (
+            max(0.0, -t1) + max(0.0, t1 - s.t1_max) + max(0.0, -tau) + max(0.0, tau - s.tau_max)
+        )
         t1 = min(max(t1, 0.0), s.t1_max)
         tau = min(max(tau, 0.0), s.tau_max)
         return self.value_of_cell(*self.cell(t1, tau)) + s.shaping * outside
@@ -189,7 +215,8 @@ def crossing_time_ns(speed: float, params: PendulumParams) -> int:
 
 @lru_cache(maxsize=8)
 def _time_of_flight_table(params: PendulumParams, region: FeedbackRegion):
-    """Coasting time (s) from angle theta to the far window edge 3 pi - w, per energy.
+    """
+    Coasting time (s) from angle theta to the far window edge 3 pi - w, per energy.
 
     Rows: energies on a grid over the catch band; columns: a uniform theta grid
     on [pi + w, 3 pi - w]. Built by integrating backwards from the edge.
@@ -216,7 +243,8 @@ def _time_of_flight_table(params: PendulumParams, region: FeedbackRegion):
 
 
 def _coast_time(theta, omega, e_total, params: PendulumParams, region: FeedbackRegion):
-    """Time (s) to coast from (theta, omega) out of view back to the window edge.
+    """
+    Time (s) to coast from (theta, omega) out of view back to the window edge.
 
     theta is unwrapped on the positive-direction trip, in (pi + w, 3 pi - w).
     Moving backwards (omega < 0) the path to pi + w mirrors a forward path
@@ -224,7 +252,9 @@ def _coast_time(theta, omega, e_total, params: PendulumParams, region: FeedbackR
     """
     energies, grid, table = _time_of_flight_table(params, region)
     angle = np.where(omega >= 0.0, theta, 4.0 * math.pi - theta)
-    fe = np.clip((e_total - energies[0]) / (energies[1] - energies[0]), 0.0, len(energies) - 1.000001)
+    fe = np.clip(
+        (e_total - energies[0]) / (energies[1] - energies[0]), 0.0, len(energies) - 1.000001
+    )
     ft = np.clip((angle - grid[0]) / (grid[1] - grid[0]), 0.0, len(grid) - 1.000001)
     ie, it = fe.astype(int), ft.astype(int)
     we, wt = fe - ie, ft - it
@@ -253,7 +283,9 @@ def _free_trips(speeds: np.ndarray, params: PendulumParams, steps: int):
         returned[back] = k
         seen_dark |= ~visible
         if k < steps:
-            costs[k + 1] = costs[k] + running_cost(theta, omega, 0.0, params) * params.control_period
+            costs[k + 1] = (
+                costs[k] + running_cost(theta, omega, 0.0, params) * params.control_period
+            )
             theta, omega = rk4_step(theta, omega, 0.0, params)
         if np.all(returned >= 0):
             return thetas[: k + 1], omegas[: k + 1], costs[: k + 1], left[: k + 1], returned
@@ -291,7 +323,9 @@ def cost_maps(
         # Branch and bound: a cell's value is at least its cost so far, so once
         # that exceeds the best catch already found no longer burn is useful.
         k_back = int(f_return[s])
-        no_burn_caught = bool(k_back >= 0 and region.contains(f_theta[k_back, s], f_omega[k_back, s]))
+        no_burn_caught = bool(
+            k_back >= 0 and region.contains(f_theta[k_back, s], f_omega[k_back, s])
+        )
         no_burn_cost = float(f_cost[k_back, s]) if k_back >= 0 else float(f_cost[-1, s])
         best = no_burn_cost if no_burn_caught else math.inf
         for n in range(max_burn_steps + 1):
@@ -308,7 +342,9 @@ def cost_maps(
             coast = np.zeros(starts.size)
             if np.any(in_band & active):
                 pick = in_band & active
-                steps = np.ceil(_coast_time(theta[pick], omega[pick], e_total[pick], params, region) / dt)
+                steps = np.ceil(
+                    _coast_time(theta[pick], omega[pick], e_total[pick], params, region) / dt
+                )
                 coast[pick] = params.energy_weight * error[pick] ** 2 * dt * steps
             distance = np.maximum(band_low - e_total, 0.0) + np.maximum(e_total - band_high, 0.0)
             miss = settings.miss_penalty + settings.shaping * distance
@@ -316,7 +352,9 @@ def cost_maps(
             column = np.where(active, value, frozen)
             columns.append(column)
             if n > 0:
-                best = min(best, float(np.min(np.where(column < settings.miss_penalty, column, math.inf))))
+                best = min(
+                    best, float(np.min(np.where(column < settings.miss_penalty, column, math.inf)))
+                )
             doomed = ((e_total < raw_low - 0.5) & (omega > 0.0)) | (cost > best)
             if n > 0 and not np.any(active & ~doomed):
                 break
@@ -325,13 +363,26 @@ def cost_maps(
         values = np.stack(columns, axis=1)
         bottom = int(np.argmax(np.abs(f_omega[: max(back, 1), s])))
         maps.append(
-            CostMap(float(speed), crossing, int(first), values, no_burn_cost, no_burn_caught, bottom * dt, dt_ns, settings)
+            CostMap(
+                float(speed),
+                crossing,
+                int(first),
+                values,
+                no_burn_cost,
+                no_burn_caught,
+                bottom * dt,
+                dt_ns,
+                settings,
+            )
         )
     return maps
 
 
-def physics_guess(cost_map: CostMap, params: PendulumParams, region: FeedbackRegion) -> tuple[float, float]:
-    """Starting point of the search: a burn centred on the bottom removing the excess energy.
+def physics_guess(
+    cost_map: CostMap, params: PendulumParams, region: FeedbackRegion
+) -> tuple[float, float]:
+    """
+    Starting point of the search: a burn centred on the bottom removing the excess energy.
 
     A burn of -u_max against the motion removes u_max per radian swept, and the
     bottom is where the pendulum sweeps fastest (the paper's Eq. 3).
@@ -347,7 +398,8 @@ def physics_guess(cost_map: CostMap, params: PendulumParams, region: FeedbackReg
 
 
 def _nelder_mead(simplex_size: float):
-    """Local minimiser for basinhopping: Nelder-Mead with an initial simplex of given size (s).
+    """
+    Local minimiser for basinhopping: Nelder-Mead with an initial simplex of given size (s).
 
     The cost is flat inside each 1 ms cell, so scipy's default simplex (5 % of
     x0) would start inside one cell and stop at once.
@@ -357,8 +409,11 @@ def _nelder_mead(simplex_size: float):
         x0 = np.asarray(x0, dtype=float)
         simplex = np.array([x0, x0 + [simplex_size, 0.0], x0 + [0.0, simplex_size]])
         return minimize(
-            fun, x0, args=args, method="Nelder-Mead",
-            options={"initial_simplex": simplex, "xatol": 5e-4, "fatol": 1e-3, "maxfev": 400},
+            fun,
+            x0,
+            args=args,
+            method='Nelder-Mead',
+            options={'initial_simplex': simplex, 'xatol': 5e-4, 'fatol': 1e-3, 'maxfev': 400},
         )
 
     return minimiser
@@ -383,32 +438,38 @@ class SweepResult:
     rows: list[SpeedResult]
     settings: OptimizeSettings
     seed: int
-    source: str = ""
+    source: str = ''
 
     def column(self, name: str) -> np.ndarray:
         return np.array([getattr(r, name) for r in self.rows])
 
     def to_csv(self) -> str:
         lines = [
-            f"# format: {RESULT_FORMAT}",
-            f"# source: {self.source}",
-            "# theta_dot0 rad/s at the decision boundary; t1, tau s; cost J = sum (Q e^2 + R u^2) dt over the trip",
-            ",".join(RESULT_COLUMNS),
+            f'# format: {RESULT_FORMAT}',
+            f'# source: {self.source}',
+            '# theta_dot0 rad/s at the decision boundary; t1, tau s; cost J = sum (Q e^2 + R u^2) dt over the trip',
+            ','.join(RESULT_COLUMNS),
         ]
         for r in self.rows:
-            lines.append(f"{r.speed!r},{r.t1!r},{r.tau!r},{r.cost!r},{int(r.caught)}")
-        return "\n".join(lines) + "\n"
+            lines.append(f'{r.speed!r},{r.t1!r},{r.tau!r},{r.cost!r},{int(r.caught)}')
+        return '\n'.join(lines) + '\n'
 
     def summary(self) -> dict:
         return {
-            "format": RESULT_FORMAT,
-            "seed": self.seed,
-            "count": len(self.rows),
-            "caught": int(sum(r.caught for r in self.rows)),
-            "no_burn_limit": no_burn_limit(self),
-            "hopping_found_map_minimum": int(sum(r.hopping_found_map_minimum for r in self.rows)),
-            "rows": [
-                {"theta_dot0": r.speed, "t1": r.t1, "tau": r.tau, "cost": r.cost, "caught": r.caught}
+            'format': RESULT_FORMAT,
+            'seed': self.seed,
+            'count': len(self.rows),
+            'caught': int(sum(r.caught for r in self.rows)),
+            'no_burn_limit': no_burn_limit(self),
+            'hopping_found_map_minimum': int(sum(r.hopping_found_map_minimum for r in self.rows)),
+            'rows': [
+                {
+                    'theta_dot0': r.speed,
+                    't1': r.t1,
+                    'tau': r.tau,
+                    'cost': r.cost,
+                    'caught': r.caught,
+                }
                 for r in self.rows
             ],
         }
@@ -430,25 +491,36 @@ def load_result(path: str | Path) -> list[tuple[float, float, float, float, bool
     try:
         text = path.read_text()
     except (OSError, UnicodeDecodeError) as error:
-        raise ResultFileError(f"{path}: cannot read optimisation result ({getattr(error, 'strerror', None) or error})") from None
-    lines = [line for line in text.splitlines() if line.strip() and not line.startswith("#")]
-    if not lines or lines[0].strip() != ",".join(RESULT_COLUMNS):
-        raise ResultFileError(f"{path}: expected a CSV header {','.join(RESULT_COLUMNS)!r}")
+        raise ResultFileError(
+            f'{path}: cannot read optimisation result ({getattr(error, "strerror", None) or error})'
+        ) from None
+    lines = [line for line in text.splitlines() if line.strip() and not line.startswith('#')]
+    if not lines or lines[0].strip() != ','.join(RESULT_COLUMNS):
+        raise ResultFileError(f'{path}: expected a CSV header {",".join(RESULT_COLUMNS)!r}')
     rows = []
     for number, line in enumerate(lines[1:], start=2):
-        fields_ = line.split(",")
+        fields_ = line.split(',')
         try:
             if len(fields_) != len(RESULT_COLUMNS):
                 raise ValueError
             speed, t1, tau, cost = (float(v) for v in fields_[:4])
-            caught = {"0": False, "1": True}[fields_[4].strip()]
+            caught = {'0': False, '1': True}[fields_[4].strip()]
         except (ValueError, KeyError):
-            raise ResultFileError(f"{path}: data row {number - 1} is malformed: {line!r}") from None
-        if not all(math.isfinite(v) for v in (speed, t1, tau, cost)) or speed == 0 or t1 < 0 or tau < 0:
-            raise ResultFileError(f"{path}: data row {number - 1} has a non-finite or out-of-range value: {line!r}")
+            raise ResultFileError(
+                f'{path}: data row {number - 1} is malformed: {line!r}'
+            ) from None
+        if (
+            not all(math.isfinite(v) for v in (speed, t1, tau, cost))
+            or speed == 0
+            or t1 < 0
+            or tau < 0
+        ):
+            raise ResultFileError(
+                f'{path}: data row {number - 1} has a non-finite or out-of-range value: {line!r}'
+            )
         rows.append((speed, t1, tau, cost, caught))
     if not rows:
-        raise ResultFileError(f"{path}: no data rows")
+        raise ResultFileError(f'{path}: no data rows')
     return rows
 
 
@@ -460,17 +532,23 @@ def optimize_speeds(
     region: FeedbackRegion | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> SweepResult:
-    """Optimal (t1, tau) per boundary speed: basin hopping + Nelder-Mead, then exact re-evaluation.
+    """
+    Optimal (t1, tau) per boundary speed: basin hopping + Nelder-Mead, then exact re-evaluation.
 
     Every speed gets its own generator from ``numpy.random.SeedSequence(seed)``,
     so a speed's result does not depend on which others are in the sweep.
     """
     region = region or FeedbackRegion.for_params(params)
     speeds = np.asarray(speeds, dtype=float)
-    if speeds.ndim != 1 or speeds.size == 0 or not np.all(np.isfinite(speeds)) or np.any(speeds == 0):
-        raise PendulumError("speeds must be a non-empty list of finite non-zero rad/s values")
+    if (
+        speeds.ndim != 1
+        or speeds.size == 0
+        or not np.all(np.isfinite(speeds))
+        or np.any(speeds == 0)
+    ):
+        raise PendulumError('speeds must be a non-empty list of finite non-zero rad/s values')
     report = progress or (lambda message: None)
-    report(f"optimize: tabulating cost maps for {speeds.size} speeds")
+    report(f'optimize: tabulating cost maps for {speeds.size} speeds')
     maps = cost_maps(speeds, params, settings, region)
     children = np.random.SeedSequence(seed).spawn(speeds.size)
     candidates: list[list[tuple[int, int]]] = []
@@ -478,13 +556,24 @@ def optimize_speeds(
     for index, (cost_map, child) in enumerate(zip(maps, children)):
         x0 = physics_guess(cost_map, params, region)
         found = basinhopping(
-            cost_map, x0, niter=settings.hops, T=settings.temperature, stepsize=settings.hop_step,
-            minimizer_kwargs={"method": _nelder_mead(settings.simplex_size)}, rng=np.random.default_rng(child),
+            cost_map,
+            x0,
+            niter=settings.hops,
+            T=settings.temperature,
+            stepsize=settings.hop_step,
+            minimizer_kwargs={'method': _nelder_mead(settings.simplex_size)},
+            rng=np.random.default_rng(child),
         )
         hop_cell = cost_map.cell(*np.clip(found.x, 0.0, [settings.t1_max, settings.tau_max]))
         map_cell = cost_map.best_cell()
-        searched.append((float(found.fun), cost_map.value_of_cell(*map_cell), hop_cell == map_cell
-                         or cost_map.value_of_cell(*hop_cell) <= cost_map.value_of_cell(*map_cell)))
+        searched.append(
+            (
+                float(found.fun),
+                cost_map.value_of_cell(*map_cell),
+                hop_cell == map_cell
+                or cost_map.value_of_cell(*hop_cell) <= cost_map.value_of_cell(*map_cell),
+            )
+        )
         r = settings.refine_radius
         cells = {(cost_map.first_start, 0)}
         for k_on, n in (hop_cell, map_cell):
@@ -498,7 +587,7 @@ def optimize_speeds(
         cells |= valley_cells(cost_map)
         candidates.append(sorted(cells))
         if (index + 1) % 8 == 0 or index + 1 == len(maps):
-            report(f"optimize: basin hopping {index + 1}/{len(maps)} speeds")
+            report(f'optimize: basin hopping {index + 1}/{len(maps)} speeds')
     # Exact re-evaluation of all candidates of all speeds in one batch.
     flat_speed, flat_t1, flat_tau, owner = [], [], [], []
     for index, (cost_map, cells) in enumerate(zip(maps, candidates)):
@@ -508,29 +597,46 @@ def optimize_speeds(
             flat_t1.append(t1)
             flat_tau.append(tau)
             owner.append(index)
-    report(f"optimize: exact evaluation of {len(owner)} candidates")
-    outcome = evaluate_protocols(np.array(flat_speed), np.array(flat_t1), np.array(flat_tau), params, region, settings.horizon)
+    report(f'optimize: exact evaluation of {len(owner)} candidates')
+    outcome = evaluate_protocols(
+        np.array(flat_speed),
+        np.array(flat_t1),
+        np.array(flat_tau),
+        params,
+        region,
+        settings.horizon,
+    )
     penalised = outcome.cost + np.where(outcome.caught, 0.0, settings.miss_penalty)
     owner = np.array(owner)
     rows = []
     for index in range(speeds.size):
         mine = np.flatnonzero(owner == index)
         # Lowest penalised cost; ties (equal to the last digit) go to the earlier, shorter burn.
-        best = mine[np.lexsort((np.array(flat_t1)[mine], np.array(flat_tau)[mine], penalised[mine]))[0]]
+        best = mine[
+            np.lexsort((np.array(flat_t1)[mine], np.array(flat_tau)[mine], penalised[mine]))[0]
+        ]
         rows.append(
             SpeedResult(
-                speed=float(speeds[index]), t1=float(flat_t1[best]), tau=float(flat_tau[best]),
-                cost=float(outcome.cost[best]), caught=bool(outcome.caught[best]),
-                surrogate_value=searched[index][0], map_minimum=searched[index][1],
+                speed=float(speeds[index]),
+                t1=float(flat_t1[best]),
+                tau=float(flat_tau[best]),
+                cost=float(outcome.cost[best]),
+                caught=bool(outcome.caught[best]),
+                surrogate_value=searched[index][0],
+                map_minimum=searched[index][1],
                 hopping_found_map_minimum=bool(searched[index][2]),
             )
         )
     return SweepResult(rows, settings, seed)
 
 
-def valley_cells(cost_map: CostMap, tolerance: float = 0.5, relative: float = 2e-3, at_most: int = 40) -> set[tuple[int, int]]:
-    """Near-optimal cells of the map: per burn start the best duration (and +-1 step),
-    for the starts whose best lies within tolerance (J) or relative of the minimum."""
+def valley_cells(
+    cost_map: CostMap, tolerance: float = 0.5, relative: float = 2e-3, at_most: int = 40
+) -> set[tuple[int, int]]:
+    """
+    Near-optimal cells of the map: per burn start the best duration (and +-1 step),
+    for the starts whose best lies within tolerance (J) or relative of the minimum.
+    """
     values = cost_map.values[:, 1:]
     if values.size == 0:
         return set()

@@ -1,4 +1,19 @@
-"""Parameters of the benchmark: physics, sensing, cost and control, in SI units.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Parameters of the benchmark: physics, sensing, cost and control, in SI units.
 
 The defaults are the paper's. One file, ``config/pendulum.yaml``, holds them for
 every node and tool; it is a ROS 2 parameter file (``/**: ros__parameters:``) so
@@ -24,8 +39,8 @@ g < 0, so theta = 0 hangs down and theta = pi is the unstable upright point.
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, fields
+import math
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -47,28 +62,38 @@ class ParameterSpec:
 #: Unit, description and range of every field of :class:`PendulumParams`. The
 #: ROS nodes build their parameter descriptors (with ranges) from this table.
 PARAMETER_SPECS: dict[str, ParameterSpec] = {
-    "mass": ParameterSpec("kg", "pendulum mass m (point mass on a massless rod)", 1e-3, 1e3),
-    "length": ParameterSpec("m", "rod length l", 1e-2, 1e2),
-    "gravity": ParameterSpec(
-        "m/s^2", "gravity g, negative in the paper's convention (theta = 0 hangs down)", -100.0, -0.1
+    'mass': ParameterSpec('kg', 'pendulum mass m (point mass on a massless rod)', 1e-3, 1e3),
+    'length': ParameterSpec('m', 'rod length l', 1e-2, 1e2),
+    'gravity': ParameterSpec(
+        'm/s^2',
+        "gravity g, negative in the paper's convention (theta = 0 hangs down)",
+        -100.0,
+        -0.1,
     ),
-    "max_torque": ParameterSpec("N m", "actuator saturation u_max, |u| <= u_max", 1e-3, 1e3),
-    "visible_half_width": ParameterSpec(
-        "rad", "half-width w of the visible window |theta - pi| <= w", 0.01, 3.0
+    'max_torque': ParameterSpec('N m', 'actuator saturation u_max, |u| <= u_max', 1e-3, 1e3),
+    'visible_half_width': ParameterSpec(
+        'rad', 'half-width w of the visible window |theta - pi| <= w', 0.01, 3.0
     ),
-    "energy_weight": ParameterSpec("1/(J^2 s)", "cost weight Q on the energy error squared", 0.0, 1e6),
-    "effort_weight": ParameterSpec("1/((N m)^2 s)", "cost weight R on the torque squared", 0.0, 1e6),
-    "control_period": ParameterSpec(
-        "s", "control and integration step dt (zero-order hold on the torque)", 1e-5, 0.1
+    'energy_weight': ParameterSpec(
+        '1/(J^2 s)', 'cost weight Q on the energy error squared', 0.0, 1e6
     ),
-    "feedback_gain_angle": ParameterSpec("N m/rad", "state-feedback gain k1 on theta - pi", 0.0, 1e6),
-    "feedback_gain_rate": ParameterSpec("N m s/rad", "state-feedback gain k2 on theta'", 0.0, 1e6),
+    'effort_weight': ParameterSpec(
+        '1/((N m)^2 s)', 'cost weight R on the torque squared', 0.0, 1e6
+    ),
+    'control_period': ParameterSpec(
+        's', 'control and integration step dt (zero-order hold on the torque)', 1e-5, 0.1
+    ),
+    'feedback_gain_angle': ParameterSpec(
+        'N m/rad', 'state-feedback gain k1 on theta - pi', 0.0, 1e6
+    ),
+    'feedback_gain_rate': ParameterSpec('N m s/rad', "state-feedback gain k2 on theta'", 0.0, 1e6),
 }
 
 
 @dataclass(frozen=True)
 class PendulumParams:
-    """The benchmark's parameters (SI units, paper defaults); see the module table.
+    """
+    The benchmark's parameters (SI units, paper defaults); see the module table.
 
     Construction validates every field and raises :class:`ParameterError`
     naming the field and its allowed range.
@@ -92,19 +117,19 @@ class PendulumParams:
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise ParameterError(
                     f"parameter '{field.name}' must be a number in [{spec.minimum:g}, "
-                    f"{spec.maximum:g}] {spec.unit}, got {value!r}"
+                    f'{spec.maximum:g}] {spec.unit}, got {value!r}'
                 )
             if not math.isfinite(value) or not spec.minimum <= value <= spec.maximum:
                 raise ParameterError(
                     f"parameter '{field.name}' = {value!r} is outside the allowed range "
-                    f"[{spec.minimum:g}, {spec.maximum:g}] {spec.unit}"
+                    f'[{spec.minimum:g}, {spec.maximum:g}] {spec.unit}'
                 )
             object.__setattr__(self, field.name, float(value))
         period_ns = self.control_period * 1e9
         if abs(period_ns - round(period_ns)) > 1e-6:
             raise ParameterError(
                 f"parameter 'control_period' = {self.control_period!r} s must be a whole "
-                "number of nanoseconds (ROS time is kept in integer nanoseconds)"
+                'number of nanoseconds (ROS time is kept in integer nanoseconds)'
             )
         # Saturated feedback can only hold the upright point if its linear part
         # overcomes gravity: k1 > m (-g) l, and k2 > 0 for damping.
@@ -112,7 +137,7 @@ class PendulumParams:
         if self.feedback_gain_angle <= gravity_stiffness:
             raise ParameterError(
                 f"parameter 'feedback_gain_angle' = {self.feedback_gain_angle:g} N m/rad must "
-                f"exceed m*(-g)*l = {gravity_stiffness:g} N m/rad or upright is not stabilised"
+                f'exceed m*(-g)*l = {gravity_stiffness:g} N m/rad or upright is not stabilised'
             )
         if self.feedback_gain_rate <= 0.0:
             raise ParameterError(
@@ -127,7 +152,7 @@ class PendulumParams:
 
     @property
     def gravity_over_length(self) -> float:
-        """g / l in 1/s^2 (negative): theta'' = (g/l) sin(theta) + u / (m l^2)."""
+        """G / l in 1/s^2 (negative): theta'' = (g/l) sin(theta) + u / (m l^2)."""
         return self.gravity / self.length
 
     @property
@@ -145,7 +170,7 @@ class PendulumParams:
         """(k1, k2) of u = -k1 (theta - pi) - k2 theta'."""
         return (self.feedback_gain_angle, self.feedback_gain_rate)
 
-    def replace(self, **changes: Any) -> "PendulumParams":
+    def replace(self, **changes: Any) -> 'PendulumParams':
         """A copy with some fields changed (validated like any construction)."""
         return params_from_mapping({**asdict(self), **changes})
 
@@ -153,8 +178,9 @@ class PendulumParams:
         return asdict(self)
 
 
-def params_from_mapping(values: Mapping[str, Any], source: str = "parameters") -> PendulumParams:
-    """Build :class:`PendulumParams` from a mapping, refusing unknown keys.
+def params_from_mapping(values: Mapping[str, Any], source: str = 'parameters') -> PendulumParams:
+    """
+    Build :class:`PendulumParams` from a mapping, refusing unknown keys.
 
     Missing keys take the paper's defaults. ``source`` names where the mapping
     came from in error messages.
@@ -163,14 +189,15 @@ def params_from_mapping(values: Mapping[str, Any], source: str = "parameters") -
     unknown = sorted(set(values) - known)
     if unknown:
         raise ParameterError(
-            f"{source}: unknown parameter(s) {', '.join(map(repr, unknown))}; "
-            f"known: {', '.join(sorted(known))}"
+            f'{source}: unknown parameter(s) {", ".join(map(repr, unknown))}; '
+            f'known: {", ".join(sorted(known))}'
         )
     return PendulumParams(**dict(values))
 
 
 def load_params(path: str | Path) -> PendulumParams:
-    """Read parameters from a ROS 2 parameter file or a plain YAML mapping.
+    """
+    Read parameters from a ROS 2 parameter file or a plain YAML mapping.
 
     Accepted layouts: ``{"/**": {"ros__parameters": {...}}}`` (the one shipped
     in ``config/pendulum.yaml``), ``{<node name>: {"ros__parameters": {...}}}``
@@ -180,22 +207,25 @@ def load_params(path: str | Path) -> PendulumParams:
     try:
         document = yaml.safe_load(path.read_text())
     except OSError as error:
-        raise ParameterError(f"{path}: cannot read parameter file ({error.strerror})") from None
+        raise ParameterError(f'{path}: cannot read parameter file ({error.strerror})') from None
     except yaml.YAMLError as error:
-        raise ParameterError(f"{path}: not valid YAML ({error})") from None
+        raise ParameterError(f'{path}: not valid YAML ({error})') from None
     if not isinstance(document, dict):
-        raise ParameterError(f"{path}: expected a YAML mapping of parameters")
+        raise ParameterError(f'{path}: expected a YAML mapping of parameters')
     if len(document) == 1:
         (section,) = document.values()
-        if isinstance(section, dict) and set(section) == {"ros__parameters"}:
-            document = section["ros__parameters"]
+        if isinstance(section, dict) and set(section) == {'ros__parameters'}:
+            document = section['ros__parameters']
             if not isinstance(document, dict):
                 raise ParameterError(f"{path}: 'ros__parameters' must be a mapping")
     return params_from_mapping(document, source=str(path))
 
 
-def eigenvector_aligned_rate_gain(params: PendulumParams, angle_gain: float | None = None) -> float:
-    """k2 that puts a closed-loop eigenvector on the homoclinic orbit at upright.
+def eigenvector_aligned_rate_gain(
+    params: PendulumParams, angle_gain: float | None = None
+) -> float:
+    """
+    K2 that puts a closed-loop eigenvector on the homoclinic orbit at upright.
 
     Linearised about upright with x = (theta - pi, theta'), a = -g/l and
     b = 1/(m l^2): A - B K = [[0, 1], [a - b k1, -b k2]]. The homoclinic orbit

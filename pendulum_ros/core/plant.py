@@ -1,4 +1,19 @@
-"""The plant's stepping, shared by the reference simulator and the plant node.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The plant's stepping, shared by the reference simulator and the plant node.
 
 One control tick k (time t_k = k dt, integer ns) is, in this order:
 
@@ -15,20 +30,22 @@ graph integrates the same floating-point operations as the reference.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 from typing import Sequence
 
 from .dynamics import rk4_step
 from .errors import PendulumError
 from .params import PendulumParams
-from .sensing import Measurement, check_state, observe
+from .sensing import check_state, Measurement, observe
 
 
 @dataclass(frozen=True)
 class Kick:
-    """A disturbance: at time ``t`` (s, rounded up to a control step) add
-    ``delta_omega`` (rad/s) to the angular velocity."""
+    """
+    A disturbance: at time ``t`` (s, rounded up to a control step) add
+    ``delta_omega`` (rad/s) to the angular velocity.
+    """
 
     t: float
     delta_omega: float
@@ -44,7 +61,9 @@ def kick_schedule(kicks: Sequence[Kick], dt_ns: int) -> dict[int, float]:
     schedule: dict[int, float] = {}
     for kick in kicks:
         if not (math.isfinite(kick.t) and kick.t >= 0 and math.isfinite(kick.delta_omega)):
-            raise PendulumError(f"kick {kick} must have a finite time >= 0 s and a finite rad/s change")
+            raise PendulumError(
+                f'kick {kick} must have a finite time >= 0 s and a finite rad/s change'
+            )
         tick = kick_tick(kick.t, dt_ns)
         schedule[tick] = schedule.get(tick, 0.0) + kick.delta_omega
     return schedule
@@ -53,14 +72,19 @@ def kick_schedule(kicks: Sequence[Kick], dt_ns: int) -> dict[int, float]:
 def steps_for(duration: float, params: PendulumParams) -> int:
     """Number of control ticks in ``duration`` s (the last partial one included)."""
     if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
-        raise PendulumError(f"duration must be a positive number of seconds, got {duration!r}")
+        raise PendulumError(f'duration must be a positive number of seconds, got {duration!r}')
     return int(math.ceil(duration / params.control_period - 1e-9))
 
 
 class Plant:
     """The pendulum as the plant integrates it: state (theta unwrapped rad, rad/s) at tick k."""
 
-    def __init__(self, params: PendulumParams, initial_state: tuple[float, float], kicks: Sequence[Kick] = ()):
+    def __init__(
+        self,
+        params: PendulumParams,
+        initial_state: tuple[float, float],
+        kicks: Sequence[Kick] = (),
+    ):
         theta, omega = (float(v) if isinstance(v, (int, float)) else v for v in initial_state)
         check_state(theta, omega)
         self.params = params
@@ -78,7 +102,7 @@ class Plant:
     def kick_now(self, delta_omega: float) -> None:
         """A run-time kick (rad/s), applied at the start of the next tick."""
         if not math.isfinite(delta_omega):
-            raise PendulumError(f"kick must be a finite rad/s change, got {delta_omega!r}")
+            raise PendulumError(f'kick must be a finite rad/s change, got {delta_omega!r}')
         self.pending_kick += delta_omega
 
     def begin_tick(self) -> tuple[float, Measurement | None]:

@@ -1,4 +1,19 @@
-"""Rebuild a run's result from what the node graph published (ROS-free).
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Rebuild a run's result from what the node graph published (ROS-free).
 
 The graph's record is the plant's ground truth per tick (t, theta unwrapped,
 theta', applied torque), its sensor samples and the feedforward events. From
@@ -18,7 +33,7 @@ import numpy as np
 from .controller import Firing, Mode
 from .feedback import FeedbackRegion
 from .params import PendulumParams
-from .simulator import SimulationResult, Trajectory, _summarise
+from .simulator import _summarise, SimulationResult, Trajectory
 
 
 @dataclass(frozen=True)
@@ -30,9 +45,13 @@ class FiredEvent:
 
 
 def graph_modes(
-    t_ns: np.ndarray, samples: dict[int, tuple[float, float]], fired: list[FiredEvent], region: FeedbackRegion
+    t_ns: np.ndarray,
+    samples: dict[int, tuple[float, float]],
+    fired: list[FiredEvent],
+    region: FeedbackRegion,
 ) -> np.ndarray:
-    """Per tick: FEEDBACK / COAST_IN_VIEW from the sample, else the announced burn's phase.
+    """
+    Per tick: FEEDBACK / COAST_IN_VIEW from the sample, else the announced burn's phase.
 
     A firing is in force out of view only if it came from the last visible sample
     (any later sample cancels or replaces it, as the trigger does).
@@ -65,7 +84,8 @@ def graph_result(
     origin_ns: int = 0,
     region: FeedbackRegion | None = None,
 ) -> SimulationResult:
-    """The graph's run as a :class:`SimulationResult`.
+    """
+    The graph's run as a :class:`SimulationResult`.
 
     ``truth``: (stamp ns, theta rad unwrapped, theta' rad/s, torque N m) per tick,
     in tick order; ``samples``: {stamp ns: (theta, theta')}; ``final_state``: the
@@ -87,16 +107,23 @@ def graph_result(
         visible=np.array([int(t) in shifted for t in t_ns], dtype=bool),
     )
     duration = len(truth) * params.control_period
-    return _summarise(trajectory, [e.firing for e in shifted_fired], final_state, duration, params, region)
+    return _summarise(
+        trajectory, [e.firing for e in shifted_fired], final_state, duration, params, region
+    )
 
 
 def _shift(firing: Firing, origin_ns: int) -> Firing:
     if not origin_ns:
         return firing
     return Firing(
-        protocol_index=firing.protocol_index, protocol_name=firing.protocol_name,
-        boundary_speed=firing.boundary_speed, direction=firing.direction,
-        crossing_time_ns=firing.crossing_time_ns - origin_ns, t1=firing.t1, tau=firing.tau,
-        burn_start_ns=firing.burn_start_ns - origin_ns, burn_end_ns=firing.burn_end_ns - origin_ns,
+        protocol_index=firing.protocol_index,
+        protocol_name=firing.protocol_name,
+        boundary_speed=firing.boundary_speed,
+        direction=firing.direction,
+        crossing_time_ns=firing.crossing_time_ns - origin_ns,
+        t1=firing.t1,
+        tau=firing.tau,
+        burn_start_ns=firing.burn_start_ns - origin_ns,
+        burn_end_ns=firing.burn_end_ns - origin_ns,
         torque=firing.torque,
     )

@@ -1,4 +1,19 @@
-"""Partial sensing: the state is measured only inside the visible window.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Partial sensing: the state is measured only inside the visible window.
 
 Observation (what a sensor sample carries when there is one):
 
@@ -14,8 +29,8 @@ of the window; its crossing time is estimated from the last visible sample.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+import math
 
 from .dynamics import angle_from_upright, angular_acceleration, rk4_step, wrap_angle
 from .errors import StateError
@@ -33,7 +48,7 @@ class Measurement:
 
 def check_state(theta: float, omega: float) -> None:
     """Raise :class:`StateError` unless both components are finite numbers."""
-    for name, value in (("theta", theta), ("omega", omega)):
+    for name, value in (('theta', theta), ('omega', omega)):
         if not isinstance(value, (int, float)) or not math.isfinite(value):
             raise StateError(f"state component '{name}' must be a finite number, got {value!r}")
 
@@ -51,7 +66,8 @@ def observe(t_ns: int, theta: float, omega: float, params: PendulumParams) -> Me
 
 
 def predicted_exit_time_ns(measurement: Measurement, params: PendulumParams) -> int | None:
-    """Estimated decision-boundary crossing time if this is the last visible sample.
+    """
+    Estimated decision-boundary crossing time if this is the last visible sample.
 
     The pendulum coasts while in view and outside the feedback region (both
     controllers command zero there), so the model tells from the sample alone
@@ -71,7 +87,9 @@ def predicted_exit_time_ns(measurement: Measurement, params: PendulumParams) -> 
         return None
     dt = params.control_period
     omega = measurement.omega
-    distance = math.copysign(params.visible_half_width, omega) - angle_from_upright(measurement.theta)
+    distance = math.copysign(params.visible_half_width, omega) - angle_from_upright(
+        measurement.theta
+    )
     alpha = float(angular_acceleration(measurement.theta, 0.0, params))
     discriminant = omega * omega + 2.0 * alpha * distance
     if omega == 0.0 or discriminant < 0.0:

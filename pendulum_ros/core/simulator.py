@@ -1,4 +1,19 @@
-"""The reference simulator: plant and hybrid controller in one process.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The reference simulator: plant and hybrid controller in one process.
 
 It is the yardstick of the ROS graph: per control step k (t_k = k dt) it
 
@@ -14,14 +29,14 @@ order, so its samples must equal this simulator's.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
+import math
 from typing import Sequence
 
 import numpy as np
 
-from .controller import Firing, HybridController, Mode, boundary_state
-from .dynamics import TWO_PI, angle_from_upright, running_cost, wrap_angle
+from .controller import boundary_state, Firing, HybridController, Mode
+from .dynamics import angle_from_upright, running_cost, TWO_PI, wrap_angle
 from .feedback import FeedbackRegion
 from .params import PendulumParams
 from .plant import Kick, Plant, steps_for
@@ -34,7 +49,8 @@ CATCH_RATE_TOLERANCE = 0.05  # rad/s
 
 @dataclass
 class Trajectory:
-    """Per control step: the state at t_k and the torque held over [t_k, t_k+1).
+    """
+    Per control step: the state at t_k and the torque held over [t_k, t_k+1).
 
     Arrays of equal length n: ``t`` (s), ``theta`` (rad, unwrapped),
     ``omega`` (rad/s), ``torque`` (N m), ``mode`` (:class:`Mode` values),
@@ -52,12 +68,14 @@ class Trajectory:
         return len(self.t)
 
     def to_csv(self) -> str:
-        rows = ["t_s,theta_rad,omega_rad_s,torque_Nm,mode,visible"]
+        rows = ['t_s,theta_rad,omega_rad_s,torque_Nm,mode,visible']
         for t, theta, omega, torque, mode, visible in zip(
             self.t, self.theta, self.omega, self.torque, self.mode, self.visible
         ):
-            rows.append(f"{t:.6f},{theta:.12g},{omega:.12g},{torque:.12g},{Mode(mode).name},{int(visible)}")
-        return "\n".join(rows) + "\n"
+            rows.append(
+                f'{t:.6f},{theta:.12g},{omega:.12g},{torque:.12g},{Mode(mode).name},{int(visible)}'
+            )
+        return '\n'.join(rows) + '\n'
 
 
 @dataclass
@@ -77,29 +95,29 @@ class SimulationResult:
     def summary(self) -> dict:
         """JSON-ready summary (SI units)."""
         return {
-            "caught": self.caught,
-            "catch_time": self.catch_time,
-            "revolutions": self.revolutions,
-            "excursions": self.excursions,
-            "cost": self.cost,
-            "final_state": {"theta": self.final_state[0], "omega": self.final_state[1]},
-            "duration": self.duration,
-            "firings": [firing_summary(f) for f in self.firings],
-            "returns": self.returns,
+            'caught': self.caught,
+            'catch_time': self.catch_time,
+            'revolutions': self.revolutions,
+            'excursions': self.excursions,
+            'cost': self.cost,
+            'final_state': {'theta': self.final_state[0], 'omega': self.final_state[1]},
+            'duration': self.duration,
+            'firings': [firing_summary(f) for f in self.firings],
+            'returns': self.returns,
         }
 
 
 def firing_summary(firing: Firing) -> dict:
     return {
-        "protocol": firing.protocol_name,
-        "protocol_index": firing.protocol_index,
-        "boundary_speed": firing.boundary_speed,
-        "direction": firing.direction,
-        "crossing_time": firing.crossing_time_ns * 1e-9,
-        "t1": firing.t1,
-        "tau": firing.tau,
-        "burn_on": firing.burn_start_ns * 1e-9,
-        "burn_off": firing.burn_end_ns * 1e-9,
+        'protocol': firing.protocol_name,
+        'protocol_index': firing.protocol_index,
+        'boundary_speed': firing.boundary_speed,
+        'direction': firing.direction,
+        'crossing_time': firing.crossing_time_ns * 1e-9,
+        't1': firing.t1,
+        'tau': firing.tau,
+        'burn_on': firing.burn_start_ns * 1e-9,
+        'burn_off': firing.burn_end_ns * 1e-9,
     }
 
 
@@ -134,7 +152,14 @@ def simulate(
     theta, omega = plant.theta, plant.omega
 
     trajectory = Trajectory(ts, thetas, omegas, torques, modes, visible)
-    return _summarise(trajectory, firings, (theta, omega), steps * params.control_period, params, controller.feedback.region)
+    return _summarise(
+        trajectory,
+        firings,
+        (theta, omega),
+        steps * params.control_period,
+        params,
+        controller.feedback.region,
+    )
 
 
 def simulate_from_boundary(
@@ -175,14 +200,17 @@ def _summarise(
     region = FeedbackRegion.for_params(params) if region is None else region
     returns = [
         {
-            "t": float(trajectory.t[k]),
-            "theta": float(wrap_angle(trajectory.theta[k])),
-            "omega": float(trajectory.omega[k]),
-            "in_feedback_region": bool(region.contains(trajectory.theta[k], trajectory.omega[k])),
+            't': float(trajectory.t[k]),
+            'theta': float(wrap_angle(trajectory.theta[k])),
+            'omega': float(trajectory.omega[k]),
+            'in_feedback_region': bool(region.contains(trajectory.theta[k], trajectory.omega[k])),
         }
         for k in np.flatnonzero(transitions == 1) + 1
     ]
-    cost = float(np.sum(running_cost(trajectory.theta, trajectory.omega, trajectory.torque, params))) * params.control_period
+    cost = (
+        float(np.sum(running_cost(trajectory.theta, trajectory.omega, trajectory.torque, params)))
+        * params.control_period
+    )
     return SimulationResult(
         trajectory=trajectory,
         firings=firings,
@@ -199,9 +227,9 @@ def _summarise(
 
 
 __all__ = [
-    "Kick",
-    "SimulationResult",
-    "Trajectory",
-    "simulate",
-    "simulate_from_boundary",
+    'Kick',
+    'SimulationResult',
+    'Trajectory',
+    'simulate',
+    'simulate_from_boundary',
 ]

@@ -1,4 +1,19 @@
-"""What every node shares: topic names and QoS, parameters, the command message, main().
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+What every node shares: topic names and QoS, parameters, the command message, main().
 
 The command message (one topic per controller, ``/pendulum/command/<source>``)
 is a ``trajectory_msgs/JointTrajectory``, the standard "effort plan" type:
@@ -32,45 +47,63 @@ import sys
 import time
 from typing import Callable, Iterable
 
-import rclpy
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from builtin_interfaces.msg import Duration, Time
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    ParameterType,
+    SetParametersResult,
+)
+import rclpy
+from rclpy.duration import Duration as RclpyDuration
 from rclpy.exceptions import InvalidHandle, ParameterException
 from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node
-from rclpy.duration import Duration as RclpyDuration
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.node import Node
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    LivelinessPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+)
 from rclpy.signals import SignalHandlerOptions
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from ..core.errors import PendulumError
-from ..core.params import PARAMETER_SPECS, PendulumParams, load_params
+from ..core.params import load_params, PARAMETER_SPECS, PendulumParams
 from ..core.sensing import Measurement
 from ..paths import default_params_file, use_fastdds_profile
 
-JOINT_NAME = "pendulum_joint"
+JOINT_NAME = 'pendulum_joint'
 
-JOINT_STATES_TOPIC = "/joint_states"
-GROUND_TRUTH_TOPIC = "/pendulum/ground_truth"
-KICK_TOPIC = "/pendulum/kick"
-EVENTS_TOPIC = "/pendulum/feedforward/events"
-TABLE_TOPIC = "/pendulum/protocol_table"
+JOINT_STATES_TOPIC = '/joint_states'
+GROUND_TRUTH_TOPIC = '/pendulum/ground_truth'
+KICK_TOPIC = '/pendulum/kick'
+EVENTS_TOPIC = '/pendulum/feedforward/events'
+TABLE_TOPIC = '/pendulum/protocol_table'
 
 
 def command_topic(source: str) -> str:
-    return f"/pendulum/command/{source}"
+    return f'/pendulum/command/{source}'
 
 
-def reliable(depth: int, transient_local: bool = False, lease_s: float | None = None) -> QoSProfile:
+def reliable(
+    depth: int, transient_local: bool = False, lease_s: float | None = None
+) -> QoSProfile:
     profile = QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
         depth=depth,
         reliability=ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if transient_local else DurabilityPolicy.VOLATILE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL
+        if transient_local
+        else DurabilityPolicy.VOLATILE,
     )
-    if lease_s is not None:  # automatic liveliness: a reader learns within lease_s that the writer's process died
+    if (
+        lease_s is not None
+    ):  # automatic liveliness: a reader learns within lease_s that the writer's process died
         profile.liveliness = LivelinessPolicy.AUTOMATIC
         profile.liveliness_lease_duration = RclpyDuration(nanoseconds=int(lease_s * 1e9))
     return profile
@@ -79,22 +112,30 @@ def reliable(depth: int, transient_local: bool = False, lease_s: float | None = 
 # Lockstep must lose nothing: reliable everywhere, histories deep enough that a
 # burst (free integration publishes ground truth every tick) never overwrites.
 SENSOR_QOS = reliable(1000)  # controllers are never behind (lockstep waits); recorders may be
-GROUND_TRUTH_QOS = reliable(10000)  # 10 s of ticks: a recorder may lag while the plant integrates freely
+GROUND_TRUTH_QOS = reliable(
+    10000
+)  # 10 s of ticks: a recorder may lag while the plant integrates freely
 # Commands carry a liveliness lease: a realtime plant zeroes the command of a source whose
 # process died (it would hold its last command forever otherwise). Publisher and
 # subscription must both use this profile (a writer offering no lease is incompatible).
 COMMAND_LEASE_S = 0.5
 COMMAND_QOS = reliable(100, lease_s=COMMAND_LEASE_S)
-CLOCK_QOS = reliable(1)  # rclpy's TimeSource subscribes best-effort depth 1: the plant republishes while it waits
+CLOCK_QOS = reliable(
+    1
+)  # rclpy's TimeSource subscribes best-effort depth 1: the plant republishes while it waits
 EVENTS_QOS = reliable(100, transient_local=True)  # a late monitor still sees the recent firings
-TABLE_QOS = reliable(1, transient_local=True)  # the latest table, also for a late-starting feedforward node
+TABLE_QOS = reliable(
+    1, transient_local=True
+)  # the latest table, also for a late-starting feedforward node
 KICK_QOS = reliable(10)
 
 
 def read_sample(message) -> Measurement | None:
-    """The core Measurement a sensor JointState carries, or None for a malformed one
+    """
+    The core Measurement a sensor JointState carries, or None for a malformed one
     (not exactly one position and velocity, or a non-finite value): the callback
-    drops and counts it, never acts on it."""
+    drops and counts it, never acts on it.
+    """
     if len(message.position) != 1 or len(message.velocity) != 1:
         return None
     theta, omega = message.position[0], message.velocity[0]
@@ -103,14 +144,21 @@ def read_sample(message) -> Measurement | None:
     return Measurement(time_to_ns(message.header.stamp), theta, omega)
 
 
-def status_array(stamp_ns: int, source: str, level, message: str, values: dict[str, str]) -> DiagnosticArray:
-    """One event as a DiagnosticArray: a readable ``message`` and key/value pairs, named
-    ``pendulum/<source>`` (what Foxglove's diagnostics panels and ``ros2 topic echo`` show)."""
+def status_array(
+    stamp_ns: int, source: str, level, message: str, values: dict[str, str]
+) -> DiagnosticArray:
+    """
+    One event as a DiagnosticArray: a readable ``message`` and key/value pairs, named
+    ``pendulum/<source>`` (what Foxglove's diagnostics panels and ``ros2 topic echo`` show).
+    """
     array = DiagnosticArray()
     array.header.stamp = ns_to_time(stamp_ns)
     array.status.append(
         DiagnosticStatus(
-            level=level, name=f"pendulum/{source}", hardware_id="pendulum_joint", message=message,
+            level=level,
+            name=f'pendulum/{source}',
+            hardware_id='pendulum_joint',
+            message=message,
             values=[KeyValue(key=k, value=v) for k, v in values.items()],
         )
     )
@@ -129,11 +177,18 @@ def ns_to_duration(d_ns: int) -> Duration:
     return Duration(sec=d_ns // 1_000_000_000, nanosec=d_ns % 1_000_000_000)
 
 
-AWAIT_NEAR_EDGE = "pendulum_ros/await:near_edge"  # header.frame_id of an answer: see the module docstring
+AWAIT_NEAR_EDGE = (
+    'pendulum_ros/await:near_edge'  # header.frame_id of an answer: see the module docstring
+)
 
 
 def make_command(
-    stamp_ns: int, effort: float, next_switch_ns: int | None = None, next_effort: float = 0.0, *, near_edge_only: bool = False
+    stamp_ns: int,
+    effort: float,
+    next_switch_ns: int | None = None,
+    next_effort: float = 0.0,
+    *,
+    near_edge_only: bool = False,
 ) -> JointTrajectory:
     """A controller's answer (see the module docstring)."""
     message = JointTrajectory()
@@ -144,7 +199,10 @@ def make_command(
     message.points.append(JointTrajectoryPoint(effort=[float(effort)]))  # N m
     if next_switch_ns is not None:
         message.points.append(
-            JointTrajectoryPoint(effort=[float(next_effort)], time_from_start=ns_to_duration(next_switch_ns - stamp_ns))
+            JointTrajectoryPoint(
+                effort=[float(next_effort)],
+                time_from_start=ns_to_duration(next_switch_ns - stamp_ns),
+            )
         )
     return message
 
@@ -152,10 +210,10 @@ def make_command(
 def read_command(message: JointTrajectory) -> tuple[int, float, int | None]:
     """(stamp ns, effort N m, next switch ns or None); ValueError if malformed or non-finite."""
     if len(message.points) not in (1, 2) or len(message.points[0].effort) != 1:
-        raise ValueError("expected 1 or 2 points with one effort each")
+        raise ValueError('expected 1 or 2 points with one effort each')
     effort = float(message.points[0].effort[0])
     if not math.isfinite(effort):
-        raise ValueError(f"non-finite effort {effort!r}")
+        raise ValueError(f'non-finite effort {effort!r}')
     stamp_ns = time_to_ns(message.header.stamp)
     next_ns = None
     if len(message.points) == 2:
@@ -180,11 +238,15 @@ def read_await_policy(message: JointTrajectory) -> bool:
 # --- parameters ----------------------------------------------------------------------
 
 
-def float_descriptor(description: str, unit: str, low: float, high: float, read_only: bool = False) -> ParameterDescriptor:
+def float_descriptor(
+    description: str, unit: str, low: float, high: float, read_only: bool = False
+) -> ParameterDescriptor:
     return ParameterDescriptor(
         type=ParameterType.PARAMETER_DOUBLE,
-        description=f"{description} [{unit}]",
-        floating_point_range=[FloatingPointRange(from_value=float(low), to_value=float(high), step=0.0)],
+        description=f'{description} [{unit}]',
+        floating_point_range=[
+            FloatingPointRange(from_value=float(low), to_value=float(high), step=0.0)
+        ],
         read_only=read_only,
     )
 
@@ -202,7 +264,8 @@ def plain_descriptor(kind: int, description: str, read_only: bool = False) -> Pa
 
 
 def declare_physical_parameters(node: Node) -> PendulumParams:
-    """Declare the shared physical parameters (config/pendulum.yaml) and build them.
+    """
+    Declare the shared physical parameters (config/pendulum.yaml) and build them.
 
     Defaults are the file's values, so a node started without --params-file uses
     the shipped file; values given on the command line or in another file win.
@@ -211,14 +274,19 @@ def declare_physical_parameters(node: Node) -> PendulumParams:
     defaults = load_params(default_params_file())
     for name, spec in PARAMETER_SPECS.items():
         node.declare_parameter(
-            name, getattr(defaults, name), float_descriptor(spec.description, spec.unit, spec.minimum, spec.maximum, read_only=True)
+            name,
+            getattr(defaults, name),
+            float_descriptor(
+                spec.description, spec.unit, spec.minimum, spec.maximum, read_only=True
+            ),
         )
     values = {name: node.get_parameter(name).value for name in PARAMETER_SPECS}
     return PendulumParams(**values)
 
 
 def add_validator(node: Node, validators: dict[str, Callable[[object], str | None]]) -> None:
-    """On-set callback: each validator returns None or the reason the value is refused.
+    """
+    On-set callback: each validator returns None or the reason the value is refused.
 
     Ranges in the descriptors are checked by rclpy itself before this runs; this
     catches what a range cannot say (a file that does not parse, a list that does
@@ -230,8 +298,10 @@ def add_validator(node: Node, validators: dict[str, Callable[[object], str | Non
             check = validators.get(parameter.name)
             reason = check(parameter.value) if check else None
             if reason:
-                node.get_logger().warning(f"refused parameter '{parameter.name}' = {parameter.value!r}: {reason}")
-                return SetParametersResult(successful=False, reason=f"{parameter.name}: {reason}")
+                node.get_logger().warning(
+                    f"refused parameter '{parameter.name}' = {parameter.value!r}: {reason}"
+                )
+                return SetParametersResult(successful=False, reason=f'{parameter.name}: {reason}')
         return SetParametersResult(successful=True)
 
     node.add_on_set_parameters_callback(on_set)
@@ -244,7 +314,8 @@ FLUSH_BUDGET = 3.5  # s (wall) for all of a node's publishers together, see wait
 
 
 def wait_for_acks(publishers: Iterable, budget: float = FLUSH_BUDGET) -> float:
-    """Wait until every reader has acknowledged what ``publishers`` sent (s waited).
+    """
+    Wait until every reader has acknowledged what ``publishers`` sent (s waited).
 
     A reliable writer that goes away takes its unacknowledged samples with it, so a
     recorder could miss the last messages of a run. Readers acknowledge in answer to
@@ -256,7 +327,9 @@ def wait_for_acks(publishers: Iterable, budget: float = FLUSH_BUDGET) -> float:
     for publisher in publishers:
         left = budget - (time.monotonic() - start)
         try:
-            if left <= 0 or not publisher.wait_for_all_acked(RclpyDuration(nanoseconds=int(left * 1e9))):
+            if left <= 0 or not publisher.wait_for_all_acked(
+                RclpyDuration(nanoseconds=int(left * 1e9))
+            ):
                 break
         except (InvalidHandle, _rclpy.RCLError):
             break
@@ -277,7 +350,8 @@ def run_node(
     finish: Callable[[Node], None] | None = None,
     own_signals: bool | None = None,
 ) -> int:
-    """Init rclpy, make the node, spin it (or run ``spin(node)``), always destroy it;
+    """
+    Init rclpy, make the node, spin it (or run ``spin(node)``), always destroy it;
     no traceback on Ctrl-C. Fast DDS gets the package's profile (config/fastdds.xml)
     unless one was chosen.
 
@@ -309,8 +383,11 @@ def run_node(
             finish(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (PendulumError, ParameterException) as error:  # a bad start-up value: one line, no traceback
-        print(f"{sys.argv[0]}: error: {error}", file=sys.stderr)
+    except (
+        PendulumError,
+        ParameterException,
+    ) as error:  # a bad start-up value: one line, no traceback
+        print(f'{sys.argv[0]}: error: {error}', file=sys.stderr)
         return 2
     finally:
         if node is not None:

@@ -1,4 +1,19 @@
-"""monitor node: prints what the graph did, as it happens and in a final summary.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Monitor node: prints what the graph did, as it happens and in a final summary.
 
 Not part of the control loop, so it may read the ground truth (to say whether
 the pendulum was caught). Live lines: kicks, firings, returns into view; on
@@ -13,26 +28,42 @@ from rcl_interfaces.msg import ParameterType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
+from .common import (
+    declare_physical_parameters,
+    EVENTS_QOS,
+    EVENTS_TOPIC,
+    GROUND_TRUTH_QOS,
+    GROUND_TRUTH_TOPIC,
+    JOINT_STATES_TOPIC,
+    KICK_QOS,
+    plain_descriptor,
+    run_node,
+    SENSOR_QOS,
+    time_to_ns,
+)
+from .feedforward import read_firing_event
+from .plant import DISTURBANCE_TOPIC
 from ..cli.simulate import describe
 from ..core.feedback import FeedbackRegion
 from ..core.plant import Kick
 from ..core.protocols import load_table
 from ..core.replay import FiredEvent, graph_result
 from ..paths import default_table_file
-from .common import (
-    EVENTS_QOS, EVENTS_TOPIC, GROUND_TRUTH_QOS, GROUND_TRUTH_TOPIC, JOINT_STATES_TOPIC, KICK_QOS, SENSOR_QOS,
-    declare_physical_parameters, plain_descriptor, run_node, time_to_ns,
-)
-from .feedforward import read_firing_event
-from .plant import DISTURBANCE_TOPIC
 
 
 class MonitorNode(Node):
     def __init__(self):
-        super().__init__("monitor")
+        super().__init__('monitor')
         self.params = declare_physical_parameters(self)
-        self.declare_parameter("table_file", "", plain_descriptor(ParameterType.PARAMETER_STRING, "the table the feedforward node uses (for the summary header)"))
-        self.table_path = self.get_parameter("table_file").value or str(default_table_file())
+        self.declare_parameter(
+            'table_file',
+            '',
+            plain_descriptor(
+                ParameterType.PARAMETER_STRING,
+                'the table the feedforward node uses (for the summary header)',
+            ),
+        )
+        self.table_path = self.get_parameter('table_file').value or str(default_table_file())
         self.table = load_table(self.table_path)
         self.region = FeedbackRegion.for_params(self.params)
         self.truth, self.samples, self.fired, self.kicks = [], {}, [], []
@@ -47,7 +78,7 @@ class MonitorNode(Node):
         return (t_ns - (self.origin_ns or 0)) * 1e-9
 
     def say(self, t_ns: int, text: str) -> None:
-        print(f"  t = {self.seconds(t_ns):7.3f} s  {text}", flush=True)
+        print(f'  t = {self.seconds(t_ns):7.3f} s  {text}', flush=True)
 
     def on_truth(self, m: JointState) -> None:
         t = time_to_ns(m.header.stamp)
@@ -58,35 +89,49 @@ class MonitorNode(Node):
     def on_sample(self, m: JointState) -> None:
         t = time_to_ns(m.header.stamp)
         theta, omega = m.position[0], m.velocity[0]
-        if self.last_sample_ns is not None and t - self.last_sample_ns > 2 * self.params.control_period_ns:
-            where = "inside" if self.region.contains(theta, omega) else "outside"
-            self.say(t, f"back in view at theta = {theta:.3f} rad, theta' = {omega:+.3f} rad/s, {where} the feedback region")
+        if (
+            self.last_sample_ns is not None
+            and t - self.last_sample_ns > 2 * self.params.control_period_ns
+        ):
+            where = 'inside' if self.region.contains(theta, omega) else 'outside'
+            self.say(
+                t,
+                f"back in view at theta = {theta:.3f} rad, theta' = {omega:+.3f} rad/s, {where} the feedback region",
+            )
         self.samples[t] = (theta, omega)
         self.last_sample_ns = t
 
     def on_event(self, m: DiagnosticArray) -> None:
         parsed = read_firing_event(m)
         if parsed is None:
-            print(f"  feedforward: {m.status[0].message}", flush=True)
+            print(f'  feedforward: {m.status[0].message}', flush=True)
             return
         sample_ns, firing = parsed
         self.fired.append(FiredEvent(sample_ns, firing))
-        self.say(firing.crossing_time_ns, f"left view; {m.status[0].message}")
+        self.say(firing.crossing_time_ns, f'left view; {m.status[0].message}')
 
     def on_kick(self, m: JointState) -> None:
         t = time_to_ns(m.header.stamp)
         self.kicks.append(Kick(self.seconds(t), m.velocity[0]))
-        self.say(t, f"kick {m.velocity[0]:+.3f} rad/s")
+        self.say(t, f'kick {m.velocity[0]:+.3f} rad/s')
 
     def final_summary(self) -> str:
         if not self.truth:
-            return "monitor: no ground truth received"
+            return 'monitor: no ground truth received'
         t_last, theta, omega, _ = self.truth[-1]
         result = graph_result(
-            self.params, self.truth, self.samples, self.fired, (theta, omega), origin_ns=self.origin_ns, region=self.region
+            self.params,
+            self.truth,
+            self.samples,
+            self.fired,
+            (theta, omega),
+            origin_ns=self.origin_ns,
+            region=self.region,
         )
         text = describe(result, self.kicks, self.table, self.table_path)
-        return "summary, from the graph's topics:\n" + text.replace("reference simulation:", "graph run:", 1)
+        return "summary, from the graph's topics:\n" + text.replace(
+            'reference simulation:', 'graph run:', 1
+        )
 
 
 def spin_monitor(node: MonitorNode) -> None:
@@ -102,5 +147,5 @@ def main() -> int:
     return run_node(MonitorNode, spin_monitor)
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     raise SystemExit(main())

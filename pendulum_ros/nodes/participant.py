@@ -1,4 +1,19 @@
-"""The participant's side of the start-up handshake (lockstep and realtime alike).
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The participant's side of the start-up handshake (lockstep and realtime alike).
 
 A node on ``use_sim_time`` runs on system time until its first ``/clock``
 arrives, so it must not take part before that. The announcer polls on a steady
@@ -41,39 +56,55 @@ from .common import int_descriptor, make_command, stop_requested, time_to_ns, wa
 POLL_PERIOD = 0.02  # s, wall clock
 IDLE_WAIT_NS = 10_000_000  # ns (wall): with no sample for this long, the executor serves the rest
 SERVE_EVERY = 50  # samples: parameter services and the rest are served at least this often
-RECORDER_WAIT_PARAMETER = "wait_for_recorders"
+RECORDER_WAIT_PARAMETER = 'wait_for_recorders'
 
 
 def declare_recorder_wait(node: Node) -> int:
     """Declare (once) and read the participant's ``wait_for_recorders`` parameter."""
     if not node.has_parameter(RECORDER_WAIT_PARAMETER):
         node.declare_parameter(
-            RECORDER_WAIT_PARAMETER, 0,
-            int_descriptor("report ready only once this many recorders (beyond the plant) subscribe the node's command and event topics", 0, 100),
+            RECORDER_WAIT_PARAMETER,
+            0,
+            int_descriptor(
+                "report ready only once this many recorders (beyond the plant) subscribe the node's command and event topics",
+                0,
+                100,
+            ),
         )
     return int(node.get_parameter(RECORDER_WAIT_PARAMETER).value)
 
 
 class ReadyAnnouncer:
-    """``first_answer(now_ns)``, if given, publishes the ready command itself (a node that
+    """
+    ``first_answer(now_ns)``, if given, publishes the ready command itself (a node that
     may have a wake-up due already, e.g. a learner resumed mid-trip, announces it there);
-    by default it is a zero command with no wake-up."""
+    by default it is a zero command with no wake-up.
+    """
 
-    def __init__(self, node: Node, command_publisher, recorded_publishers=(),
-                 first_answer: Callable[[int], None] | None = None):
+    def __init__(
+        self,
+        node: Node,
+        command_publisher,
+        recorded_publishers=(),
+        first_answer: Callable[[int], None] | None = None,
+    ):
         self.node = node
         self.publisher = command_publisher
         self.recorded_publishers = tuple(recorded_publishers)
         self.first_answer = first_answer
         self.recorders = declare_recorder_wait(node)
-        self.sim_time = bool(node.get_parameter("use_sim_time").value)
+        self.sim_time = bool(node.get_parameter('use_sim_time').value)
         self.first_clock_ns: int | None = None
         self.done = False
         self.said_waiting = False
         self.clock_subscription = (
-            node.create_subscription(ClockMessage, "/clock", self.on_clock, 1) if self.sim_time else None
+            node.create_subscription(ClockMessage, '/clock', self.on_clock, 1)
+            if self.sim_time
+            else None
         )
-        self.timer = node.create_timer(POLL_PERIOD, self.poll, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.timer = node.create_timer(
+            POLL_PERIOD, self.poll, clock=Clock(clock_type=ClockType.STEADY_TIME)
+        )
 
     def on_clock(self, message: ClockMessage) -> None:
         if self.first_clock_ns is None:
@@ -82,7 +113,10 @@ class ReadyAnnouncer:
     def clock_live(self) -> bool:
         if not self.sim_time:
             return True
-        return self.first_clock_ns is not None and self.node.get_clock().now().nanoseconds >= self.first_clock_ns
+        return (
+            self.first_clock_ns is not None
+            and self.node.get_clock().now().nanoseconds >= self.first_clock_ns
+        )
 
     def matched(self) -> bool:
         """The plant and the recorders are matched to the node's publishers."""
@@ -94,10 +128,14 @@ class ReadyAnnouncer:
         if self.done or not self.clock_live():
             return
         if not self.matched():
-            if self.recorders and not self.said_waiting and self.publisher.get_subscription_count() >= 1:
+            if (
+                self.recorders
+                and not self.said_waiting
+                and self.publisher.get_subscription_count() >= 1
+            ):
                 self.said_waiting = True  # the plant is there: say once what else is awaited
                 self.node.get_logger().info(
-                    f"waiting for {self.recorders} recorder(s) on {self.publisher.topic_name} before reporting ready"
+                    f'waiting for {self.recorders} recorder(s) on {self.publisher.topic_name} before reporting ready'
                 )
             return
         self.done = True
@@ -111,8 +149,10 @@ class ReadyAnnouncer:
             self.node.destroy_subscription(self.clock_subscription)
 
     def flush(self) -> float:
-        """Wait (s) until the readers have acknowledged the last commands and events;
-        only when recorders were asked for: nobody else needs the tail of a run."""
+        """
+        Wait (s) until the readers have acknowledged the last commands and events;
+        only when recorders were asked for: nobody else needs the tail of a run.
+        """
         if self.recorders <= 0:
             return 0.0
         return wait_for_acks((self.publisher, *self.recorded_publishers))
@@ -120,15 +160,19 @@ class ReadyAnnouncer:
 
 def finish_participant(node: Node) -> None:
     """``run_node``'s ``finish`` for a participant whose announcer is ``node.ready``."""
-    announcer = getattr(node, "ready", None)
+    announcer = getattr(node, 'ready', None)
     if announcer is not None:
         announcer.flush()
 
 
 def spin_with_sample_fast_path(
-    node: Node, samples, needs_executor: Callable[[], bool], stop: Callable[[], bool] = lambda: False
+    node: Node,
+    samples,
+    needs_executor: Callable[[], bool],
+    stop: Callable[[], bool] = lambda: False,
 ) -> None:
-    """Spin ``node``, taking the sensor samples of subscription ``samples`` on a fast path.
+    """
+    Spin ``node``, taking the sensor samples of subscription ``samples`` on a fast path.
 
     In lockstep the plant waits for the answer to the in-view samples (feedback and
     learner: all of them; feedforward: those it owes), and the executor's wait over
@@ -145,7 +189,9 @@ def spin_with_sample_fast_path(
     """
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    services = list(node.services)  # a service request (e.g. set_parameters) wakes the wait at once
+    services = list(
+        node.services
+    )  # a service request (e.g. set_parameters) wakes the wait at once
     waiter = _rclpy.WaitSet(1, 0, 0, 0, len(services), 0, node.context.handle)
     served = 0
     while rclpy.ok() and not stop() and not stop_requested():
@@ -164,7 +210,7 @@ def spin_with_sample_fast_path(
             for service in services:
                 waiter.add_service(service.handle)
             waiter.wait(IDLE_WAIT_NS)
-            if waiter.get_ready_entities("subscription"):
+            if waiter.get_ready_entities('subscription'):
                 continue  # a sample came: take it first
         served = 0
         executor.spin_once(timeout_sec=0.0)

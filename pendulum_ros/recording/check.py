@@ -1,4 +1,19 @@
-"""Regression check of the controllers against a recording.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Regression check of the controllers against a recording.
 
 The recorded ``/joint_states`` go through the project's own core
 :class:`~pendulum_ros.core.feedback.FeedbackController` and
@@ -22,15 +37,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from .run import RecordedRun
 from ..core.controller import FeedforwardTrigger
 from ..core.feedback import FeedbackController
 from ..core.lockstep import near_edge_answer_owed
 from ..core.params import PendulumParams
 from ..core.protocols import ProtocolTable
 from ..core.sensing import Measurement
-from .run import RecordedRun
 
-READY_STAMP_TOLERANCE = 0  # a command stamped before the first sample is the start-up "ready" answer
+READY_STAMP_TOLERANCE = (
+    0  # a command stamped before the first sample is the start-up "ready" answer
+)
 
 
 @dataclass
@@ -44,7 +61,9 @@ class CheckReport:
         return not self.differences
 
 
-def check_run(run: RecordedRun, params: PendulumParams, table: ProtocolTable, tolerance: float = 0.0) -> CheckReport:
+def check_run(
+    run: RecordedRun, params: PendulumParams, table: ProtocolTable, tolerance: float = 0.0
+) -> CheckReport:
     report = CheckReport()
     samples = list(zip(run.sample_ns.tolist(), run.theta.tolist(), run.omega.tolist()))
     by_stamp = {t: (theta, omega) for t, theta, omega in samples}
@@ -54,25 +73,30 @@ def check_run(run: RecordedRun, params: PendulumParams, table: ProtocolTable, to
         return abs(a - b) > tolerance
 
     feedback = FeedbackController(params)
-    if "feedback" in run.commands:
-        c = run.commands["feedback"]
+    if 'feedback' in run.commands:
+        c = run.commands['feedback']
         n = 0
         for stamp, effort in zip(c.stamp_ns.tolist(), c.effort.tolist()):
             if stamp not in by_stamp:
-                report.skipped["feedback"] = report.skipped.get("feedback", 0) + 1
+                report.skipped['feedback'] = report.skipped.get('feedback', 0) + 1
                 continue
             expected = feedback.command(*by_stamp[stamp])
             n += 1
             if differs(effort, expected):
                 report.differences.append(
-                    f"feedback at t = {stamp * 1e-9:.6f} s: recorded {effort:+.12g} N m, core says {expected:+.12g} N m")
-        report.checked["feedback"] = n
+                    f'feedback at t = {stamp * 1e-9:.6f} s: recorded {effort:+.12g} N m, core says {expected:+.12g} N m'
+                )
+        report.checked['feedback'] = n
 
     trigger = FeedforwardTrigger(params, table)
     fired = []
-    if "feedforward" in run.commands or run.recorded_firings():
-        c = run.commands.get("feedforward")
-        answers = sorted(zip(c.stamp_ns.tolist(), c.effort.tolist(), c.next_switch_ns.tolist())) if c else []
+    if 'feedforward' in run.commands or run.recorded_firings():
+        c = run.commands.get('feedforward')
+        answers = (
+            sorted(zip(c.stamp_ns.tolist(), c.effort.tolist(), c.next_switch_ns.tolist()))
+            if c
+            else []
+        )
         index = 0
         n = 0
         for stamp, effort, next_ns in answers:
@@ -82,49 +106,63 @@ def check_run(run: RecordedRun, params: PendulumParams, table: ProtocolTable, to
                     fired.append(outcome.fired)
                 index += 1
             if first_sample is None or stamp < first_sample:
-                report.skipped["feedforward"] = report.skipped.get("feedforward", 0) + 1
+                report.skipped['feedforward'] = report.skipped.get('feedforward', 0) + 1
                 continue
             expected = trigger.torque_at(stamp)
             expected_next = trigger.next_switch_ns(stamp)
             n += 1
             if differs(effort, expected):
                 report.differences.append(
-                    f"feedforward at t = {stamp * 1e-9:.6f} s: recorded {effort:+.12g} N m, core says {expected:+.12g} N m")
+                    f'feedforward at t = {stamp * 1e-9:.6f} s: recorded {effort:+.12g} N m, core says {expected:+.12g} N m'
+                )
             elif (expected_next if expected_next is not None else -1) != next_ns:
                 report.differences.append(
-                    f"feedforward at t = {stamp * 1e-9:.6f} s: announced next switch {next_ns} ns, core says {expected_next} ns")
+                    f'feedforward at t = {stamp * 1e-9:.6f} s: announced next switch {next_ns} ns, core says {expected_next} ns'
+                )
         for t, theta, omega in samples[index:]:
             outcome = trigger.on_sample(Measurement(t, theta, omega))
             if outcome.fired is not None:
                 fired.append(outcome.fired)
-        report.checked["feedforward"] = n
+        report.checked['feedforward'] = n
         recorded = run.recorded_firings()
         for number, (event, firing) in enumerate(zip(recorded, fired)):
             mismatch = []
-            if event.get("protocol") != firing.protocol_name:
-                mismatch.append(f"protocol {event.get('protocol')} vs {firing.protocol_name}")
-            for key, value in (("crossing_time_ns", firing.crossing_time_ns), ("burn_start_ns", firing.burn_start_ns),
-                               ("burn_end_ns", firing.burn_end_ns)):
+            if event.get('protocol') != firing.protocol_name:
+                mismatch.append(f'protocol {event.get("protocol")} vs {firing.protocol_name}')
+            for key, value in (
+                ('crossing_time_ns', firing.crossing_time_ns),
+                ('burn_start_ns', firing.burn_start_ns),
+                ('burn_end_ns', firing.burn_end_ns),
+            ):
                 if key in event and int(event[key]) != value:
-                    mismatch.append(f"{key} {event[key]} vs {value}")
+                    mismatch.append(f'{key} {event[key]} vs {value}')
             if mismatch:
-                report.differences.append(f"firing {number + 1}: recorded vs core: " + ", ".join(mismatch))
+                report.differences.append(
+                    f'firing {number + 1}: recorded vs core: ' + ', '.join(mismatch)
+                )
         if recorded and len(recorded) != len(fired):
-            report.differences.append(f"{len(recorded)} firings recorded, the core fires {len(fired)} on these samples")
-        report.checked["firings"] = min(len(recorded), len(fired))
+            report.differences.append(
+                f'{len(recorded)} firings recorded, the core fires {len(fired)} on these samples'
+            )
+        report.checked['firings'] = min(len(recorded), len(fired))
         if c is not None:
             missing, owed = owed_but_unanswered(samples, answers, params, table)
-            report.checked["owed feedforward answers"] = owed
-            report.differences += [f"feedforward left out the answer it owed to the sample at t = {t * 1e-9:.6f} s"
-                                   for t in missing]
+            report.checked['owed feedforward answers'] = owed
+            report.differences += [
+                f'feedforward left out the answer it owed to the sample at t = {t * 1e-9:.6f} s'
+                for t in missing
+            ]
     for source in run.commands:
-        if source not in ("feedback", "feedforward"):
+        if source not in ('feedback', 'feedforward'):
             report.skipped[source] = len(run.commands[source].stamp_ns)
     return report
 
 
-def owed_but_unanswered(samples, answers, params: PendulumParams, table: ProtocolTable) -> tuple[list[int], int]:
-    """([sample ns the feedforward node owed an answer and gave none], number owed).
+def owed_but_unanswered(
+    samples, answers, params: PendulumParams, table: ProtocolTable
+) -> tuple[list[int], int]:
+    """
+    ([sample ns the feedforward node owed an answer and gave none], number owed).
 
     ``samples``: (t ns, theta, omega) in stamp order; ``answers``: the node's recorded
     (stamp ns, effort, next switch ns or -1), sorted. Whether it "held" something

@@ -1,4 +1,19 @@
-"""Fast path: decode many CDR messages of one type at once, straight into numpy columns.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Fast path: decode many CDR messages of one type at once, straight into numpy columns.
 
 The general decoder (:mod:`.cdr`) builds a dict per message; on a 10-minute run
 (2 M messages) that dominates ``inspect`` and ``plot``. The messages of this
@@ -29,9 +44,9 @@ sequence of messages (``points``). Strings are only decoded when asked for.
 
 from __future__ import annotations
 
-import struct
 from dataclasses import dataclass, field
 from functools import lru_cache
+import struct
 
 import numpy as np
 
@@ -39,9 +54,19 @@ from .cdr import CdrError, field_plans
 from .schema import split_definition, split_type_name
 
 _DTYPES = {  # type: (numpy code without byte order, size)
-    "bool": ("?", 1), "byte": ("u1", 1), "char": ("u1", 1), "int8": ("i1", 1), "uint8": ("u1", 1),
-    "int16": ("i2", 2), "uint16": ("u2", 2), "int32": ("i4", 4), "uint32": ("u4", 4),
-    "int64": ("i8", 8), "uint64": ("u8", 8), "float32": ("f4", 4), "float64": ("f8", 8),
+    'bool': ('?', 1),
+    'byte': ('u1', 1),
+    'char': ('u1', 1),
+    'int8': ('i1', 1),
+    'uint8': ('u1', 1),
+    'int16': ('i2', 2),
+    'uint16': ('u2', 2),
+    'int32': ('i4', 4),
+    'uint32': ('u4', 4),
+    'int64': ('i8', 8),
+    'uint64': ('u8', 8),
+    'float32': ('f4', 4),
+    'float64': ('f8', 8),
 }
 MAX_TEMPLATES = 256  # layouts tried per byte length before the rest is walked message by message
 
@@ -51,11 +76,19 @@ class Layout:
     """Where the fields of one message are (absolute byte offsets, including the 4-byte header)."""
 
     little: bool
-    numbers: dict[str, tuple[str, int, int, bool]] = field(default_factory=dict)  # path: (type, offset, count, is_array)
-    strings: dict[str, list[tuple[int, int]]] = field(default_factory=dict)  # path: [(offset, size)], one per item
+    numbers: dict[str, tuple[str, int, int, bool]] = field(
+        default_factory=dict
+    )  # path: (type, offset, count, is_array)
+    strings: dict[str, list[tuple[int, int]]] = field(
+        default_factory=dict
+    )  # path: [(offset, size)], one per item
     string_arrays: set[str] = field(default_factory=set)
-    counts: dict[str, int] = field(default_factory=dict)  # sequence of messages (or any array): its length
-    structure: list[int] = field(default_factory=list)  # offsets of the uint32 lengths that decide the layout
+    counts: dict[str, int] = field(
+        default_factory=dict
+    )  # sequence of messages (or any array): its length
+    structure: list[int] = field(
+        default_factory=list
+    )  # offsets of the uint32 lengths that decide the layout
 
 
 class ColumnDecoder:
@@ -64,17 +97,19 @@ class ColumnDecoder:
     def __init__(self, type_name: str, definition: str):
         package, name = split_type_name(type_name)
         self.type_name = type_name
-        self.root = field_plans(split_definition(definition, type_name))[f"{package}/{name}"]
+        self.root = field_plans(split_definition(definition, type_name))[f'{package}/{name}']
 
     # -- one message ----------------------------------------------------------------
 
     def layout(self, data: bytes) -> Layout:
         """Walk one message (the CDR rules of :func:`.cdr.decoder_for`) and say where everything is."""
         if len(data) < 4 or data[0] != 0 or data[1] not in (0, 1):
-            raise CdrError(f"{self.type_name}: not a CDR message (encapsulation {bytes(data[:4]).hex()})")
+            raise CdrError(
+                f'{self.type_name}: not a CDR message (encapsulation {bytes(data[:4]).hex()})'
+            )
         little = data[1] == 1
         layout = Layout(little)
-        u32 = struct.Struct("<I" if little else ">I")
+        u32 = struct.Struct('<I' if little else '>I')
 
         def length_at(position: int) -> int:
             layout.structure.append(position + 4)
@@ -93,7 +128,7 @@ class ColumnDecoder:
                     else:
                         count = length
                     layout.counts[path] = count
-                if primitive == "string":
+                if primitive == 'string':
                     items = []
                     for _ in range(count):
                         position += -position % 4
@@ -111,42 +146,54 @@ class ColumnDecoder:
                     position += size * count
                 else:
                     for index in range(count):
-                        position = walk(nested, position, f"{path}[{index}]." if is_array else f"{path}.")
+                        position = walk(
+                            nested, position, f'{path}[{index}].' if is_array else f'{path}.'
+                        )
             return position
 
         try:
-            end = walk(self.root, 0, "")
+            end = walk(self.root, 0, '')
         except (struct.error, IndexError) as error:
-            raise CdrError(f"{self.type_name}: message does not decode with its schema: {error}") from None
+            raise CdrError(
+                f'{self.type_name}: message does not decode with its schema: {error}'
+            ) from None
         if end + 4 > len(data):
-            raise CdrError(f"{self.type_name}: message does not decode with its schema: "
-                           f"needs {end + 4} bytes, has {len(data)}")
+            raise CdrError(
+                f'{self.type_name}: message does not decode with its schema: '
+                f'needs {end + 4} bytes, has {len(data)}'
+            )
         return layout
 
     # -- many messages -----------------------------------------------------------------
 
-    def decode(self, messages: list[bytes], strings: bool = False) -> "Columns":
+    def decode(self, messages: list[bytes], strings: bool = False) -> 'Columns':
         """Every message of ``messages`` (serialized CDR), as columns in the same order."""
         columns = Columns(len(messages))
         if not messages:
             return columns
         lengths = np.fromiter(map(len, messages), dtype=np.int64, count=len(messages))
-        order = np.argsort(lengths, kind="stable")
+        order = np.argsort(lengths, kind='stable')
         bounds = np.flatnonzero(np.diff(lengths[order])) + 1
         for rows in np.split(order, bounds):
             size = int(lengths[rows[0]])
-            block = np.frombuffer(b"".join([messages[i] for i in rows.tolist()]), dtype=np.uint8).reshape(len(rows), size)
+            block = np.frombuffer(
+                b''.join([messages[i] for i in rows.tolist()]), dtype=np.uint8
+            ).reshape(len(rows), size)
             self._decode_block(block, rows, columns, strings)
         return columns
 
-    def _decode_block(self, block: np.ndarray, rows: np.ndarray, columns: "Columns", strings: bool) -> None:
+    def _decode_block(
+        self, block: np.ndarray, rows: np.ndarray, columns: 'Columns', strings: bool
+    ) -> None:
         remaining = np.arange(len(rows))
         templates = 0
         while len(remaining):
             first = int(remaining[0])
             layout = self.layout(block[first].tobytes())
             if templates < MAX_TEMPLATES:
-                key = np.array([0, 1] + [o + k for o in layout.structure for k in range(4)], dtype=np.intp)
+                key = np.array(
+                    [0, 1] + [o + k for o in layout.structure for k in range(4)], dtype=np.intp
+                )
                 sub = block[remaining][:, key]
                 same = np.all(sub == block[first, key], axis=1)
                 matched, remaining = remaining[same], remaining[~same]
@@ -156,8 +203,10 @@ class ColumnDecoder:
             self._extract(layout, block[matched], rows[matched], columns, strings)
 
     @staticmethod
-    def _extract(layout: Layout, block: np.ndarray, rows: np.ndarray, columns: "Columns", strings: bool) -> None:
-        order = "<" if layout.little else ">"
+    def _extract(
+        layout: Layout, block: np.ndarray, rows: np.ndarray, columns: 'Columns', strings: bool
+    ) -> None:
+        order = '<' if layout.little else '>'
         n = len(rows)
         for path, (primitive, offset, count, is_array) in layout.numbers.items():
             code, size = _DTYPES[primitive]
@@ -169,7 +218,9 @@ class ColumnDecoder:
         if strings:
             for path, items in layout.strings.items():
                 texts = [[bytes(row[o:o + s]).decode() for o, s in items] for row in block]
-                columns._add_strings(path, rows, texts if path in layout.string_arrays else [t[0] for t in texts])
+                columns._add_strings(
+                    path, rows, texts if path in layout.string_arrays else [t[0] for t in texts]
+                )
 
 
 class Columns:
@@ -214,12 +265,12 @@ class Columns:
         if pieces is None:
             raise KeyError(path)
         dtype = np.result_type(*[v.dtype for _, v in pieces])
-        fill = np.nan if dtype.kind == "f" else 0
+        fill = np.nan if dtype.kind == 'f' else 0
         if path in self._arrays:
             width = max(v.shape[1] for _, v in pieces)
             out = np.full((self.n, width), fill, dtype=dtype)
             for rows, values in pieces:
-                out[rows, :values.shape[1]] = values
+                out[rows, : values.shape[1]] = values
         else:
             out = np.full(self.n, fill, dtype=dtype)
             for rows, values in pieces:
@@ -245,9 +296,11 @@ class Columns:
         return self._strings.get(path, [None] * self.n)
 
 
-def stamps_ns(columns: Columns, prefix: str = "header.stamp") -> np.ndarray:
-    """int64 ns of a builtin_interfaces/Time field (sec, nanosec) for every message."""
-    return columns[f"{prefix}.sec"].astype(np.int64) * 1_000_000_000 + columns[f"{prefix}.nanosec"].astype(np.int64)
+def stamps_ns(columns: Columns, prefix: str = 'header.stamp') -> np.ndarray:
+    """Int64 ns of a builtin_interfaces/Time field (sec, nanosec) for every message."""
+    return columns[f'{prefix}.sec'].astype(np.int64) * 1_000_000_000 + columns[
+        f'{prefix}.nanosec'
+    ].astype(np.int64)
 
 
 @lru_cache(maxsize=64)

@@ -1,4 +1,19 @@
-"""A small MCAP writer: chunked, zstd-compressed, indexed, with a full summary.
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+A small MCAP writer: chunked, zstd-compressed, indexed, with a full summary.
 
 Written from the MCAP specification (https://mcap.dev/spec), for the ``ros2``
 profile: ``ros2msg`` schemas, ``cdr`` channels. File layout::
@@ -21,20 +36,20 @@ by age (see :class:`ChunkPolicy`), so at most ``max_age`` of data is at risk.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 import os
+from pathlib import Path
 import struct
 import time
 import zlib
-from dataclasses import dataclass
-from pathlib import Path
 
 try:  # zstd for chunks; MCAP readers (rosbag2's, Foxglove's, rosbags) all read it
     import zstandard
 except ImportError:  # pragma: no cover - without it chunks stay uncompressed
     zstandard = None
 
-MAGIC = b"\x89MCAP0\r\n"
-LIBRARY = "pendulum_ros recording"
+MAGIC = b'\x89MCAP0\r\n'
+LIBRARY = 'pendulum_ros recording'
 
 OP_HEADER = 0x01
 OP_FOOTER = 0x02
@@ -50,8 +65,8 @@ OP_METADATA_INDEX = 0x0D
 OP_SUMMARY_OFFSET = 0x0E
 OP_DATA_END = 0x0F
 
-_MESSAGE_HEAD = struct.Struct("<BQHIQQ")  # opcode, length, channel, sequence, log, publish
-_U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
+_MESSAGE_HEAD = struct.Struct('<BQHIQQ')  # opcode, length, channel, sequence, log, publish
+_U16, _U32, _U64 = struct.Struct('<H'), struct.Struct('<I'), struct.Struct('<Q')
 
 
 def _string(text: str) -> bytes:
@@ -64,12 +79,12 @@ def _bytes(data: bytes) -> bytes:
 
 
 def _string_map(mapping: dict[str, str]) -> bytes:
-    body = b"".join(_string(key) + _string(value) for key, value in sorted(mapping.items()))
+    body = b''.join(_string(key) + _string(value) for key, value in sorted(mapping.items()))
     return _U32.pack(len(body)) + body
 
 
 def record(opcode: int, body: bytes) -> bytes:
-    return struct.pack("<BQ", opcode, len(body)) + body
+    return struct.pack('<BQ', opcode, len(body)) + body
 
 
 @dataclass(frozen=True)
@@ -78,20 +93,22 @@ class ChunkPolicy:
 
     max_bytes: int = 512 * 1024  # uncompressed records
     max_age: float = 0.5  # s of wall time since the chunk's first message
-    compression: str = "zstd" if zstandard is not None else ""
+    compression: str = 'zstd' if zstandard is not None else ''
     level: int = 3  # zstd level: fast and ~5x on this data
 
 
 class McapWriter:
     """Write one MCAP file. Not thread-safe: call from one thread (the recorder's executor)."""
 
-    def __init__(self, path: str | Path, policy: ChunkPolicy = ChunkPolicy(), profile: str = "ros2"):
+    def __init__(
+        self, path: str | Path, policy: ChunkPolicy = ChunkPolicy(), profile: str = 'ros2'
+    ):
         self.path = Path(path)
         self.policy = policy
         self._fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
         self._offset = 0
         self._compressor = (
-            zstandard.ZstdCompressor(level=policy.level) if policy.compression == "zstd" else None
+            zstandard.ZstdCompressor(level=policy.level) if policy.compression == 'zstd' else None
         )
         self._schemas: dict[int, bytes] = {}  # id -> record
         self._channels: dict[int, bytes] = {}
@@ -126,15 +143,28 @@ class McapWriter:
         self._schemas[schema_id] = record(OP_SCHEMA, body)
         self._write(self._schemas[schema_id])
 
-    def add_channel(self, channel_id: int, schema_id: int, topic: str, message_encoding: str,
-                    metadata: dict[str, str]) -> None:
-        body = (_U16.pack(channel_id) + _U16.pack(schema_id) + _string(topic)
-                + _string(message_encoding) + _string_map(metadata))
+    def add_channel(
+        self,
+        channel_id: int,
+        schema_id: int,
+        topic: str,
+        message_encoding: str,
+        metadata: dict[str, str],
+    ) -> None:
+        body = (
+            _U16.pack(channel_id)
+            + _U16.pack(schema_id)
+            + _string(topic)
+            + _string(message_encoding)
+            + _string_map(metadata)
+        )
         self._channels[channel_id] = record(OP_CHANNEL, body)
         self._channel_counts.setdefault(channel_id, 0)
         self._write(self._channels[channel_id])
 
-    def add_message(self, channel_id: int, log_time: int, publish_time: int, data: bytes, sequence: int = 0) -> None:
+    def add_message(
+        self, channel_id: int, log_time: int, publish_time: int, data: bytes, sequence: int = 0
+    ) -> None:
         chunk = self._chunk
         if self._chunk_start is None:
             self._chunk_start = self._chunk_end = log_time
@@ -148,7 +178,9 @@ class McapWriter:
             entries = self._chunk_index[channel_id] = []
         entries.append(log_time)
         entries.append(len(chunk))
-        chunk += _MESSAGE_HEAD.pack(OP_MESSAGE, 22 + len(data), channel_id, sequence & 0xFFFFFFFF, log_time, publish_time)
+        chunk += _MESSAGE_HEAD.pack(
+            OP_MESSAGE, 22 + len(data), channel_id, sequence & 0xFFFFFFFF, log_time, publish_time
+        )
         chunk += data
         self._channel_counts[channel_id] += 1
         self._message_count += 1
@@ -161,7 +193,10 @@ class McapWriter:
 
     def flush_if_old(self) -> None:
         """Close the open chunk if it is older than the policy's ``max_age`` (call on a timer)."""
-        if self._chunk_opened_at is not None and time.monotonic() - self._chunk_opened_at >= self.policy.max_age:
+        if (
+            self._chunk_opened_at is not None
+            and time.monotonic() - self._chunk_opened_at >= self.policy.max_age
+        ):
             self.flush_chunk()
 
     def flush_chunk(self) -> None:
@@ -170,11 +205,17 @@ class McapWriter:
             return
         records = bytes(self._chunk)
         if self._compressor is not None:
-            payload, compression = self._compressor.compress(records), "zstd"
+            payload, compression = self._compressor.compress(records), 'zstd'
         else:
-            payload, compression = records, ""
-        body = (struct.pack("<QQQI", self._chunk_start, self._chunk_end, len(records), zlib.crc32(records))
-                + _string(compression) + _U64.pack(len(payload)) + payload)
+            payload, compression = records, ''
+        body = (
+            struct.pack(
+                '<QQQI', self._chunk_start, self._chunk_end, len(records), zlib.crc32(records)
+            )
+            + _string(compression)
+            + _U64.pack(len(payload))
+            + payload
+        )
         chunk_record = record(OP_CHUNK, body)
         chunk_start = self._offset
         index_records = []
@@ -182,26 +223,38 @@ class McapWriter:
         position = chunk_start + len(chunk_record)
         for channel_id in sorted(self._chunk_index):
             entries = self._chunk_index[channel_id]
-            pairs = struct.pack(f"<{len(entries)}Q", *entries)
-            index_record = record(OP_MESSAGE_INDEX, _U16.pack(channel_id) + _U32.pack(len(pairs)) + pairs)
+            pairs = struct.pack(f'<{len(entries)}Q', *entries)
+            index_record = record(
+                OP_MESSAGE_INDEX, _U16.pack(channel_id) + _U32.pack(len(pairs)) + pairs
+            )
             index_offsets[channel_id] = position
             position += len(index_record)
             index_records.append(index_record)
-        index_bytes = b"".join(index_records)
-        offsets_map = b"".join(_U16.pack(c) + _U64.pack(o) for c, o in index_offsets.items())
-        self._chunk_indexes.append(record(
-            OP_CHUNK_INDEX,
-            struct.pack("<QQQQ", self._chunk_start, self._chunk_end, chunk_start, len(chunk_record))
-            + _U32.pack(len(offsets_map)) + offsets_map + _U64.pack(len(index_bytes))
-            + _string(compression) + _U64.pack(len(payload)) + _U64.pack(len(records)),
-        ))
+        index_bytes = b''.join(index_records)
+        offsets_map = b''.join(_U16.pack(c) + _U64.pack(o) for c, o in index_offsets.items())
+        self._chunk_indexes.append(
+            record(
+                OP_CHUNK_INDEX,
+                struct.pack(
+                    '<QQQQ', self._chunk_start, self._chunk_end, chunk_start, len(chunk_record)
+                )
+                + _U32.pack(len(offsets_map))
+                + offsets_map
+                + _U64.pack(len(index_bytes))
+                + _string(compression)
+                + _U64.pack(len(payload))
+                + _U64.pack(len(records)),
+            )
+        )
         self._write(chunk_record + index_bytes)
         self._reset_chunk()
 
     def add_metadata(self, name: str, metadata: dict[str, str]) -> None:
         self.flush_chunk()
         data = record(OP_METADATA, _string(name) + _string_map(metadata))
-        self._metadata_indexes.append(record(OP_METADATA_INDEX, struct.pack("<QQ", self._offset, len(data)) + _string(name)))
+        self._metadata_indexes.append(
+            record(OP_METADATA_INDEX, struct.pack('<QQ', self._offset, len(data)) + _string(name))
+        )
         self._write(data)
 
     # -- summary -----------------------------------------------------------------
@@ -224,21 +277,24 @@ class McapWriter:
             self._write(record(OP_DATA_END, _U32.pack(0)))
             summary_start = self._offset
             groups: list[tuple[int, bytes]] = [
-                (OP_SCHEMA, b"".join(self._schemas[k] for k in sorted(self._schemas))),
-                (OP_CHANNEL, b"".join(self._channels[k] for k in sorted(self._channels))),
+                (OP_SCHEMA, b''.join(self._schemas[k] for k in sorted(self._schemas))),
+                (OP_CHANNEL, b''.join(self._channels[k] for k in sorted(self._channels))),
                 (OP_STATISTICS, record(OP_STATISTICS, self._statistics())),
-                (OP_CHUNK_INDEX, b"".join(self._chunk_indexes)),
-                (OP_METADATA_INDEX, b"".join(self._metadata_indexes)),
+                (OP_CHUNK_INDEX, b''.join(self._chunk_indexes)),
+                (OP_METADATA_INDEX, b''.join(self._metadata_indexes)),
             ]
             summary = bytearray()
             offsets = bytearray()
             for opcode, data in groups:
                 if data:
-                    offsets += record(OP_SUMMARY_OFFSET, struct.pack("<BQQ", opcode, summary_start + len(summary), len(data)))
+                    offsets += record(
+                        OP_SUMMARY_OFFSET,
+                        struct.pack('<BQQ', opcode, summary_start + len(summary), len(data)),
+                    )
                     summary += data
             summary_offset_start = summary_start + len(summary)
             tail = bytes(summary) + bytes(offsets)
-            footer_head = struct.pack("<BQQQ", OP_FOOTER, 20, summary_start, summary_offset_start)
+            footer_head = struct.pack('<BQQQ', OP_FOOTER, 20, summary_start, summary_offset_start)
             crc = zlib.crc32(tail + footer_head)
             self._write(tail + footer_head + _U32.pack(crc) + MAGIC)
             os.fsync(self._fd)
@@ -246,8 +302,20 @@ class McapWriter:
             os.close(self._fd)
 
     def _statistics(self) -> bytes:
-        counts = b"".join(_U16.pack(c) + _U64.pack(n) for c, n in sorted(self._channel_counts.items()))
-        return (struct.pack("<QHIIII", self._message_count, len(self._schemas), len(self._channels), 0,
-                            len(self._metadata_indexes), len(self._chunk_indexes))
-                + struct.pack("<QQ", self._start_time or 0, self._end_time or 0)
-                + _U32.pack(len(counts)) + counts)
+        counts = b''.join(
+            _U16.pack(c) + _U64.pack(n) for c, n in sorted(self._channel_counts.items())
+        )
+        return (
+            struct.pack(
+                '<QHIIII',
+                self._message_count,
+                len(self._schemas),
+                len(self._channels),
+                0,
+                len(self._metadata_indexes),
+                len(self._chunk_indexes),
+            )
+            + struct.pack('<QQ', self._start_time or 0, self._end_time or 0)
+            + _U32.pack(len(counts))
+            + counts
+        )

@@ -1,4 +1,19 @@
-"""Read an MCAP run back, also one that was cut off (SIGKILL, full disk).
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Read an MCAP run back, also one that was cut off (SIGKILL, full disk).
 
 :func:`open_run` accepts a ``.mcap`` file or a rosbag2 folder (the ``.mcap``
 inside it). It scans the data section record by record, so it needs no summary:
@@ -11,15 +26,24 @@ into exit status 2).
 
 from __future__ import annotations
 
-import struct
-import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
+import struct
 from typing import Iterator, NamedTuple
+import zlib
 
+from .mcap import (
+    MAGIC,
+    OP_CHANNEL,
+    OP_CHUNK,
+    OP_DATA_END,
+    OP_FOOTER,
+    OP_HEADER,
+    OP_MESSAGE,
+    OP_METADATA,
+    OP_SCHEMA,
+)
 from ..core.errors import PendulumError
-from .mcap import (MAGIC, OP_CHANNEL, OP_CHUNK, OP_DATA_END, OP_FOOTER, OP_HEADER, OP_MESSAGE,
-                   OP_METADATA, OP_SCHEMA)
 
 try:
     import zstandard
@@ -30,9 +54,9 @@ try:
 except ImportError:  # pragma: no cover
     lz4_frame = None
 
-_RECORD_HEAD = struct.Struct("<BQ")
-_MESSAGE_FIXED = struct.Struct("<HIQQ")
-_MESSAGE_RECORD = struct.Struct("<BQHIQQ")  # record head + a message's fixed fields
+_RECORD_HEAD = struct.Struct('<BQ')
+_MESSAGE_FIXED = struct.Struct('<HIQQ')
+_MESSAGE_RECORD = struct.Struct('<BQHIQQ')  # record head + a message's fixed fields
 
 
 class RecordingError(PendulumError):
@@ -75,15 +99,17 @@ class Recovery:
     read_bytes: int  # bytes up to the end of the last complete record
     chunks: int  # complete chunks read
     messages: int
-    problem: str = ""  # why reading stopped early ("" if it did not)
+    problem: str = ''  # why reading stopped early ("" if it did not)
 
     def describe(self) -> str:
         if self.complete:
-            return f"complete: {self.messages} messages in {self.chunks} chunks"
+            return f'complete: {self.messages} messages in {self.chunks} chunks'
         lost = self.file_bytes - self.read_bytes
-        return (f"truncated ({self.problem}): recovered {self.messages} messages in {self.chunks} "
-                f"complete chunks, {self.read_bytes} of {self.file_bytes} bytes; "
-                f"the last {lost} bytes (an unfinished record) were lost")
+        return (
+            f'truncated ({self.problem}): recovered {self.messages} messages in {self.chunks} '
+            f'complete chunks, {self.read_bytes} of {self.file_bytes} bytes; '
+            f'the last {lost} bytes (an unfinished record) were lost'
+        )
 
 
 @dataclass
@@ -102,7 +128,7 @@ class McapRun:
 
     def type_of(self, channel: Channel) -> str:
         schema = self.schemas.get(channel.schema_id)
-        return schema.name if schema else ""
+        return schema.name if schema else ''
 
     def messages_on(self, topic: str) -> list[Message]:
         ids = {c.id for c in self.channels.values() if c.topic == topic}
@@ -117,27 +143,29 @@ def resolve_run_path(path: str | Path) -> Path:
     """The .mcap file of a run: the file itself, or the one .mcap of a bag folder."""
     path = Path(path)
     if path.is_dir():
-        files = sorted(path.glob("*.mcap"))
+        files = sorted(path.glob('*.mcap'))
         if not files:
-            raise RecordingError(f"{path}: folder holds no .mcap file (not a rosbag2 MCAP bag)")
+            raise RecordingError(f'{path}: folder holds no .mcap file (not a rosbag2 MCAP bag)')
         if len(files) > 1:
-            raise RecordingError(f"{path}: folder holds {len(files)} .mcap files; split bags are not supported")
+            raise RecordingError(
+                f'{path}: folder holds {len(files)} .mcap files; split bags are not supported'
+            )
         return files[0]
     if not path.exists():
-        raise RecordingError(f"{path}: no such file or folder")
+        raise RecordingError(f'{path}: no such file or folder')
     return path
 
 
 def _string(buffer, offset: int) -> tuple[str, int]:
-    (length,) = struct.unpack_from("<I", buffer, offset)
+    (length,) = struct.unpack_from('<I', buffer, offset)
     end = offset + 4 + length
     if end > len(buffer):
-        raise ValueError("string runs past its record")
+        raise ValueError('string runs past its record')
     return bytes(buffer[offset + 4:end]).decode(), end
 
 
 def _string_map(buffer, offset: int) -> tuple[dict, int]:
-    (length,) = struct.unpack_from("<I", buffer, offset)
+    (length,) = struct.unpack_from('<I', buffer, offset)
     end = offset + 4 + length
     result = {}
     position = offset + 4
@@ -149,21 +177,24 @@ def _string_map(buffer, offset: int) -> tuple[dict, int]:
 
 
 def _decompress(compression: str, payload: bytes, size: int) -> bytes:
-    if compression == "":
+    if compression == '':
         return payload
-    if compression == "zstd":
+    if compression == 'zstd':
         if zstandard is None:
-            raise RecordingError("chunk is zstd-compressed but the zstandard module is not installed")
+            raise RecordingError(
+                'chunk is zstd-compressed but the zstandard module is not installed'
+            )
         return zstandard.ZstdDecompressor().decompress(payload, max_output_size=size)
-    if compression == "lz4":
+    if compression == 'lz4':
         if lz4_frame is None:
-            raise RecordingError("chunk is lz4-compressed but the lz4 module is not installed")
+            raise RecordingError('chunk is lz4-compressed but the lz4 module is not installed')
         return lz4_frame.decompress(payload)
-    raise RecordingError(f"unknown chunk compression {compression!r}")
+    raise RecordingError(f'unknown chunk compression {compression!r}')
 
 
 def open_run(path: str | Path, topics: set[str] | None = None) -> McapRun:
-    """Read the run at ``path`` (file or bag folder); only ``topics`` if given.
+    """
+    Read the run at ``path`` (file or bag folder); only ``topics`` if given.
 
     Raises :class:`RecordingError` for an empty, non-MCAP or corrupt file. A
     truncated file is not an error: check ``run.recovery.complete``.
@@ -172,18 +203,20 @@ def open_run(path: str | Path, topics: set[str] | None = None) -> McapRun:
     try:
         data = file_path.read_bytes()
     except OSError as error:
-        raise RecordingError(f"{file_path}: cannot read: {error.strerror}") from None
+        raise RecordingError(f'{file_path}: cannot read: {error.strerror}') from None
     if not data:
-        raise RecordingError(f"{file_path}: empty file (0 bytes), not an MCAP recording")
+        raise RecordingError(f'{file_path}: empty file (0 bytes), not an MCAP recording')
     if not data.startswith(MAGIC):
         if MAGIC.startswith(data):
-            raise RecordingError(f"{file_path}: truncated inside the MCAP magic ({len(data)} bytes); nothing to recover")
-        raise RecordingError(f"{file_path}: not an MCAP file (bad magic bytes)")
-    run = McapRun(file_path, "", "")
+            raise RecordingError(
+                f'{file_path}: truncated inside the MCAP magic ({len(data)} bytes); nothing to recover'
+            )
+        raise RecordingError(f'{file_path}: not an MCAP file (bad magic bytes)')
+    run = McapRun(file_path, '', '')
     position = len(MAGIC)
     chunks = 0
     complete = False
-    problem = ""
+    problem = ''
     view = memoryview(data)
 
     wanted_ids: set[int] = set()  # channels to keep, updated as channel records come
@@ -203,26 +236,45 @@ def open_run(path: str | Path, topics: set[str] | None = None) -> McapRun:
             body = offset + 9
             stop = body + length
             if stop > end:
-                raise RecordingError(f"{file_path}: corrupt chunk at byte {where}: a record runs past the chunk")
+                raise RecordingError(
+                    f'{file_path}: corrupt chunk at byte {where}: a record runs past the chunk'
+                )
             if opcode == OP_MESSAGE:
                 if length < 22:
-                    raise RecordingError(f"{file_path}: corrupt chunk at byte {where}: a message record of {length} bytes")
-                _, _, channel_id, sequence, log_time, publish_time = unpack_message(records, offset)
+                    raise RecordingError(
+                        f'{file_path}: corrupt chunk at byte {where}: a message record of {length} bytes'
+                    )
+                _, _, channel_id, sequence, log_time, publish_time = unpack_message(
+                    records, offset
+                )
                 if keep_all or channel_id in keep:
-                    append(make(Message, (channel_id, sequence, log_time, publish_time, records[body + 22:stop])))
+                    append(
+                        make(
+                            Message,
+                            (
+                                channel_id,
+                                sequence,
+                                log_time,
+                                publish_time,
+                                records[body + 22:stop],
+                            ),
+                        )
+                    )
             else:
                 handle_definition(opcode, records[body:stop], where)
             offset = stop
 
     def handle_definition(opcode: int, body, where: int) -> None:
         if opcode == OP_SCHEMA:
-            (schema_id,) = struct.unpack_from("<H", body, 0)
+            (schema_id,) = struct.unpack_from('<H', body, 0)
             name, offset = _string(body, 2)
             encoding, offset = _string(body, offset)
-            (size,) = struct.unpack_from("<I", body, offset)
-            run.schemas[schema_id] = Schema(schema_id, name, encoding, bytes(body[offset + 4:offset + 4 + size]))
+            (size,) = struct.unpack_from('<I', body, offset)
+            run.schemas[schema_id] = Schema(
+                schema_id, name, encoding, bytes(body[offset + 4:offset + 4 + size])
+            )
         elif opcode == OP_CHANNEL:
-            channel_id, schema_id = struct.unpack_from("<HH", body, 0)
+            channel_id, schema_id = struct.unpack_from('<HH', body, 0)
             topic, offset = _string(body, 4)
             encoding, offset = _string(body, offset)
             metadata, _ = _string_map(body, offset)
@@ -232,18 +284,20 @@ def open_run(path: str | Path, topics: set[str] | None = None) -> McapRun:
 
     while True:
         if position == len(data):
-            problem = "no footer: the writer did not finish"
+            problem = 'no footer: the writer did not finish'
             break
         if position + 9 > len(data):
-            problem = "file ends inside a record header"
+            problem = 'file ends inside a record header'
             break
         opcode, length = _RECORD_HEAD.unpack_from(view, position)
         body_start = position + 9
         body_end = body_start + length
         if body_end > len(data):
             if _footer_valid(data):  # the file was finished: a bad length is damage, not a cut
-                raise RecordingError(f"{file_path}: corrupt record at byte {position} (length {length} runs past the end)")
-            problem = f"file ends inside a record (opcode 0x{opcode:02x}) at byte {position}"
+                raise RecordingError(
+                    f'{file_path}: corrupt record at byte {position} (length {length} runs past the end)'
+                )
+            problem = f'file ends inside a record (opcode 0x{opcode:02x}) at byte {position}'
             break
         body = view[body_start:body_end]
         try:
@@ -251,20 +305,24 @@ def open_run(path: str | Path, topics: set[str] | None = None) -> McapRun:
                 run.profile, offset = _string(body, 0)
                 run.library, _ = _string(body, offset)
             elif opcode == OP_CHUNK:
-                start, end, size, crc = struct.unpack_from("<QQQI", body, 0)
+                start, end, size, crc = struct.unpack_from('<QQQI', body, 0)
                 compression, offset = _string(body, 28)
-                (payload_size,) = struct.unpack_from("<Q", body, offset)
+                (payload_size,) = struct.unpack_from('<Q', body, offset)
                 payload = body[offset + 8:offset + 8 + payload_size]
                 if len(payload) != payload_size:
-                    raise ValueError("chunk payload shorter than its stated size")
+                    raise ValueError('chunk payload shorter than its stated size')
                 try:
                     records = _decompress(compression, bytes(payload), size)
                 except RecordingError:
                     raise
                 except Exception as error:  # zstd/lz4 say "corrupt" in many ways
-                    raise RecordingError(f"{file_path}: corrupt chunk at byte {position}: {error}") from None
+                    raise RecordingError(
+                        f'{file_path}: corrupt chunk at byte {position}: {error}'
+                    ) from None
                 if len(records) != size or (crc and zlib.crc32(records) != crc):
-                    raise RecordingError(f"{file_path}: corrupt chunk at byte {position}: CRC or size mismatch")
+                    raise RecordingError(
+                        f'{file_path}: corrupt chunk at byte {position}: CRC or size mismatch'
+                    )
                 read_messages(records, position)
                 chunks += 1
             elif opcode == OP_MESSAGE:  # unchunked files are valid MCAP too
@@ -277,7 +335,7 @@ def open_run(path: str | Path, topics: set[str] | None = None) -> McapRun:
             elif opcode == OP_DATA_END:
                 complete = _footer_valid(data)
                 if not complete:
-                    problem = "summary or footer incomplete"
+                    problem = 'summary or footer incomplete'
                 position = body_end
                 break
             elif opcode == OP_FOOTER:
@@ -285,17 +343,23 @@ def open_run(path: str | Path, topics: set[str] | None = None) -> McapRun:
                 position = body_end
                 break
             elif opcode == 0:  # 0x10-0xFF are future or private records: skipped, per the spec
-                raise RecordingError(f"{file_path}: corrupt data at byte {position} (opcode 0x{opcode:02x})")
+                raise RecordingError(
+                    f'{file_path}: corrupt data at byte {position} (opcode 0x{opcode:02x})'
+                )
         except RecordingError:
             raise
         except (struct.error, ValueError, UnicodeDecodeError) as error:
-            raise RecordingError(f"{file_path}: corrupt record at byte {position}: {error}") from None
+            raise RecordingError(
+                f'{file_path}: corrupt record at byte {position}: {error}'
+            ) from None
         position = body_end
     read_bytes = len(data) if complete else position
     run.recovery = Recovery(complete, len(data), read_bytes, chunks, len(run.messages), problem)
     if not run.channels and not run.messages and not complete:
-        raise RecordingError(f"{file_path}: truncated after {position} of {len(data)} bytes; "
-                             "no channel or message was recorded before the cut")
+        raise RecordingError(
+            f'{file_path}: truncated after {position} of {len(data)} bytes; '
+            'no channel or message was recorded before the cut'
+        )
     return run
 
 
@@ -305,7 +369,7 @@ def truncation_status(run: McapRun, prog: str) -> int:
 
     if run.recovery.complete:
         return 0
-    print(f"{prog}: error: {run.path}: {run.recovery.describe()}", file=sys.stderr)
+    print(f'{prog}: error: {run.path}: {run.recovery.describe()}', file=sys.stderr)
     return 2
 
 
@@ -317,7 +381,9 @@ def _footer_valid(data: bytes) -> bool:
     return opcode == OP_FOOTER and length == 20
 
 
-def iter_decoded(run: McapRun, topics: set[str] | None = None) -> Iterator[tuple[Message, Channel, object]]:
+def iter_decoded(
+    run: McapRun, topics: set[str] | None = None
+) -> Iterator[tuple[Message, Channel, object]]:
     """(message, channel, decoded value) in log-time order, decoded from the file's own schemas."""
     from .cdr import decoder_for
 
@@ -330,6 +396,6 @@ def iter_decoded(run: McapRun, topics: set[str] | None = None) -> Iterator[tuple
         if decode is None:
             schema = run.schemas.get(channel.schema_id)
             if schema is None:
-                raise RecordingError(f"{run.path}: channel {channel.topic} has no schema")
+                raise RecordingError(f'{run.path}: channel {channel.topic} has no schema')
             decode = decoders[channel.id] = decoder_for(schema.name, schema.data.decode())
         yield message, channel, decode(message.data)
