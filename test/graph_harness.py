@@ -83,7 +83,7 @@ class Recorder:
 
     def __init__(self, with_ground_truth: bool = True):
         from diagnostic_msgs.msg import DiagnosticArray
-        from pendulum_ros.core.replay import FiredEvent
+        from pendulum_ros.core.graph_result import FiredEvent
         from pendulum_ros.nodes import common
         from pendulum_ros.nodes.feedforward import read_firing_event
         import rclpy
@@ -233,7 +233,7 @@ def run_graph(
 
 def graph_result(run: Run):
     from pendulum_ros.core.params import load_params
-    from pendulum_ros.core.replay import graph_result as build
+    from pendulum_ros.core.graph_result import graph_result as build
     from pendulum_ros.paths import default_params_file
 
     params = load_params(default_params_file())

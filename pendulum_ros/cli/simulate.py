@@ -37,7 +37,8 @@ from .common import (
 )
 from ..core.controller import boundary_state
 from ..core.files import atomic_write_text
-from ..core.simulator import Kick, simulate, SimulationResult
+from ..core.simulator import Kick, simulate
+from ..core.story import run_story
 
 #: Fig. 4-like default: a kick of 3 rad/s from rest upright leaves the window
 #: at about 3.15 rad/s, inside the band of a burning protocol.
@@ -129,57 +130,9 @@ def run(args: argparse.Namespace) -> int:
         summary['kicks'] = [{'t': k.t, 'delta_omega': k.delta_omega} for k in kicks]
         print(json.dumps(summary, indent=2))
     else:
-        print(describe(result, kicks, table, table_path))
+        print(run_story(result, kicks, table, table_path))
     return 0
 
 
 def raise_usage(message: str):
     raise UsageError(f'pendulum-ros simulate: error: {message}')
-
-
-def describe(result: SimulationResult, kicks, table, table_path) -> str:
-    """The human summary: what happened, in time order, then the outcome."""
-    params = result.params
-    low, high = table.coverage
-    lines = [
-        f'reference simulation: {result.duration:.2f} s at dt = {params.control_period * 1e3:g} ms, '
-        f'K = [{params.feedback_gain_angle:g}, {params.feedback_gain_rate:g}], '
-        f'table {table_path} ({len(table)} protocols, {low:.2f}-{high:.2f} rad/s)'
-    ]
-    events = [(k.t, f'kick {k.delta_omega:+.3f} rad/s') for k in kicks]
-    for f in result.firings:
-        crossing = f.crossing_time_ns * 1e-9
-        if f.protocol_index is None:
-            what = 'no protocol covers this speed: nothing fired'
-        elif not f.burns:
-            what = f'fired {f.protocol_name} (no burn)'
-        else:
-            what = (
-                f'fired {f.protocol_name}: burn {f.torque:+.0f} N m for {f.t1:.3f} <= t - t_c < {f.t1 + f.tau:.3f} s '
-                f'(t1 = {f.t1:.3f} s, tau = {f.tau:.3f} s)'
-            )
-        sign = '+' if f.direction > 0 else '-'
-        events.append(
-            (crossing, f"left view at |theta'0| = {f.boundary_speed:.3f} rad/s ({sign}); {what}")
-        )
-    for r in result.returns:
-        where = (
-            'inside the feedback region'
-            if r['in_feedback_region']
-            else 'outside the feedback region'
-        )
-        events.append(
-            (
-                r['t'],
-                f"back in view at theta = {r['theta']:.3f} rad, theta' = {r['omega']:+.3f} rad/s, {where}",
-            )
-        )
-    for t, text in sorted(events, key=lambda e: e[0]):
-        lines.append(f'  t = {t:7.3f} s  {text}')
-    theta, omega = result.final_state
-    outcome = f'caught at t = {result.catch_time:.3f} s' if result.caught else 'NOT caught'
-    lines.append(
-        f'{outcome}; {result.revolutions} revolution(s), {result.excursions} excursion(s) out of view; '
-        f"cost J = {result.cost:.2f}; final theta = {theta:.5f} rad, theta' = {omega:+.5f} rad/s"
-    )
-    return '\n'.join(lines)

@@ -152,7 +152,7 @@ def simulate(
     theta, omega = plant.theta, plant.omega
 
     trajectory = Trajectory(ts, thetas, omegas, torques, modes, visible)
-    return _summarise(
+    return summarise_run(
         trajectory,
         firings,
         (theta, omega),
@@ -169,7 +169,7 @@ def simulate_from_boundary(
     return simulate(params, table, boundary_state(boundary_speed, params), duration)
 
 
-def _summarise(
+def summarise_run(
     trajectory: Trajectory,
     firings: list[Firing],
     final_state: tuple[float, float],
@@ -177,6 +177,13 @@ def _summarise(
     params: PendulumParams,
     region: FeedbackRegion | None = None,
 ) -> SimulationResult:
+    """
+    Judge a finished run: caught or not, revolutions, excursions, returns, cost.
+
+    ``trajectory`` holds every tick; ``final_state`` (theta unwrapped rad, rad/s)
+    is the state after the last one. The graph's rebuilt runs
+    (:mod:`pendulum_ros.core.graph_result`) are judged by this same function.
+    """
     theta_end, omega_end = final_state
     modes = trajectory.mode
     caught = False
@@ -232,4 +239,5 @@ __all__ = [
     'Trajectory',
     'simulate',
     'simulate_from_boundary',
+    'summarise_run',
 ]

@@ -75,19 +75,17 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from ..core.errors import PendulumError
 from ..core.params import load_params, PARAMETER_SPECS, PendulumParams
 from ..core.sensing import Measurement
+from ..core.topics import (  # noqa: F401 (re-exported for the nodes)
+    command_topic,
+    EVENTS_TOPIC,
+    GROUND_TRUTH_TOPIC,
+    JOINT_NAME,
+    JOINT_STATES_TOPIC,
+    KICK_TOPIC,
+    TABLE_TOPIC,
+)
 from ..paths import default_params_file, use_fastdds_profile
 
-JOINT_NAME = 'pendulum_joint'
-
-JOINT_STATES_TOPIC = '/joint_states'
-GROUND_TRUTH_TOPIC = '/pendulum/ground_truth'
-KICK_TOPIC = '/pendulum/kick'
-EVENTS_TOPIC = '/pendulum/feedforward/events'
-TABLE_TOPIC = '/pendulum/protocol_table'
-
-
-def command_topic(source: str) -> str:
-    return f'/pendulum/command/{source}'
 
 
 def reliable(

@@ -90,10 +90,10 @@ from ..core.learning import (
     STRATEGIES,
     Trial,
 )
+from ..core.topics import LEARNER_EVENTS_TOPIC
 from ..core.protocols import MAX_BOUNDARY_SPEED, ProtocolTable, save_table, table_to_yaml
 
 SOURCE = 'learner'
-LEARNER_EVENTS_TOPIC = '/pendulum/learner/events'
 TABLE_RESEND_PERIOD = 2.0  # s of wall time before a table request without reply is sent again
 TIMER_SLACK_NS = 0.5  # as in the feedforward node: rclpy truncates the period to int ns
 MAX_TRIPS_AFTER_DONE = 3  # free trips after the last trial before the session ends uncaught (in-process it would run on)

@@ -18,7 +18,7 @@ Monitor node: prints what the graph did, as it happens and in a final summary.
 Not part of the control loop, so it may read the ground truth (to say whether
 the pendulum was caught). Live lines: kicks, firings, returns into view; on
 shutdown (SIGINT/SIGTERM) the same summary text as ``pendulum-ros simulate``,
-built from the recorded topics by :mod:`pendulum_ros.core.replay`.
+built from the recorded topics by :mod:`pendulum_ros.core.graph_result`.
 """
 
 from __future__ import annotations
@@ -42,12 +42,12 @@ from .common import (
     time_to_ns,
 )
 from .feedforward import read_firing_event
-from .plant import DISTURBANCE_TOPIC
-from ..cli.simulate import describe
 from ..core.feedback import FeedbackRegion
 from ..core.plant import Kick
 from ..core.protocols import load_table
-from ..core.replay import FiredEvent, graph_result
+from ..core.story import run_story
+from ..core.graph_result import FiredEvent, graph_result
+from ..core.topics import DISTURBANCE_TOPIC
 from ..paths import default_table_file
 
 
@@ -128,10 +128,8 @@ class MonitorNode(Node):
             origin_ns=self.origin_ns,
             region=self.region,
         )
-        text = describe(result, self.kicks, self.table, self.table_path)
-        return "summary, from the graph's topics:\n" + text.replace(
-            'reference simulation:', 'graph run:', 1
-        )
+        text = run_story(result, self.kicks, self.table, self.table_path, label='graph run')
+        return "summary, from the graph's topics:\n" + text
 
 
 def spin_monitor(node: MonitorNode) -> None:

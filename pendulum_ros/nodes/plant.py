@@ -77,9 +77,9 @@ from .common import (
 )
 from ..core.errors import ParameterError
 from ..core.lockstep import CommandBook, tick_at_or_after
+from ..core.topics import DISTURBANCE_TOPIC
 from ..core.plant import Kick, Plant, steps_for
 
-DISTURBANCE_TOPIC = '/pendulum/disturbance'
 CLOCK_PERIOD_NS = 10_000_000  # ns of sim time between /clock messages while integrating freely
 REPUBLISH_PERIOD = 0.1  # s wall: /clock is re-sent while waiting (rclpy subscribes it best-effort)
 SPIN_EVERY_TICKS = 20  # ticks: kicks and parameter services are served this often in lockstep

@@ -43,14 +43,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .run import COMMAND_PREFIX, RecordedRun
+from .run import RecordedRun
+from ..core.topics import command_topic, LEARNER_EVENTS_TOPIC
 from ..core.dynamics import wrap_angle
 from ..core.feedback import FeedbackRegion
 from ..core.params import PendulumParams
 from ..core.protocols import ProtocolTable, table_from_dict
 
-LEARNER_EVENTS_TOPIC = '/pendulum/learner/events'  # as nodes/learner.py (not imported: rclpy)
-LEARNER_COMMAND_TOPIC = COMMAND_PREFIX + 'learner'
+LEARNER_COMMAND_TOPIC = command_topic('learner')
 LEARNER_SOURCE = 'learner'
 FEEDFORWARD_SOURCE = 'feedforward'
 BURN_COLOUR = 'red'

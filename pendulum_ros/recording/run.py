@@ -31,6 +31,14 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.topics import (
+    COMMAND_PREFIX,
+    DISTURBANCE_TOPIC,
+    EVENTS_TOPIC,
+    GROUND_TRUTH_TOPIC,
+    JOINT_STATES_TOPIC,
+    TABLE_TOPIC,
+)
 from .reader import iter_decoded, McapRun, open_run
 from ..core.controller import FeedforwardTrigger
 from ..core.dynamics import angle_from_upright
@@ -40,12 +48,6 @@ from ..core.protocols import ProtocolTable, table_from_dict
 from ..core.sensing import Measurement
 from ..core.simulator import CATCH_ANGLE_TOLERANCE, CATCH_RATE_TOLERANCE
 
-JOINT_STATES_TOPIC = '/joint_states'
-GROUND_TRUTH_TOPIC = '/pendulum/ground_truth'
-EVENTS_TOPIC = '/pendulum/feedforward/events'
-TABLE_TOPIC = '/pendulum/protocol_table'
-DISTURBANCE_TOPIC = '/pendulum/disturbance'
-COMMAND_PREFIX = '/pendulum/command/'
 GAP_PERIODS = 20  # missing ticks that count as "out of view"
 ANALYSED_TOPICS = {
     JOINT_STATES_TOPIC,

@@ -33,7 +33,7 @@ import numpy as np
 from .controller import Firing, Mode
 from .feedback import FeedbackRegion
 from .params import PendulumParams
-from .simulator import _summarise, SimulationResult, Trajectory
+from .simulator import SimulationResult, summarise_run, Trajectory
 
 
 @dataclass(frozen=True)
@@ -85,7 +85,7 @@ def graph_result(
     region: FeedbackRegion | None = None,
 ) -> SimulationResult:
     """
-    The graph's run as a :class:`SimulationResult`.
+    Rebuild the graph's run as a :class:`SimulationResult`.
 
     ``truth``: (stamp ns, theta rad unwrapped, theta' rad/s, torque N m) per tick,
     in tick order; ``samples``: {stamp ns: (theta, theta')}; ``final_state``: the
@@ -107,7 +107,7 @@ def graph_result(
         visible=np.array([int(t) in shifted for t in t_ns], dtype=bool),
     )
     duration = len(truth) * params.control_period
-    return _summarise(
+    return summarise_run(
         trajectory, [e.firing for e in shifted_fired], final_state, duration, params, region
     )
 
