@@ -134,7 +134,8 @@ def test_the_eigenvector_design_puts_a_closed_loop_eigenvector_on_the_homoclinic
 
 
 def test_the_printed_gain_is_the_eigenvalue_gap_of_the_aligned_design_not_the_aligned_gain():
-    # docs/feedback.md: 309.9 = sqrt(k2^2 - 4 (k1 - a)) for k2 = k1/sqrt(a), i.e. (k1 - 2a)/sqrt(a).
+    # docs/feedback.md: 309.9 = sqrt(k2^2 - 4 (k1 - a)) for k2 = k1/sqrt(a),
+    # i.e. (k1 - 2a)/sqrt(a).
     k2_aligned = eigenvector_aligned_rate_gain(PendulumParams())
     values = np.linalg.eigvals(_closed_loop(1000.0, k2_aligned))
     assert abs(values[0] - values[1]) == pytest.approx(309.9, abs=0.01)

@@ -132,7 +132,8 @@ def test_modules_are_small_enough_to_read_at_one_sitting():
     too_long = []
     for path, module in package_modules():
         lines = len(path.read_text().splitlines())
-        limit = MAX_NODE_MODULE_LINES if module.startswith('pendulum_ros.nodes.') else MAX_MODULE_LINES
+        is_node_module = module.startswith('pendulum_ros.nodes.')
+        limit = MAX_NODE_MODULE_LINES if is_node_module else MAX_MODULE_LINES
         if lines > limit:
             too_long.append(f'{module}: {lines} lines (at most {limit})')
     assert not too_long, '\n'.join(too_long)

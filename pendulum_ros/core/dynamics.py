@@ -102,12 +102,15 @@ def rk4_step(theta, omega, torque, params: PendulumParams, dt: float | None = No
         Torque (N m), broadcast against the state. Not saturated here: the
         caller decides (the plant saturates the sum of its commands).
     params : PendulumParams
+        The model (mass, length, gravity).
     dt : float, optional
         Step in s; ``params.control_period`` when omitted.
 
     Returns
     -------
-    (theta, omega) after the step, same shapes as the inputs.
+    tuple
+        (theta, omega) after the step, same shapes as the inputs.
+
     """
     h = params.control_period if dt is None else dt
     a = params.gravity_over_length

@@ -64,14 +64,14 @@ class FeedbackRegion:
         return -self.edge_speed / (2.0 * self.half_width)
 
     def contains(self, theta, omega):
-        """True where (theta, omega) lies in the region (vectorised; edges included)."""
+        """Tell where (theta, omega) lies in the region (vectorised; edges included)."""
         offset = angle_from_upright(theta)
         inside_window = np.abs(offset) <= self.half_width
         inside_band = np.abs(omega - self.slope * offset) <= 0.5 * self.edge_speed
         return inside_window & inside_band
 
     def vertices(self) -> np.ndarray:
-        """The four corners as (theta, theta') rows, rad and rad/s, counter-clockwise."""
+        """Return the four corners as (theta, theta') rows, rad and rad/s, counter-clockwise."""
         w, h = self.half_width, self.edge_speed
         return np.array([[np.pi - w, 0.0], [np.pi + w, -h], [np.pi + w, 0.0], [np.pi - w, h]])
 
@@ -137,8 +137,17 @@ def measure_basin(
 
     Parameters
     ----------
-    offsets : array of theta - pi, rad; default 61 points across the window.
-    rates : array of theta', rad/s; default 121 points over [-4, 4].
+    params : PendulumParams
+        The model; its feedback gains and visible window are the ones measured.
+    offsets : ndarray, optional
+        Grid of theta - pi, rad; default 61 points across the window.
+    rates : ndarray, optional
+        Grid of theta', rad/s; default 121 points over [-4, 4].
+    horizon : float
+        Simulated time per state, s.
+    angle_tolerance, rate_tolerance : float
+        How close to upright (rad, rad/s) a captured state ends.
+
     """
     if offsets is None:
         offsets = np.linspace(-params.visible_half_width, params.visible_half_width, 61)

@@ -141,7 +141,8 @@ class PendulumParams:
             )
         if self.feedback_gain_rate <= 0.0:
             raise ParameterError(
-                f"parameter 'feedback_gain_rate' = {self.feedback_gain_rate:g} N m s/rad must be > 0"
+                f"parameter 'feedback_gain_rate' = {self.feedback_gain_rate:g} N m s/rad "
+                'must be > 0'
             )
 
     # Derived quantities used throughout; cheap, so computed on demand.
@@ -162,7 +163,7 @@ class PendulumParams:
 
     @property
     def control_period_ns(self) -> int:
-        """The control period in integer nanoseconds."""
+        """Return the control period in integer nanoseconds."""
         return int(round(self.control_period * 1e9))
 
     @property
@@ -171,7 +172,7 @@ class PendulumParams:
         return (self.feedback_gain_angle, self.feedback_gain_rate)
 
     def replace(self, **changes: Any) -> 'PendulumParams':
-        """A copy with some fields changed (validated like any construction)."""
+        """Return a copy with some fields changed (validated like any construction)."""
         return params_from_mapping({**asdict(self), **changes})
 
     def to_dict(self) -> dict[str, float]:

@@ -43,8 +43,10 @@ from .sensing import check_state, Measurement, observe
 @dataclass(frozen=True)
 class Kick:
     """
-    A disturbance: at time ``t`` (s, rounded up to a control step) add
-    ``delta_omega`` (rad/s) to the angular velocity.
+    A disturbance: a change of the angular velocity at a given time.
+
+    At time ``t`` (s, rounded up to a control step) ``delta_omega`` (rad/s) is
+    added to the angular velocity.
     """
 
     t: float
@@ -52,7 +54,7 @@ class Kick:
 
 
 def kick_tick(t: float, dt_ns: int) -> int:
-    """The control tick at which a kick scheduled for ``t`` s is applied (rounded up)."""
+    """Return the control tick at which a kick scheduled for ``t`` s is applied (rounded up)."""
     return int(math.ceil(t * 1e9 / dt_ns - 1e-9))
 
 
@@ -70,7 +72,7 @@ def kick_schedule(kicks: Sequence[Kick], dt_ns: int) -> dict[int, float]:
 
 
 def steps_for(duration: float, params: PendulumParams) -> int:
-    """Number of control ticks in ``duration`` s (the last partial one included)."""
+    """Count the control ticks in ``duration`` s (the last partial one included)."""
     if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
         raise PendulumError(f'duration must be a positive number of seconds, got {duration!r}')
     return int(math.ceil(duration / params.control_period - 1e-9))
@@ -100,7 +102,7 @@ class Plant:
         return self.tick * self.dt_ns
 
     def kick_now(self, delta_omega: float) -> None:
-        """A run-time kick (rad/s), applied at the start of the next tick."""
+        """Kick the pendulum by ``delta_omega`` rad/s at the start of the next tick."""
         if not math.isfinite(delta_omega):
             raise PendulumError(f'kick must be a finite rad/s change, got {delta_omega!r}')
         self.pending_kick += delta_omega

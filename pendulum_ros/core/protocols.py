@@ -157,7 +157,8 @@ def validate_rows(rows: Sequence[Protocol]) -> None:
             raise TableError(f"{where}: 'tau' = {row.tau:g} s must be >= 0")
         if row.t1 + row.tau > MAX_PROTOCOL_DURATION:
             raise TableError(
-                f'{where}: t1 + tau = {row.t1 + row.tau:g} s exceeds the limit {MAX_PROTOCOL_DURATION:g} s'
+                f'{where}: t1 + tau = {row.t1 + row.tau:g} s exceeds the limit '
+                f'{MAX_PROTOCOL_DURATION:g} s'
             )
         if previous is not None:
             if row.v_min < previous.v_min:
@@ -166,7 +167,8 @@ def validate_rows(rows: Sequence[Protocol]) -> None:
                 )
             if row.v_min < previous.v_max:
                 raise TableError(
-                    f'{where}: overlaps row {index - 1} ({previous.name!r}): v_min = {row.v_min:g} '
+                    f'{where}: overlaps row {index - 1} ({previous.name!r}): '
+                    f'v_min = {row.v_min:g} '
                     f'< previous v_max = {previous.v_max:g} rad/s'
                 )
         previous = row
@@ -197,12 +199,14 @@ def table_from_dict(document: Any, source_name: str = 'table') -> ProtocolTable:
         unknown = sorted(set(row) - set(_ROW_KEYS))
         if unknown:
             raise TableError(
-                f'{source_name}: protocol row {index}: unknown key(s) {", ".join(map(repr, unknown))}'
+                f'{source_name}: protocol row {index}: '
+                f'unknown key(s) {", ".join(map(repr, unknown))}'
             )
         missing = [key for key in _ROW_KEYS if key not in row]
         if missing:
             raise TableError(
-                f'{source_name}: protocol row {index}: missing key(s) {", ".join(map(repr, missing))}'
+                f'{source_name}: protocol row {index}: '
+                f'missing key(s) {", ".join(map(repr, missing))}'
             )
         protocols.append(Protocol(**{key: row[key] for key in _ROW_KEYS}))
     try:
@@ -226,18 +230,20 @@ def load_table(path: str | Path) -> ProtocolTable:
 
 
 def table_to_yaml(table: ProtocolTable) -> str:
-    """The table as YAML text, one row per line, with units in the header."""
+    """Write the table as YAML text, one row per line, with units in the header."""
+    source = yaml.safe_dump(table.source, default_style=None, width=10_000)
     lines = [
         '# Feedforward protocol table of pendulum_ros (see pendulum_ros/core/protocols.py).',
         "# v_min, v_max: |theta'| at the decision boundary, rad/s; t1: delay after the",
         "# crossing, s; tau: burn duration, s (torque -u_max sign(theta'_0)).",
         f'format: {TABLE_FORMAT}',
-        f'source: {yaml.safe_dump(table.source, default_style=None, width=10_000).strip().removesuffix("...").strip()}',
+        f'source: {source.strip().removesuffix("...").strip()}',
         'protocols:',
     ]
     for p in table.protocols:
         lines.append(
-            f'  - {{name: {p.name}, v_min: {p.v_min!r}, v_max: {p.v_max!r}, t1: {p.t1!r}, tau: {p.tau!r}}}'
+            f'  - {{name: {p.name}, v_min: {p.v_min!r}, v_max: {p.v_max!r}, '
+            f't1: {p.t1!r}, tau: {p.tau!r}}}'
         )
     return '\n'.join(lines) + '\n'
 

@@ -54,12 +54,12 @@ def check_state(theta: float, omega: float) -> None:
 
 
 def is_visible(theta, params: PendulumParams):
-    """True where |theta - pi| (wrapped) <= w: the sensor sees the pendulum."""
+    """Tell where the sensor sees the pendulum: True where |theta - pi| (wrapped) <= w."""
     return abs(angle_from_upright(theta)) <= params.visible_half_width
 
 
 def observe(t_ns: int, theta: float, omega: float, params: PendulumParams) -> Measurement | None:
-    """The sensor: a :class:`Measurement` inside the visible window, else ``None``."""
+    """Measure like the sensor: a :class:`Measurement` inside the visible window, else None."""
     if not is_visible(theta, params):
         return None
     return Measurement(int(t_ns), float(wrap_angle(theta)), float(omega))

@@ -93,7 +93,7 @@ class SimulationResult:
     params: PendulumParams = field(repr=False)
 
     def summary(self) -> dict:
-        """JSON-ready summary (SI units)."""
+        """Summarise the run as a JSON-ready dict (SI units)."""
         return {
             'caught': self.caught,
             'catch_time': self.catch_time,
