@@ -90,6 +90,28 @@ PARAMETER_SPECS: dict[str, ParameterSpec] = {
 }
 
 
+def checked_number(name: str, value: Any, specs: Mapping[str, ParameterSpec]) -> float:
+    """
+    Return ``value`` as a float if it is a finite number in the range of ``specs[name]``.
+
+    Otherwise raise :class:`ParameterError` with one line naming the parameter,
+    its allowed range and unit. Shared by every parameter group (physics here,
+    the uncertain world in :mod:`pendulum_ros.core.uncertainty`).
+    """
+    spec = specs[name]
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(
+            f"parameter '{name}' must be a number in [{spec.minimum:g}, "
+            f'{spec.maximum:g}] {spec.unit}, got {value!r}'
+        )
+    if not math.isfinite(value) or not spec.minimum <= value <= spec.maximum:
+        raise ParameterError(
+            f"parameter '{name}' = {value!r} is outside the allowed range "
+            f'[{spec.minimum:g}, {spec.maximum:g}] {spec.unit}'
+        )
+    return float(value)
+
+
 @dataclass(frozen=True)
 class PendulumParams:
     """
@@ -112,19 +134,8 @@ class PendulumParams:
 
     def __post_init__(self) -> None:
         for field in fields(self):
-            value = getattr(self, field.name)
-            spec = PARAMETER_SPECS[field.name]
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ParameterError(
-                    f"parameter '{field.name}' must be a number in [{spec.minimum:g}, "
-                    f'{spec.maximum:g}] {spec.unit}, got {value!r}'
-                )
-            if not math.isfinite(value) or not spec.minimum <= value <= spec.maximum:
-                raise ParameterError(
-                    f"parameter '{field.name}' = {value!r} is outside the allowed range "
-                    f'[{spec.minimum:g}, {spec.maximum:g}] {spec.unit}'
-                )
-            object.__setattr__(self, field.name, float(value))
+            value = checked_number(field.name, getattr(self, field.name), PARAMETER_SPECS)
+            object.__setattr__(self, field.name, value)
         period_ns = self.control_period * 1e9
         if abs(period_ns - round(period_ns)) > 1e-6:
             raise ParameterError(
@@ -196,13 +207,19 @@ def params_from_mapping(values: Mapping[str, Any], source: str = 'parameters') -
     return PendulumParams(**dict(values))
 
 
-def load_params(path: str | Path) -> PendulumParams:
+#: Parameter groups that share the file but are not physics; :func:`load_params`
+#: leaves them to their own loaders (``uncertainty``: core/uncertainty.py).
+PARAMETER_GROUPS = ('uncertainty',)
+
+
+def read_parameter_document(path: str | Path) -> dict[str, Any]:
     """
-    Read parameters from a ROS 2 parameter file or a plain YAML mapping.
+    Read the parameter mapping of a ROS 2 parameter file or a plain YAML mapping.
 
     Accepted layouts: ``{"/**": {"ros__parameters": {...}}}`` (the one shipped
     in ``config/pendulum.yaml``), ``{<node name>: {"ros__parameters": {...}}}``
-    with exactly one node, or a flat mapping of field names to values.
+    with exactly one node, or a flat mapping of field names to values. Groups
+    (:data:`PARAMETER_GROUPS`) stay nested mappings in the result.
     """
     path = Path(path)
     try:
@@ -219,7 +236,19 @@ def load_params(path: str | Path) -> PendulumParams:
             document = section['ros__parameters']
             if not isinstance(document, dict):
                 raise ParameterError(f"{path}: 'ros__parameters' must be a mapping")
-    return params_from_mapping(document, source=str(path))
+    return document
+
+
+def load_params(path: str | Path) -> PendulumParams:
+    """
+    Read the physics parameters from a parameter file (see :func:`read_parameter_document`).
+
+    Parameter groups (the ``uncertainty`` group) are skipped here: the model the
+    controllers believe never reads the plant's truth.
+    """
+    document = read_parameter_document(path)
+    physics = {key: value for key, value in document.items() if key not in PARAMETER_GROUPS}
+    return params_from_mapping(physics, source=str(path))
 
 
 def eigenvector_aligned_rate_gain(

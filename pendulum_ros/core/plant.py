@@ -24,6 +24,13 @@ One control tick k (time t_k = k dt, integer ns) is, in this order:
 3. :meth:`Plant.advance` -- one RK4 step with the saturated torque held over
    [t_k, t_k+1).
 
+With an active :class:`~pendulum_ros.core.uncertainty.Uncertainty` the plant's
+:class:`~pendulum_ros.core.world.UncertainWorld` sits in steps 1 and 3: the
+samples delivered at t_k (noisy, possibly late, possibly none) are
+:attr:`Plant.delivered`, oldest first, and :meth:`Plant.advance` applies the
+actuator (delay, gain, noise), the disturbance and the true dynamics. With
+none (the default) the plant runs exactly the code path it always ran.
+
 Because the simulator and the node call exactly this, a lockstep run of the
 graph integrates the same floating-point operations as the reference.
 """
@@ -38,6 +45,8 @@ from .dynamics import rk4_step
 from .errors import PendulumError
 from .params import PendulumParams
 from .sensing import check_state, Measurement, observe
+from .uncertainty import Uncertainty
+from .world import UncertainWorld
 
 
 @dataclass(frozen=True)
@@ -86,7 +95,16 @@ class Plant:
         params: PendulumParams,
         initial_state: tuple[float, float],
         kicks: Sequence[Kick] = (),
+        uncertainty: Uncertainty | None = None,
+        trial: tuple[int, ...] = (),
     ):
+        """
+        Start at ``initial_state`` (rad, rad/s) at tick 0.
+
+        ``uncertainty`` (default: none) is how the world differs from
+        ``params``; ``trial`` keys its random streams (``(i,)`` for trial i of
+        a Monte Carlo run, ``()`` for a single run).
+        """
         theta, omega = (float(v) if isinstance(v, (int, float)) else v for v in initial_state)
         check_state(theta, omega)
         self.params = params
@@ -96,6 +114,9 @@ class Plant:
         self.tick = 0
         self.kicks = kick_schedule(kicks, self.dt_ns)
         self.pending_kick = 0.0  # rad/s, run-time kicks waiting for the next tick
+        active = uncertainty is not None and uncertainty.active
+        self.world = UncertainWorld(params, uncertainty, trial) if active else None
+        self.delivered: list[Measurement] = []  # samples delivered at this tick, oldest first
 
     @property
     def t_ns(self) -> int:
@@ -108,15 +129,31 @@ class Plant:
         self.pending_kick += delta_omega
 
     def begin_tick(self) -> tuple[float, Measurement | None]:
-        """Apply the kicks due now; return (kick applied rad/s, the sensor's measurement)."""
+        """
+        Apply the kicks due now; return (kick applied rad/s, the newest sample delivered).
+
+        Without uncertainty the sample is the state at t_k (None out of view).
+        With it, every sample due by t_k is in :attr:`delivered` (oldest
+        first, each stamped with the instant it describes) and the newest is
+        returned (None when nothing arrives).
+        """
         kick = self.kicks.pop(self.tick, 0.0) + self.pending_kick
         self.pending_kick = 0.0
         if kick:
             self.omega += kick
-        return kick, observe(self.t_ns, self.theta, self.omega, self.params)
+        if self.world is None:
+            measurement = observe(self.t_ns, self.theta, self.omega, self.params)
+            self.delivered = [] if measurement is None else [measurement]
+            return kick, measurement
+        self.delivered = self.world.sense(self.tick, self.t_ns, self.theta, self.omega)
+        return kick, (self.delivered[-1] if self.delivered else None)
 
     def advance(self, torque: float) -> None:
-        """Integrate one control period with ``torque`` (N m, already saturated) held."""
-        theta, omega = rk4_step(self.theta, self.omega, torque, self.params)
+        """Integrate one control period with ``torque`` (N m, the saturated command) held."""
+        if self.world is None:
+            theta, omega = rk4_step(self.theta, self.omega, torque, self.params)
+        else:
+            applied = self.world.applied_torque(self.tick, torque, self.theta)
+            theta, omega = self.world.step(self.theta, self.omega, applied)
         self.theta, self.omega = float(theta), float(omega)
         self.tick += 1

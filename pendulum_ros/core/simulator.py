@@ -25,6 +25,11 @@ It is the yardstick of the ROS graph: per control step k (t_k = k dt) it
 
 The graph in lockstep mode performs exactly these operations in the same
 order, so its samples must equal this simulator's.
+
+With an :class:`~pendulum_ros.core.uncertainty.Uncertainty` the plant's world
+decides what the controller hears in step 2 (every sample delivered at t_k is
+handed over in order, stamped with the instant it describes) and what the
+torque does in step 4; the controller keeps the model it believes, ``params``.
 """
 
 from __future__ import annotations
@@ -41,6 +46,7 @@ from .feedback import FeedbackRegion
 from .params import PendulumParams
 from .plant import Kick, Plant, steps_for
 from .protocols import ProtocolTable
+from .uncertainty import Uncertainty
 
 #: A run counts as caught when it ends under feedback this close to upright.
 CATCH_ANGLE_TOLERANCE = 0.01  # rad
@@ -53,8 +59,9 @@ class Trajectory:
     Per control step: the state at t_k and the torque held over [t_k, t_k+1).
 
     Arrays of equal length n: ``t`` (s), ``theta`` (rad, unwrapped),
-    ``omega`` (rad/s), ``torque`` (N m), ``mode`` (:class:`Mode` values),
-    ``visible`` (bool: a sensor sample exists at t_k).
+    ``omega`` (rad/s), ``torque`` (N m, the controllers' saturated command),
+    ``mode`` (:class:`Mode` values), ``visible`` (bool: a sensor sample was
+    delivered at t_k; without uncertainty, the state at t_k was in view).
     """
 
     t: np.ndarray
@@ -91,6 +98,7 @@ class SimulationResult:
     final_state: tuple[float, float]  # (theta wrapped to [0, 2 pi) rad, theta' rad/s)
     duration: float  # s
     params: PendulumParams = field(repr=False)
+    uncertainty: Uncertainty | None = None  # how the world differed from params, if it did
 
     def summary(self) -> dict:
         """Summarise the run as a JSON-ready dict (SI units)."""
@@ -128,9 +136,17 @@ def simulate(
     duration: float,
     kicks: Sequence[Kick] = (),
     region: FeedbackRegion | None = None,
+    uncertainty: Uncertainty | None = None,
+    trial: tuple[int, ...] = (),
 ) -> SimulationResult:
-    """Run plant + hybrid controller from ``initial_state`` (rad, rad/s) for ``duration`` s."""
-    plant = Plant(params, initial_state, kicks)
+    """
+    Run plant + hybrid controller from ``initial_state`` (rad, rad/s) for ``duration`` s.
+
+    ``uncertainty`` (default none: the plant is the model) is applied by the
+    plant with the random streams of ``trial`` (see
+    :class:`~pendulum_ros.core.plant.Plant`).
+    """
+    plant = Plant(params, initial_state, kicks, uncertainty, trial)
     steps = steps_for(duration, params)
     controller = HybridController(params, table, region)
     ts = np.empty(steps)
@@ -143,6 +159,11 @@ def simulate(
     for k in range(steps):
         t_ns = plant.t_ns
         _, measurement = plant.begin_tick()
+        # Late samples can arrive together; each goes to the controllers in order.
+        for sample in plant.delivered[:-1]:
+            early = controller.update(t_ns, sample)
+            if early.sample.fired is not None:
+                firings.append(early.sample.fired)
         output = controller.update(t_ns, measurement)
         if output.sample is not None and output.sample.fired is not None:
             firings.append(output.sample.fired)
@@ -152,7 +173,7 @@ def simulate(
     theta, omega = plant.theta, plant.omega
 
     trajectory = Trajectory(ts, thetas, omegas, torques, modes, visible)
-    return summarise_run(
+    result = summarise_run(
         trajectory,
         firings,
         (theta, omega),
@@ -160,6 +181,9 @@ def simulate(
         params,
         controller.feedback.region,
     )
+    if plant.world is not None:
+        result.uncertainty = uncertainty
+    return result
 
 
 def simulate_from_boundary(

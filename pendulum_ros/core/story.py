@@ -51,6 +51,8 @@ def run_story(
         f'K = [{params.feedback_gain_angle:g}, {params.feedback_gain_rate:g}], '
         f'table {table_path} ({len(table)} protocols, {low:.2f}-{high:.2f} rad/s)'
     ]
+    if result.uncertainty is not None:
+        lines.append(f'  uncertainty: {result.uncertainty.describe()}')
     events = [(k.t, f'kick {k.delta_omega:+.3f} rad/s') for k in kicks]
     for f in result.firings:
         crossing = f.crossing_time_ns * 1e-9
