@@ -100,3 +100,37 @@ def test_the_eigenvector_gain_design_also_catches_the_fig4_kick():
         run_cli('simulate', '--json', '--gain-design', 'eigenvector', '--duration', '6').stdout
     )
     assert summary['caught']
+
+
+def test_uncertainty_options_are_applied_and_named_in_the_story_and_the_json():
+    args = ('simulate', '--sensor-noise', '0.01,0.1', '--latency', '0.02', '--friction', '0.02')
+    result = run_cli(*args, '--seed', '3', '--duration', '4')
+    assert result.returncode == 0, result.stderr
+    expected = (
+        '  uncertainty: sensor_noise_angle = 0.01 rad, sensor_noise_rate = 0.1 rad/s, '
+        'sensor_latency = 0.02 s, friction = 0.02 N m s/rad (seed 3)'
+    )
+    assert result.stdout.splitlines()[1] == expected
+    summary = json.loads(run_cli(*args, '--seed', '3', '--duration', '4', '--json').stdout)
+    assert summary['uncertainty']['sensor_latency'] == 0.02
+    assert summary['uncertainty']['seed'] == 3
+    plain = json.loads(run_cli('simulate', '--duration', '4', '--json').stdout)
+    assert summary['cost'] != plain['cost']  # the world really was different
+
+
+def test_without_uncertainty_options_the_story_has_no_uncertainty_line():
+    result = run_cli('simulate', '--duration', '4')
+    assert 'uncertainty' not in result.stdout
+
+
+@pytest.mark.parametrize(
+    'option, value, field',
+    [('--latency', '2', 'sensor_latency'), ('--dropout', '-0.1', 'sensor_dropout')],
+)
+def test_a_bad_uncertainty_option_is_refused_in_one_line_naming_the_field_and_range(
+    option, value, field
+):
+    result = run_cli('simulate', option, value)
+    assert result.returncode == 2
+    (line,) = result.stderr.strip().splitlines()
+    assert f"'{field}'" in line and 'allowed range' in line
