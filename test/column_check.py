@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Compare the columnar fast path (recording/columns.py) with the reference decoder (recording/cdr.py).
+Compare the column fast path (recording/columns.py) with the reference decoder (recording/cdr.py).
 
 Not a test module: the recording tests import it.
 """
@@ -26,20 +26,33 @@ from pendulum_ros.recording.cdr import decoder_for
 from pendulum_ros.recording.columns import column_decoder_for
 
 
+def is_message(value) -> bool:
+    """Whether ``value`` is a decoded message (``mcap_ros2`` objects declare their fields)."""
+    return hasattr(type(value), '__slots__') and not isinstance(value, (str, int, float))
+
+
 def flatten(value, prefix: str = '', out: dict | None = None) -> dict:
     """
-    {path: leaf} of a decoded dict: nested messages as 'a.b', sequences of messages as 'a[i].b' plus
-    ('#', 'a') -> length; primitive arrays stay tuples.
+    Return {path: leaf} of a decoded message.
+
+    Nested messages as 'a.b', sequences of messages as 'a[i].b', every array or
+    sequence also as ('#', 'a') -> length; arrays of numbers as tuples.
     """
     out = {} if out is None else out
-    for name, item in value.items():
+    for name in type(value).__slots__:
+        item = getattr(value, name)
         path = prefix + name
-        if isinstance(item, dict):
+        if is_message(item):
             flatten(item, path + '.', out)
-        elif isinstance(item, list) and (not item or isinstance(item[0], dict)):
+        elif isinstance(item, list):
             out[('#', path)] = len(item)
-            for index, element in enumerate(item):
-                flatten(element, f'{path}[{index}].', out)
+            if item and is_message(item[0]):
+                for index, element in enumerate(item):
+                    flatten(element, f'{path}[{index}].', out)
+            elif item and isinstance(item[0], str):
+                out[path] = item
+            elif item:
+                out[path] = tuple(item)
         else:
             out[path] = item
     return out

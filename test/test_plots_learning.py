@@ -27,16 +27,12 @@ from types import SimpleNamespace
 
 import numpy as np
 from pendulum_ros.cli import main
+from pendulum_ros.cli.plot import plot_learning
 from pendulum_ros.core.params import load_params
 from pendulum_ros.core.protocols import load_table
 from pendulum_ros.paths import default_params_file, default_table_file
-from pendulum_ros.recording.learning_figure import (
-    is_learning_run,
-    LEARNER_COMMAND_TOPIC,
-    learner_record,
-    learning_figure,
-    plot_learning,
-)
+from pendulum_ros.plotting.learning import learning_figure
+from pendulum_ros.recording.learning import is_learning_run, LEARNER_COMMAND_TOPIC, learner_record
 from pendulum_ros.recording.run import load_run
 import pytest
 

@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The recording format, without DDS: schemas, the MCAP writer read by independent readers, damage."""
+"""The recording format, without DDS: schemas, the writer read by independent readers, damage."""
 
 from pathlib import Path
 
@@ -113,7 +113,7 @@ def test_a_closed_run_is_read_by_rosbags_and_by_the_mcap_library(tmp_path):
         assert sum(1 for _ in reader.iter_messages()) == 3030
 
 
-def test_own_decoder_agrees_with_rosbags(tmp_path):
+def test_reference_decoder_agrees_with_rosbags(tmp_path):
     write_run(tmp_path / 'run', samples=50)
     run = open_run(tmp_path / 'run')
     schema = run.schemas[run.topics()['/joint_states'].schema_id]
@@ -122,8 +122,8 @@ def test_own_decoder_agrees_with_rosbags(tmp_path):
         ours = decode(message.data)
         theirs = TYPESTORE.deserialize_cdr(message.data, 'sensor_msgs/msg/JointState')
         assert (
-            ours['position'][0] == theirs.position[0]
-            and ours['header']['stamp']['sec'] == theirs.header.stamp.sec
+            ours.position[0] == theirs.position[0]
+            and ours.header.stamp.sec == theirs.header.stamp.sec
         )
 
 

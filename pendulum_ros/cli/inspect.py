@@ -69,7 +69,8 @@ def run(args: argparse.Namespace) -> int:
 
 def inspect_run(path: Path, params_path: Path | None, table_path: Path | None) -> dict:
     from ..core.simulator import firing_summary
-    from ..recording.run import catches, derived_firings, load_run, recorded_table
+    from ..recording.events import catches, derived_firings
+    from ..recording.run import load_run, recorded_table
 
     recorded = load_run(path)
     mcap = recorded.mcap

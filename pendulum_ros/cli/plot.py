@@ -16,10 +16,10 @@
 ``pendulum-ros plot FIGURE``: the paper's figures as PNG, SVG or PDF (headless).
 
 FIGURE is fig1 (DP policy map with the two Fig. 1 runs; from --dp FILE.npz or
-a fresh DP) or fig3 (trips from the boundary, t1 and tau against the
-boundary speed, the minimal set; from --sweep FILE.csv or a fresh
-optimisation, and --table). The first positional names what to plot so that
-recordings (RUN.mcap) can be added as another kind of target.
+a fresh DP), fig3 (trips from the boundary, t1 and tau against the boundary
+speed, the minimal set; from --sweep FILE.csv or a fresh optimisation, and
+--table), or a recorded run (bag folder or .mcap): Fig. 4 of a run, Fig. 5 of
+a learning session.
 """
 
 from __future__ import annotations
@@ -29,12 +29,26 @@ import json
 from pathlib import Path
 
 from .common import UsageError, writable_path
+from ..core.params import load_params
+from ..core.protocols import load_table
+from ..paths import default_params_file, default_table_file
 
 # The figure modules (scipy, matplotlib) are imported where they are used: every
 # pendulum-ros command builds this parser, and `inspect RUN` should not pay for them.
 
+FIGURES = {
+    'fig1': 'DP policy map, homoclinic orbit and the two Fig. 1 runs',
+    'fig3': 'trips from the boundary, t1/tau against the boundary speed, the minimal set',
+}
+TARGETS = {
+    **FIGURES,
+    'RUN': 'a recorded run (bag folder or .mcap): Fig. 4 + phase portrait; '
+    'a learning session: Fig. 5',
+}
+
 
 def figure_path(text: str) -> Path:
+    """Parse a writable figure file name ending in .png, .svg or .pdf."""
     path = writable_path(text)
     if path.suffix.lower() not in ('.png', '.svg', '.pdf'):
         raise argparse.ArgumentTypeError(
@@ -44,17 +58,11 @@ def figure_path(text: str) -> Path:
 
 
 def register(subparsers) -> None:
-    FIGURES = {  # names as in pendulum_ros.plotting.FIGURES (not imported here: matplotlib)
-        'fig1': 'DP policy map, homoclinic orbit and the two Fig. 1 runs',
-        'fig3': 'trips from the boundary, t1/tau against the boundary speed, the minimal set',
-        'RUN': 'a recorded run (bag folder or .mcap): Fig. 4 + phase portrait; a learning session: Fig. 5',
-    }
-
     parser = subparsers.add_parser(
         'plot', help="draw the paper's figures", description=__doc__.split('\n\n')[1]
     )
     parser.add_argument(
-        'figure', metavar='FIGURE', help='; '.join(f'{k}: {v}' for k, v in FIGURES.items())
+        'figure', metavar='FIGURE', help='; '.join(f'{k}: {v}' for k, v in TARGETS.items())
     )
     parser.add_argument(
         '--out', type=figure_path, required=True, metavar='FILE', help='output .png, .svg or .pdf'
@@ -75,7 +83,8 @@ def register(subparsers) -> None:
         '--table',
         type=Path,
         metavar='FILE.yaml',
-        help='fig3: protocol table (default: config/protocols.yaml); RUN: the table for Fig. 4, the offline table drawn beside the learned one for Fig. 5',
+        help='fig3: protocol table (default: config/protocols.yaml); RUN: the table for Fig. 4, '
+        'the offline table drawn beside the learned one for Fig. 5',
     )
     parser.add_argument(
         '--optimum',
@@ -94,57 +103,148 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    prog = 'pendulum-ros plot'
-    if (
-        args.figure.endswith('.mcap') or Path(args.figure).is_dir()
-    ):  # a recorded run: Fig. 4 + phase portrait
-        from ..recording.figures import plot_run_command
-
-        return plot_run_command(
+    """Draw the figure ``args.figure`` names into ``args.out``; return the exit status."""
+    if args.figure.endswith('.mcap') or Path(args.figure).is_dir():
+        return plot_recording(
             Path(args.figure), args.out, args.params, args.table, args.json, args.optimum
         )
-    import numpy as np
-
-    from ..core.dp import DPSettings, FIG1_STARTS, load_npz, simulate_policy, solve
-    from ..core.optimize import load_result, optimize_speeds, PAPER_SPEEDS, stderr_progress
-    from ..core.params import load_params
-    from ..core.protocols import load_table
-    from ..core.simulator import simulate_from_boundary
-    from ..paths import default_params_file, default_table_file
-    from ..plotting import figure_policy, figure_protocols, FIGURES, save_figure
-
     if args.figure not in FIGURES:
         raise UsageError(
-            f'{prog}: error: unknown figure {args.figure!r}; choose from {", ".join(FIGURES)}'
+            f'pendulum-ros plot: error: unknown figure {args.figure!r}; '
+            f'choose from {", ".join(FIGURES)}'
         )
+    from ..plotting.save import save_figure
+
     params = load_params(args.params or default_params_file())
     info: dict = {'figure': args.figure, 'out': str(args.out)}
     if args.figure == 'fig1':
-        result = (
-            load_npz(args.dp)
-            if args.dp
-            else solve(params, DPSettings(n_theta=101, n_omega=101), progress=stderr_progress)
-        )
-        runs = {
-            name: simulate_policy(result, params, start) for name, start in FIG1_STARTS.items()
-        }
-        figure = figure_policy(result, runs, params)
-        info['runs'] = {name: r.summary() for name, r in runs.items()}
+        figure = policy_figure(args, params, info)
     else:
-        table = load_table(args.table or default_table_file())
-        if args.sweep:
-            rows = load_result(args.sweep)
-            speeds, t1, tau, _, caught = (np.array(c) for c in zip(*rows))
-        else:
-            sweep = optimize_speeds(PAPER_SPEEDS, params, progress=stderr_progress)
-            speeds, t1, tau, caught = (sweep.column(c) for c in ('speed', 't1', 'tau', 'caught'))
-        shown = np.unique(np.round(np.linspace(0.5, table.coverage[1], 8), 2))
-        trips = [simulate_from_boundary(params, table, float(v), duration=3.0) for v in shown]
-        figure = figure_protocols(speeds, t1, tau, caught.astype(bool), table, trips, params)
-        info['protocols'] = len(table)
+        figure = protocols_figure(args, params, info)
     save_figure(figure, args.out)
     if args.json:
         print(json.dumps(info, indent=2))
     else:
         print(f'wrote {args.out}')
     return 0
+
+
+def policy_figure(args: argparse.Namespace, params, info: dict):
+    """Fig. 1 from --dp or a fresh 101 x 101 DP; the runs' summaries go into ``info``."""
+    from .common import stderr_progress
+    from ..core.dp import DPSettings, FIG1_STARTS, load_npz, simulate_policy, solve
+    from ..plotting.paper import figure_policy
+
+    result = (
+        load_npz(args.dp)
+        if args.dp
+        else solve(params, DPSettings(n_theta=101, n_omega=101), progress=stderr_progress)
+    )
+    runs = {name: simulate_policy(result, params, start) for name, start in FIG1_STARTS.items()}
+    info['runs'] = {name: r.summary() for name, r in runs.items()}
+    return figure_policy(result, runs, params)
+
+
+def protocols_figure(args: argparse.Namespace, params, info: dict):
+    """Fig. 3 from --sweep or a fresh optimisation of the paper's speeds, and --table."""
+    import numpy as np
+
+    from .common import stderr_progress
+    from ..core.optimize import optimize_speeds, PAPER_SPEEDS
+    from ..core.optimum_file import load_result
+    from ..core.simulator import simulate_from_boundary
+    from ..plotting.paper import figure_protocols
+
+    table = load_table(args.table or default_table_file())
+    if args.sweep:
+        rows = load_result(args.sweep)
+        speeds, t1, tau, _, caught = (np.array(c) for c in zip(*rows))
+    else:
+        sweep = optimize_speeds(PAPER_SPEEDS, params, progress=stderr_progress)
+        speeds, t1, tau, caught = (sweep.column(c) for c in ('speed', 't1', 'tau', 'caught'))
+    shown = np.unique(np.round(np.linspace(0.5, table.coverage[1], 8), 2))
+    trips = [simulate_from_boundary(params, table, float(v), duration=3.0) for v in shown]
+    info['protocols'] = len(table)
+    return figure_protocols(speeds, t1, tau, caught.astype(bool), table, trips, params)
+
+
+def plot_recording(
+    path: Path,
+    out: Path,
+    params_path: Path | None,
+    table_path: Path | None,
+    as_json: bool,
+    optimum: bool = False,
+) -> int:
+    """
+    Draw a recorded run: Fig. 5 for a learning session, else Fig. 4; return the exit status.
+
+    The exit status is 2 for a truncated run (the figure is still written).
+    """
+    from ..recording.learning import is_learning_run
+    from ..recording.reader import truncation_status
+    from ..recording.run import load_run, recorded_table
+
+    run = load_run(path)
+    params = load_params(params_path or default_params_file())
+    info = {'run': str(run.mcap.path), 'out': str(out)}
+    if is_learning_run(run):
+        data = plot_learning(run, out, params, table_path, optimum)
+        info['figure'] = 'fig5'
+        info['recovery'] = run.mcap.recovery.describe()
+        info.update(
+            learned_rows=len(data['bars']), trials=len(data['trials']), reference=data['reference']
+        )
+    else:
+        from ..plotting.run import figure_run, RUN_FIGURE_DPI
+        from ..plotting.save import save_figure
+
+        table = (
+            load_table(table_path)
+            if table_path
+            else (recorded_table(run) or load_table(default_table_file()))
+        )
+        save_figure(figure_run(run, params, table), out, dpi=RUN_FIGURE_DPI, tight=False)
+        info['recovery'] = run.mcap.recovery.describe()
+    recovery = run.mcap.recovery.describe()
+    print(json.dumps(info, indent=2) if as_json else f'wrote {out} ({recovery})')
+    return truncation_status(run.mcap, 'pendulum-ros plot')
+
+
+def plot_learning(
+    run, out: Path, params, reference_path: Path | None, optimum: bool = False
+) -> dict:
+    """
+    Write Fig. 5 of ``run`` to ``out``; return the figure's data.
+
+    The offline reference is ``reference_path`` or the shipped table; with
+    ``optimum``, ``optimize_speeds`` at each learned row's centre (a few s per row).
+    """
+    from ..plotting.learning import learning_figure
+    from ..plotting.save import save_figure
+    from ..recording.learning import learner_record
+
+    path = reference_path or default_table_file()
+    reference = load_table(path)
+    shipped = 'shipped ' if reference_path is None else ''
+    name = f'{shipped}table {Path(path).name} (rows clipped to the range)'
+    learned = learner_record(run).table
+    best = (
+        optimum_at_row_centres(learned, params)
+        if optimum and learned is not None and len(learned)
+        else None
+    )
+    result = learning_figure(run, params, reference, name, best)
+    save_figure(result.figure, out)
+    return result.data
+
+
+def optimum_at_row_centres(table, params):
+    """Return ``optimize_speeds`` at each row's centre speed: (speeds, t1, tau, caught)."""
+    import numpy as np
+
+    from ..core.optimize import optimize_speeds
+
+    speeds = np.array([0.5 * (row.v_min + row.v_max) for row in table])
+    sweep = optimize_speeds(speeds, params)
+    return speeds, sweep.column('t1'), sweep.column('tau'), sweep.column('caught').astype(bool)

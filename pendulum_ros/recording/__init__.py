@@ -13,19 +13,23 @@
 # limitations under the License.
 
 """
-Runs recorded as MCAP (ROS 2 profile), read back, replayed and plotted.
+Runs recorded as MCAP (ROS 2 profile): written, read back, and turned into arrays.
 
 ROS-free apart from :mod:`.schema`'s ament-index lookup of installed ``.msg``
-files; the recorder node and the replay publisher live in ``nodes/`` and
-``cli/replay.py``. Format choices and timestamps: docs/recording.md.
+files; the recorder node and the replay publisher live in ``nodes/``, the
+figures of a run in ``plotting/``. Format choices and timestamps:
+docs/recording.md.
 
-| module      | what                                                               |
-|-------------|--------------------------------------------------------------------|
-| ``schema``  | complete ros2msg definition text of a type, as rosbag2 writes it    |
-| ``mcap``    | the MCAP container writer: chunked, zstd, indexed, summary          |
-| ``reader``  | MCAP reader with crash recovery, one clear error for bad files      |
-| ``cdr``     | CDR decoder built from a ros2msg schema (no generated code needed)  |
-| ``bag``     | rosbag2 folder layout: ``<run>/<run>_0.mcap`` + ``metadata.yaml``   |
-| ``run``     | a recorded run as arrays: samples, truth, commands, firings         |
-| ``figures`` | Fig. 4 and the phase portrait from a run                            |
+| module     | what                                                                  |
+|------------|-----------------------------------------------------------------------|
+| ``schema`` | complete ros2msg definition text of a type, as rosbag2 writes it       |
+| ``mcap``   | the MCAP writer (``mcap`` library) with chunks closed by size and age  |
+| ``bag``    | rosbag2 folder layout: ``<run>/<run>_0.mcap`` + ``metadata.yaml``      |
+| ``reader`` | MCAP reader (``mcap`` library) with crash recovery, one clear error    |
+| ``cdr``    | the reference CDR decoder (``mcap_ros2``), from a file's own schema    |
+| ``columns``| fast path: many messages of one type straight into numpy columns      |
+| ``run``    | a recorded run as arrays: samples, truth, commands, events, kicks      |
+| ``events`` | firings (recorded or re-derived) and returns into view of a run        |
+| ``learning``| a learning session's trips, summary, table and learning curve        |
+| ``check``  | the recorded commands checked against the core controllers            |
 """

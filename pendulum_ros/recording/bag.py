@@ -83,14 +83,14 @@ def _dump(data) -> str:
 
 
 def qos_yaml(profiles: list[OfferedQos]) -> str:
-    """The ``offered_qos_profiles`` string of an MCAP channel (rosbag2 format, version 9)."""
+    """Return the ``offered_qos_profiles`` string of an MCAP channel (rosbag2 format 9)."""
     return _dump([p.as_yaml_dict() for p in profiles]).rstrip('\n')
 
 
 @dataclass
 class _Topic:
     name: str
-    type: str
+    type_name: str
     channel_id: int
     qos: list[OfferedQos]
     type_hash: str
@@ -128,14 +128,12 @@ class RunWriter:
         definition = self.definitions.get(type_name) or message_definition(type_name)
         schema_id = self._schema_ids.get(definition.name)
         if schema_id is None:
-            schema_id = self._schema_ids[definition.name] = len(self._schema_ids) + 1
-            self.writer.add_schema(
-                schema_id, definition.name, definition.encoding, definition.text.encode()
+            schema_id = self._schema_ids[definition.name] = self.writer.add_schema(
+                definition.name, definition.encoding, definition.text.encode()
             )
-        channel_id = len(self.topics) + 1
         qos = qos or [OfferedQos()]
         metadata = {'offered_qos_profiles': qos_yaml(qos), 'topic_type_hash': definition.type_hash}
-        self.writer.add_channel(channel_id, schema_id, topic, 'cdr', metadata)
+        channel_id = self.writer.add_channel(schema_id, topic, 'cdr', metadata)
         self.topics[topic] = _Topic(topic, definition.name, channel_id, qos, definition.type_hash)
 
     def write(self, topic: str, data: bytes, log_time: int, publish_time: int) -> None:
@@ -178,7 +176,7 @@ class RunWriter:
                 {
                     'topic_metadata': {
                         'name': t.name,
-                        'type': t.type,
+                        'type': t.type_name,
                         'serialization_format': 'cdr',
                         'offered_qos_profiles': [q.as_yaml_dict() for q in t.qos],
                         'type_description_hash': t.type_hash,

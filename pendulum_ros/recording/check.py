@@ -84,7 +84,8 @@ def check_run(
             n += 1
             if differs(effort, expected):
                 report.differences.append(
-                    f'feedback at t = {stamp * 1e-9:.6f} s: recorded {effort:+.12g} N m, core says {expected:+.12g} N m'
+                    f'feedback at t = {stamp * 1e-9:.6f} s: recorded {effort:+.12g} N m, '
+                    f'core says {expected:+.12g} N m'
                 )
         report.checked['feedback'] = n
 
@@ -113,11 +114,13 @@ def check_run(
             n += 1
             if differs(effort, expected):
                 report.differences.append(
-                    f'feedforward at t = {stamp * 1e-9:.6f} s: recorded {effort:+.12g} N m, core says {expected:+.12g} N m'
+                    f'feedforward at t = {stamp * 1e-9:.6f} s: recorded {effort:+.12g} N m, '
+                    f'core says {expected:+.12g} N m'
                 )
             elif (expected_next if expected_next is not None else -1) != next_ns:
                 report.differences.append(
-                    f'feedforward at t = {stamp * 1e-9:.6f} s: announced next switch {next_ns} ns, core says {expected_next} ns'
+                    f'feedforward at t = {stamp * 1e-9:.6f} s: '
+                    f'announced next switch {next_ns} ns, core says {expected_next} ns'
                 )
         for t, theta, omega in samples[index:]:
             outcome = trigger.on_sample(Measurement(t, theta, omega))

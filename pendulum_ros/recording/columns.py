@@ -15,14 +15,15 @@
 """
 Fast path: decode many CDR messages of one type at once, straight into numpy columns.
 
-The general decoder (:mod:`.cdr`) builds a dict per message; on a 10-minute run
-(2 M messages) that dominates ``inspect`` and ``plot``. The messages of this
+The reference decoder (:mod:`.cdr`, ``mcap_ros2``) builds an object per message;
+on a 10-minute run (2 M messages) that would dominate ``inspect`` and ``plot``
+(the library path takes minutes, docs/recording.md). The messages of this
 graph have a fixed layout per topic (a JointState with one joint, a
 JointTrajectory with one or two points), so their fields sit at the same byte
 offsets in every message. This module
 
-1. walks *one* message with the schema, applying the same CDR rules as the
-   general decoder (each primitive aligned to its size relative to the end of
+1. walks *one* message with the schema's field plan (:func:`field_plans`),
+   applying the CDR rules (each primitive aligned to its size relative to the end of
    the 4-byte encapsulation header, a sequence/string length is a 4-aligned
    uint32), and notes where every field is and which bytes decide the layout
    (the encapsulation kind and every sequence and string length);
@@ -32,7 +33,7 @@ offsets in every message. This module
 3. repeats with the first message that did not match, until none are left.
 
 So any mix of layouts decodes correctly; a uniform topic costs a few numpy
-operations whatever its length. The general decoder stays the reference: a
+operations whatever its length. The reference decoder stays the reference: a
 test checks that both agree on every message of a recorded graph run.
 
 Field paths: ``header.stamp.sec``, ``position``, ``points[1].time_from_start.nanosec``.
@@ -50,8 +51,8 @@ import struct
 
 import numpy as np
 
-from .cdr import CdrError, field_plans
-from .schema import split_definition, split_type_name
+from .cdr import CdrError
+from .schema import field_lines, PRIMITIVE_TYPES, SchemaError, split_definition, split_type_name
 
 _DTYPES = {  # type: (numpy code without byte order, size)
     'bool': ('?', 1),
@@ -69,6 +70,70 @@ _DTYPES = {  # type: (numpy code without byte order, size)
     'float64': ('f8', 8),
 }
 MAX_TEMPLATES = 256  # layouts tried per byte length before the rest is walked message by message
+
+
+def _parse_field_type(field_type: str) -> tuple[str, int | None, bool]:
+    """Return (element type, fixed length or None, is_array) of e.g. float64[], uint8[3]."""
+    if field_type.endswith(']'):
+        element, size = field_type[:-1].split('[', 1)
+        element = element.split('<=')[0]
+        if size == '' or size.startswith('<='):
+            return element, None, True
+        return element, int(size), True
+    return field_type.split('<=')[0], None, False
+
+
+# [(name, primitive type or None, nested FieldPlan or None, fixed length or None, is_array)]
+FieldPlan = list
+
+
+def field_plans(sections: dict[str, str]) -> dict[str, FieldPlan]:
+    """
+    Return {pkg/Type: its wire fields in order} for every section of a split definition.
+
+    Constants are left out (not on the wire); a nested message's entry holds that
+    message's own plan (the same list object wherever the type recurs). An empty
+    message gets rosidl's one placeholder byte.
+    """
+    plans: dict[str, FieldPlan] = {}
+
+    def plan(key: str, stack: tuple = ()) -> FieldPlan:
+        if key in plans:
+            return plans[key]
+        if key in stack:
+            raise SchemaError(f'recursive message type {key}')
+        if key not in sections:
+            raise SchemaError(f'schema has no section for {key}')
+        package = key.split('/')[0]
+        fields = []
+        for field_type, name, rest in field_lines(sections[key]):
+            if '=' in name or rest.startswith('='):
+                continue  # a constant, not on the wire
+            element, length, is_array = _parse_field_type(field_type)
+            if element == 'wstring':
+                raise SchemaError(f'{key}.{name}: wstring is not supported')
+            if element in PRIMITIVE_TYPES:
+                fields.append((name, element, None, length, is_array))
+            else:
+                dep = element if '/' in element else f'{package}/{element}'
+                dep_package, dep_name = split_type_name(dep)
+                fields.append(
+                    (
+                        name,
+                        None,
+                        plan(f'{dep_package}/{dep_name}', stack + (key,)),
+                        length,
+                        is_array,
+                    )
+                )
+        if not fields:  # an empty message still carries one placeholder byte (rosidl)
+            fields.append(('structure_needs_at_least_one_member', 'uint8', None, None, False))
+        plans[key] = fields
+        return fields
+
+    for key in sections:
+        plan(key)
+    return plans
 
 
 @dataclass
@@ -102,7 +167,7 @@ class ColumnDecoder:
     # -- one message ----------------------------------------------------------------
 
     def layout(self, data: bytes) -> Layout:
-        """Walk one message (the CDR rules of :func:`.cdr.decoder_for`) and say where everything is."""
+        """Walk one message with the field plan and say where everything is."""
         if len(data) < 4 or data[0] != 0 or data[1] not in (0, 1):
             raise CdrError(
                 f'{self.type_name}: not a CDR message (encapsulation {bytes(data[:4]).hex()})'
@@ -258,7 +323,7 @@ class Columns:
         return path in self._pieces
 
     def __getitem__(self, path: str) -> np.ndarray:
-        """Values of a numeric field for every message: (N,) or (N, k); absent in a row: NaN (floats) or 0."""
+        """Return a numeric field of every message: (N,) or (N, k); absent: NaN (floats) or 0."""
         if path in self._cache:
             return self._cache[path]
         pieces = self._pieces.get(path)

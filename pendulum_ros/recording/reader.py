@@ -16,68 +16,47 @@
 Read an MCAP run back, also one that was cut off (SIGKILL, full disk).
 
 :func:`open_run` accepts a ``.mcap`` file or a rosbag2 folder (the ``.mcap``
-inside it). It scans the data section record by record, so it needs no summary:
-a file without a footer is read up to the last complete record, every finished
-chunk's messages are returned, and :attr:`McapRun.recovery` says what was lost.
-A file that is empty, not MCAP, or damaged inside a record raises
-:class:`RecordingError` with one line saying what is wrong (the CLI turns that
-into exit status 2).
+inside it). It reads the file with the ``mcap`` library's record stream
+reader, which needs no summary: a file without a footer is read up to the last
+complete record, every finished chunk's messages are returned, and
+:attr:`McapRun.recovery` says what was lost. Chunks are decompressed and their
+CRC checked by the library too. A file that is empty, not MCAP, or damaged
+inside a record raises :class:`RecordingError` with one line saying what is
+wrong (the CLI turns that into exit status 2).
+
+The messages of a chunk are located with the chunk's message indexes, with
+numpy over the whole chunk at once: the library's per-message record objects
+take 2.5 times as long on a 10-minute run (docs/recording.md). A chunk that
+holds anything besides messages, or whose indexes are missing (a cut between a
+chunk and its indexes), is split by the library's own ``breakup_chunk``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import io
 from pathlib import Path
 import struct
+import sys
 from typing import Iterator, NamedTuple
-import zlib
 
-from .mcap import (
-    MAGIC,
-    OP_CHANNEL,
-    OP_CHUNK,
-    OP_DATA_END,
-    OP_FOOTER,
-    OP_HEADER,
-    OP_MESSAGE,
-    OP_METADATA,
-    OP_SCHEMA,
-)
+from mcap.exceptions import EndOfFile, McapError
+from mcap.opcode import Opcode
+from mcap.records import Channel, Chunk, DataEnd, Footer, Header, MessageIndex, Metadata, Schema
+from mcap.records import Message as McapMessage
+from mcap.stream_reader import breakup_chunk, get_chunk_data_stream, StreamReader
+import numpy as np
+
+from .cdr import decoder_for
 from ..core.errors import PendulumError
 
-try:
-    import zstandard
-except ImportError:  # pragma: no cover
-    zstandard = None
-try:
-    import lz4.frame as lz4_frame
-except ImportError:  # pragma: no cover
-    lz4_frame = None
-
-_RECORD_HEAD = struct.Struct('<BQ')
-_MESSAGE_FIXED = struct.Struct('<HIQQ')
-_MESSAGE_RECORD = struct.Struct('<BQHIQQ')  # record head + a message's fixed fields
+MAGIC = b'\x89MCAP0\r\n'
+FOOTER_BYTES = 29  # opcode, length, summary start, summary offset start, CRC
+MESSAGE_HEAD = 31  # a message record's opcode, length, channel, sequence and two times
 
 
 class RecordingError(PendulumError):
     """A run file that cannot be read (empty, not MCAP, corrupt); one-line message."""
-
-
-@dataclass(frozen=True)
-class Schema:
-    id: int
-    name: str
-    encoding: str
-    data: bytes
-
-
-@dataclass(frozen=True)
-class Channel:
-    id: int
-    schema_id: int
-    topic: str
-    message_encoding: str
-    metadata: dict
 
 
 class Message(NamedTuple):
@@ -99,9 +78,10 @@ class Recovery:
     read_bytes: int  # bytes up to the end of the last complete record
     chunks: int  # complete chunks read
     messages: int
-    problem: str = ''  # why reading stopped early ("" if it did not)
+    problem: str = ''  # why reading stopped early ('' if it did not)
 
     def describe(self) -> str:
+        """Say in one line how complete the file was."""
         if self.complete:
             return f'complete: {self.messages} messages in {self.chunks} chunks'
         lost = self.file_bytes - self.read_bytes
@@ -114,9 +94,11 @@ class Recovery:
 
 @dataclass
 class McapRun:
+    """A run's file: schemas and channels (``mcap.records``), messages in file order."""
+
     path: Path
-    profile: str
-    library: str
+    profile: str = ''
+    library: str = ''
     schemas: dict[int, Schema] = field(default_factory=dict)
     channels: dict[int, Channel] = field(default_factory=dict)
     messages: list[Message] = field(default_factory=list)
@@ -138,9 +120,16 @@ class McapRun:
         """Messages sorted by log time; ties keep file order (Python's sort is stable)."""
         return sorted(self.messages, key=lambda m: m.log_time)
 
+    def definition_of(self, channel: Channel) -> Schema:
+        """Return the schema of ``channel``; a channel without one is a damaged file."""
+        schema = self.schemas.get(channel.schema_id)
+        if schema is None:
+            raise RecordingError(f'{self.path}: channel {channel.topic} has no schema')
+        return schema
+
 
 def resolve_run_path(path: str | Path) -> Path:
-    """The .mcap file of a run: the file itself, or the one .mcap of a bag folder."""
+    """Return the .mcap file of a run: the file itself, or the one .mcap of a bag folder."""
     path = Path(path)
     if path.is_dir():
         files = sorted(path.glob('*.mcap'))
@@ -156,40 +145,14 @@ def resolve_run_path(path: str | Path) -> Path:
     return path
 
 
-def _string(buffer, offset: int) -> tuple[str, int]:
-    (length,) = struct.unpack_from('<I', buffer, offset)
-    end = offset + 4 + length
-    if end > len(buffer):
-        raise ValueError('string runs past its record')
-    return bytes(buffer[offset + 4:end]).decode(), end
+class _WholeReads(io.BytesIO):
+    """A file in memory whose short reads raise ``EndOfFile``: a record cut off is not a record."""
 
-
-def _string_map(buffer, offset: int) -> tuple[dict, int]:
-    (length,) = struct.unpack_from('<I', buffer, offset)
-    end = offset + 4 + length
-    result = {}
-    position = offset + 4
-    while position < end:
-        key, position = _string(buffer, position)
-        value, position = _string(buffer, position)
-        result[key] = value
-    return result, end
-
-
-def _decompress(compression: str, payload: bytes, size: int) -> bytes:
-    if compression == '':
-        return payload
-    if compression == 'zstd':
-        if zstandard is None:
-            raise RecordingError(
-                'chunk is zstd-compressed but the zstandard module is not installed'
-            )
-        return zstandard.ZstdDecompressor().decompress(payload, max_output_size=size)
-    if compression == 'lz4':
-        if lz4_frame is None:
-            raise RecordingError('chunk is lz4-compressed but the lz4 module is not installed')
-        return lz4_frame.decompress(payload)
-    raise RecordingError(f'unknown chunk compression {compression!r}')
+    def read(self, size=-1):
+        data = super().read(size)
+        if size is not None and 0 < size != len(data):
+            raise EndOfFile()
+        return data
 
 
 def open_run(path: str | Path, topics: set[str] | None = None) -> McapRun:
@@ -209,152 +172,43 @@ def open_run(path: str | Path, topics: set[str] | None = None) -> McapRun:
     if not data.startswith(MAGIC):
         if MAGIC.startswith(data):
             raise RecordingError(
-                f'{file_path}: truncated inside the MCAP magic ({len(data)} bytes); nothing to recover'
+                f'{file_path}: truncated inside the MCAP magic ({len(data)} bytes); '
+                'nothing to recover'
             )
         raise RecordingError(f'{file_path}: not an MCAP file (bad magic bytes)')
-    run = McapRun(file_path, '', '')
-    position = len(MAGIC)
-    chunks = 0
-    complete = False
-    problem = ''
-    view = memoryview(data)
-
-    wanted_ids: set[int] = set()  # channels to keep, updated as channel records come
-
-    def read_messages(records, where: int) -> None:
-        # The hot loop of reading a run (one pass per message): locals only, one unpack per record.
-        offset = 0
-        end = len(records)
-        append = run.messages.append
-        unpack_head = _RECORD_HEAD.unpack_from
-        unpack_message = _MESSAGE_RECORD.unpack_from
-        keep = wanted_ids
-        keep_all = topics is None
-        make = tuple.__new__  # Message(...) without the Python-level __new__ of a NamedTuple
-        while offset < end:
-            opcode, length = unpack_head(records, offset)
-            body = offset + 9
-            stop = body + length
-            if stop > end:
-                raise RecordingError(
-                    f'{file_path}: corrupt chunk at byte {where}: a record runs past the chunk'
-                )
-            if opcode == OP_MESSAGE:
-                if length < 22:
-                    raise RecordingError(
-                        f'{file_path}: corrupt chunk at byte {where}: a message record of {length} bytes'
-                    )
-                _, _, channel_id, sequence, log_time, publish_time = unpack_message(
-                    records, offset
-                )
-                if keep_all or channel_id in keep:
-                    append(
-                        make(
-                            Message,
-                            (
-                                channel_id,
-                                sequence,
-                                log_time,
-                                publish_time,
-                                records[body + 22:stop],
-                            ),
-                        )
-                    )
-            else:
-                handle_definition(opcode, records[body:stop], where)
-            offset = stop
-
-    def handle_definition(opcode: int, body, where: int) -> None:
-        if opcode == OP_SCHEMA:
-            (schema_id,) = struct.unpack_from('<H', body, 0)
-            name, offset = _string(body, 2)
-            encoding, offset = _string(body, offset)
-            (size,) = struct.unpack_from('<I', body, offset)
-            run.schemas[schema_id] = Schema(
-                schema_id, name, encoding, bytes(body[offset + 4:offset + 4 + size])
-            )
-        elif opcode == OP_CHANNEL:
-            channel_id, schema_id = struct.unpack_from('<HH', body, 0)
-            topic, offset = _string(body, 4)
-            encoding, offset = _string(body, offset)
-            metadata, _ = _string_map(body, offset)
-            run.channels[channel_id] = Channel(channel_id, schema_id, topic, encoding, metadata)
-            if topics is None or topic in topics:
-                wanted_ids.add(channel_id)
-
-    while True:
-        if position == len(data):
-            problem = 'no footer: the writer did not finish'
-            break
-        if position + 9 > len(data):
-            problem = 'file ends inside a record header'
-            break
-        opcode, length = _RECORD_HEAD.unpack_from(view, position)
-        body_start = position + 9
-        body_end = body_start + length
-        if body_end > len(data):
-            if _footer_valid(data):  # the file was finished: a bad length is damage, not a cut
-                raise RecordingError(
-                    f'{file_path}: corrupt record at byte {position} (length {length} runs past the end)'
-                )
-            problem = f'file ends inside a record (opcode 0x{opcode:02x}) at byte {position}'
-            break
-        body = view[body_start:body_end]
-        try:
-            if opcode == OP_HEADER:
-                run.profile, offset = _string(body, 0)
-                run.library, _ = _string(body, offset)
-            elif opcode == OP_CHUNK:
-                start, end, size, crc = struct.unpack_from('<QQQI', body, 0)
-                compression, offset = _string(body, 28)
-                (payload_size,) = struct.unpack_from('<Q', body, offset)
-                payload = body[offset + 8:offset + 8 + payload_size]
-                if len(payload) != payload_size:
-                    raise ValueError('chunk payload shorter than its stated size')
-                try:
-                    records = _decompress(compression, bytes(payload), size)
-                except RecordingError:
-                    raise
-                except Exception as error:  # zstd/lz4 say "corrupt" in many ways
-                    raise RecordingError(
-                        f'{file_path}: corrupt chunk at byte {position}: {error}'
-                    ) from None
-                if len(records) != size or (crc and zlib.crc32(records) != crc):
-                    raise RecordingError(
-                        f'{file_path}: corrupt chunk at byte {position}: CRC or size mismatch'
-                    )
-                read_messages(records, position)
-                chunks += 1
-            elif opcode == OP_MESSAGE:  # unchunked files are valid MCAP too
-                read_messages(data[position:body_end], position)
-            elif opcode == OP_METADATA:
-                name, offset = _string(body, 0)
-                run.metadata[name], _ = _string_map(body, offset)
-            elif opcode in (OP_SCHEMA, OP_CHANNEL):
-                handle_definition(opcode, body, position)
-            elif opcode == OP_DATA_END:
-                complete = _footer_valid(data)
-                if not complete:
-                    problem = 'summary or footer incomplete'
-                position = body_end
-                break
-            elif opcode == OP_FOOTER:
+    loader = _Loader(McapRun(file_path), topics)
+    stream = _WholeReads(data)
+    position, complete, problem, summary = len(MAGIC), False, '', False
+    try:
+        for record in StreamReader(stream, emit_chunks=True).records:
+            loader.take(record, position)
+            position = stream.tell()
+            if isinstance(record, DataEnd):
+                summary = True
+            elif isinstance(record, Footer):
                 complete = True
-                position = body_end
-                break
-            elif opcode == 0:  # 0x10-0xFF are future or private records: skipped, per the spec
-                raise RecordingError(
-                    f'{file_path}: corrupt data at byte {position} (opcode 0x{opcode:02x})'
-                )
-        except RecordingError:
-            raise
-        except (struct.error, ValueError, UnicodeDecodeError) as error:
+        loader.finish_chunk()
+    except EndOfFile:
+        loader.finish_chunk()
+        if _has_footer(data):  # the file was finished: a record running past it is damage
             raise RecordingError(
-                f'{file_path}: corrupt record at byte {position}: {error}'
+                f'{file_path}: corrupt record at byte {position} (it runs past the end)'
             ) from None
-        position = body_end
+        if summary:
+            problem = 'summary or footer incomplete'
+        elif position == len(data):
+            problem = 'no footer: the writer did not finish'
+        else:
+            problem = f'file ends inside a record at byte {position}'
+    except RecordingError as error:
+        raise RecordingError(f'{file_path}: {error}') from None
+    except (McapError, struct.error, ValueError, UnicodeDecodeError, IndexError) as error:
+        raise RecordingError(f'{file_path}: corrupt record at byte {position}: {error}') from None
+    run = loader.run
     read_bytes = len(data) if complete else position
-    run.recovery = Recovery(complete, len(data), read_bytes, chunks, len(run.messages), problem)
+    run.recovery = Recovery(
+        complete, len(data), read_bytes, loader.chunks, len(run.messages), problem
+    )
     if not run.channels and not run.messages and not complete:
         raise RecordingError(
             f'{file_path}: truncated after {position} of {len(data)} bytes; '
@@ -363,30 +217,133 @@ def open_run(path: str | Path, topics: set[str] | None = None) -> McapRun:
     return run
 
 
+def _has_footer(data: bytes) -> bool:
+    """Whether ``data`` ends in a footer record and the closing magic."""
+    if len(data) < 2 * len(MAGIC) + FOOTER_BYTES or not data.endswith(MAGIC):
+        return False
+    footer = data[-len(MAGIC) - FOOTER_BYTES:]
+    return footer[0] == Opcode.FOOTER and int.from_bytes(footer[1:9], 'little') == 20
+
+
+class _Loader:
+    """The records of one file into a :class:`McapRun`; a chunk waits for its indexes."""
+
+    def __init__(self, run: McapRun, topics: set[str] | None):
+        self.run = run
+        self.topics = topics
+        self.wanted: set[int] = set()  # channel ids to keep
+        self.chunks = 0
+        self.chunk: Chunk | None = None
+        self.chunk_at = 0
+        self.indexes: list[MessageIndex] = []
+
+    def take(self, record, position: int) -> None:
+        if isinstance(record, MessageIndex) and self.chunk is not None:
+            self.indexes.append(record)
+            return
+        self.finish_chunk()
+        if isinstance(record, Chunk):
+            self.chunk, self.chunk_at, self.indexes = record, position, []
+        elif isinstance(record, McapMessage):  # unchunked files are valid MCAP too
+            self.keep_message(record)
+        elif isinstance(record, Header):
+            self.run.profile, self.run.library = record.profile, record.library
+        elif isinstance(record, Metadata):
+            self.run.metadata[record.name] = dict(record.metadata)
+        else:
+            self.define(record)
+
+    def define(self, record) -> None:
+        if isinstance(record, Schema):
+            self.run.schemas.setdefault(record.id, record)
+        elif isinstance(record, Channel):
+            self.run.channels.setdefault(record.id, record)
+            if self.topics is None or record.topic in self.topics:
+                self.wanted.add(record.id)
+
+    def keep_message(self, record: McapMessage) -> None:
+        if record.channel_id in self.wanted:
+            self.run.messages.append(
+                Message(
+                    record.channel_id,
+                    record.sequence,
+                    record.log_time,
+                    record.publish_time,
+                    record.data,
+                )
+            )
+
+    def finish_chunk(self) -> None:
+        chunk, self.chunk = self.chunk, None
+        if chunk is None:
+            return
+        try:
+            stream, size = get_chunk_data_stream(chunk, validate_crc=True)
+            records = stream.read(size)
+            if not self.messages_from_indexes(records):
+                for record in breakup_chunk(chunk):
+                    if isinstance(record, McapMessage):
+                        self.keep_message(record)
+                    else:
+                        self.define(record)
+        except Exception as error:  # zstd, lz4 and the CRC check say "corrupt" in many ways
+            raise RecordingError(f'corrupt chunk at byte {self.chunk_at}: {error}') from None
+        self.chunks += 1
+
+    def messages_from_indexes(self, records: bytes) -> bool:
+        """Take the chunk's messages at its indexed offsets; False if it holds more than those."""
+        pairs = [(i.channel_id, t, o) for i in self.indexes for t, o in i.records]
+        if not pairs:
+            return not records
+        table = np.array(pairs, dtype=np.int64)
+        table = table[np.argsort(table[:, 2], kind='stable')]  # file order
+        offsets = table[:, 2]
+        raw = np.frombuffer(records, dtype=np.uint8)
+        if offsets[0] < 0 or offsets[-1] + MESSAGE_HEAD > len(raw):
+            return False
+
+        def field_at(start: int, dtype: str) -> np.ndarray:
+            width = np.dtype(dtype).itemsize
+            gathered = raw[(offsets + start)[:, None] + np.arange(width)]
+            return gathered.view(dtype).ravel().astype(np.int64)
+
+        lengths = field_at(1, '<u8')
+        ends = offsets + 9 + lengths
+        if (
+            np.any(raw[offsets] != Opcode.MESSAGE)
+            or np.any(lengths < MESSAGE_HEAD - 9)
+            or int((ends - offsets).sum()) != len(records)  # nothing but these messages
+            or np.any(ends[:-1] != offsets[1:])
+        ):
+            return False
+        channel = table[:, 0].tolist()
+        sequence = field_at(11, '<u4').tolist()
+        publish = field_at(23, '<u8').tolist()
+        starts = (offsets + MESSAGE_HEAD).tolist()
+        keep = self.wanted
+        make = tuple.__new__  # Message(...) without the Python-level __new__ of a NamedTuple
+        self.run.messages.extend(
+            make(Message, (c, s, t, p, records[a:b]))
+            for c, s, t, p, a, b in zip(
+                channel, sequence, table[:, 1].tolist(), publish, starts, ends.tolist()
+            )
+            if c in keep
+        )
+        return True
+
+
 def truncation_status(run: McapRun, prog: str) -> int:
     """After a command used a run: 0 if it was complete, else one line on stderr and 2."""
-    import sys
-
     if run.recovery.complete:
         return 0
     print(f'{prog}: error: {run.path}: {run.recovery.describe()}', file=sys.stderr)
     return 2
 
 
-def _footer_valid(data: bytes) -> bool:
-    if len(data) < len(MAGIC) * 2 + 29 or not data.endswith(MAGIC):
-        return False
-    footer = len(data) - len(MAGIC) - 29
-    opcode, length = _RECORD_HEAD.unpack_from(data, footer)
-    return opcode == OP_FOOTER and length == 20
-
-
 def iter_decoded(
     run: McapRun, topics: set[str] | None = None
 ) -> Iterator[tuple[Message, Channel, object]]:
-    """(message, channel, decoded value) in log-time order, decoded from the file's own schemas."""
-    from .cdr import decoder_for
-
+    """Yield (message, channel, decoded value) in log-time order, decoded by the file's schemas."""
     decoders = {}
     for message in run.in_log_time_order():
         channel = run.channels[message.channel_id]
@@ -394,8 +351,6 @@ def iter_decoded(
             continue
         decode = decoders.get(channel.id)
         if decode is None:
-            schema = run.schemas.get(channel.schema_id)
-            if schema is None:
-                raise RecordingError(f'{run.path}: channel {channel.topic} has no schema')
+            schema = run.definition_of(channel)
             decode = decoders[channel.id] = decoder_for(schema.name, schema.data.decode())
         yield message, channel, decode(message.data)

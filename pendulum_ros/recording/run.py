@@ -31,6 +31,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .columns import column_decoder_for, stamps_ns
+from .reader import iter_decoded, McapRun, open_run
+from ..core.protocols import ProtocolTable, table_from_dict
 from ..core.topics import (
     COMMAND_PREFIX,
     DISTURBANCE_TOPIC,
@@ -39,16 +42,7 @@ from ..core.topics import (
     JOINT_STATES_TOPIC,
     TABLE_TOPIC,
 )
-from .reader import iter_decoded, McapRun, open_run
-from ..core.controller import FeedforwardTrigger
-from ..core.dynamics import angle_from_upright
-from ..core.feedback import FeedbackRegion
-from ..core.params import PendulumParams
-from ..core.protocols import ProtocolTable, table_from_dict
-from ..core.sensing import Measurement
-from ..core.simulator import CATCH_ANGLE_TOLERANCE, CATCH_RATE_TOLERANCE
 
-GAP_PERIODS = 20  # missing ticks that count as "out of view"
 ANALYSED_TOPICS = {
     JOINT_STATES_TOPIC,
     GROUND_TRUTH_TOPIC,
@@ -58,8 +52,9 @@ ANALYSED_TOPICS = {
 }
 
 
-def stamp_ns(header: dict) -> int:
-    return header['stamp']['sec'] * 1_000_000_000 + header['stamp']['nanosec']
+def stamp_ns(header) -> int:
+    """Return the int ns of a decoded std_msgs/Header's stamp."""
+    return header.stamp.sec * 1_000_000_000 + header.stamp.nanosec
 
 
 @dataclass
@@ -95,6 +90,40 @@ class RecordedRun:
     def recorded_firings(self) -> list[dict]:
         return [e for e in self.events if e.get('event') == 'fired']
 
+    def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
+        """
+        Return (t ns, theta rad, theta' rad/s, source) of every recorded state.
+
+        The ground truth if the run has it (the pendulum out of view too), else
+        ``/joint_states`` (gaps out of view).
+        """
+        if len(self.truth_ns):
+            return self.truth_ns, self.truth_theta, self.truth_omega, 'ground truth'
+        return self.sample_ns, self.theta, self.omega, JOINT_STATES_TOPIC
+
+    def held_command(self, source: str, t_ns: np.ndarray) -> np.ndarray:
+        """
+        Return the command (N m) ``source`` holds at each time of ``t_ns``; 0 before its first.
+
+        Commands are in log-time order; a stable sort by stamp keeps the later
+        answer of a tick last.
+        """
+        commands = self.commands.get(source)
+        if commands is None or len(commands.stamp_ns) == 0:
+            return np.zeros(len(t_ns))
+        order = np.argsort(commands.stamp_ns, kind='stable')
+        held = np.searchsorted(commands.stamp_ns[order], t_ns, side='right') - 1
+        return np.where(held >= 0, commands.effort[order][np.maximum(held, 0)], 0.0)
+
+    def applied_torque(self) -> tuple[np.ndarray, np.ndarray]:
+        """Return the applied torque as a step function (t ns, u N m)."""
+        if len(self.truth_ns) and np.isfinite(self.truth_torque).any():
+            return self.truth_ns, self.truth_torque
+        if not self.commands:
+            return np.zeros(0, dtype=np.int64), np.zeros(0)
+        stamps = np.unique(np.concatenate([c.stamp_ns for c in self.commands.values()]))
+        return stamps, sum(self.held_command(source, stamps) for source in self.commands)
+
 
 _LOG_TIME = operator.itemgetter(2)  # Message.log_time
 FAST_TYPES = {
@@ -105,9 +134,11 @@ FAST_TYPES = {
 
 def load_run(path: str | Path, fast: bool = True) -> RecordedRun:
     """
-    The run at ``path`` as arrays. JointState and JointTrajectory topics go through the
-    columnar fast path (:mod:`.columns`) unless ``fast`` is False (then every message is
-    decoded to a dict by the reference decoder, :mod:`.cdr`); both give the same run.
+    Read the run at ``path`` as arrays.
+
+    JointState and JointTrajectory topics go through the column fast path
+    (:mod:`.columns`) unless ``fast`` is False (then every message is decoded by
+    the reference decoder, :mod:`.cdr`); both give the same run.
     """
     mcap = open_run(path)
     wanted = set(ANALYSED_TOPICS) | {t for t in mcap.topics() if t.startswith(COMMAND_PREFIX)}
@@ -164,19 +195,16 @@ def load_run(path: str | Path, fast: bool = True) -> RecordedRun:
 
 
 def _columns(mcap: McapRun, channel, messages):
-    from .columns import column_decoder_for
-    from .reader import RecordingError
-
-    schema = mcap.schemas.get(channel.schema_id)
-    if schema is None:
-        raise RecordingError(f'{mcap.path}: channel {channel.topic} has no schema')
+    schema = mcap.definition_of(channel)
     return column_decoder_for(schema.name, schema.data.decode()).decode([m.data for m in messages])
 
 
 def _sorted(parts: list, values: int) -> tuple:
     """
-    Rows -- (stamp, v1, ...) tuples from the reference path, or tuples of arrays from the fast
-    path -- as (int64 stamps, float arrays...), sorted by stamp, then by value (as sorted tuples).
+    Return rows as (int64 stamps, float arrays...), sorted by stamp, then by value.
+
+    Rows are (stamp, v1, ...) tuples from the reference path or tuples of arrays
+    from the fast path; the order is that of sorted tuples.
     """
     arrays = [part for part in parts if isinstance(part[0], np.ndarray)]
     tuples = [part for part in parts if not isinstance(part[0], np.ndarray)]
@@ -193,8 +221,6 @@ def _sorted(parts: list, values: int) -> tuple:
 
 
 def _joint_state_rows(topic: str, columns, samples: list, truth: list) -> None:
-    from .columns import stamps_ns
-
     if columns.n == 0:
         return
     stamps = stamps_ns(columns)
@@ -207,8 +233,6 @@ def _joint_state_rows(topic: str, columns, samples: list, truth: list) -> None:
 
 
 def _command_rows(columns, log_time: np.ndarray):
-    from .columns import stamps_ns
-
     if columns.n == 0:
         return None
     points = columns.count('points')
@@ -225,7 +249,7 @@ def _command_rows(columns, log_time: np.ndarray):
 
 
 def _commands(parts: list) -> Commands:
-    """One source's commands in log-time order (ties in file order, as the reference path gives them)."""
+    """Return one source's commands in log-time order (ties in file order, as the reference)."""
     arrays = [part for part in parts if isinstance(part[0], np.ndarray)]
     tuples = [part for part in parts if not isinstance(part[0], np.ndarray)]
     if tuples:
@@ -243,41 +267,46 @@ def _commands(parts: list) -> Commands:
 
 
 def _decoded_row(topic, message, value, samples, truth, kicks, events, tables, commands) -> None:
-    """One message decoded by the reference decoder (dict) into the run's rows."""
+    """One message decoded by the reference decoder into the run's rows."""
     if topic == JOINT_STATES_TOPIC:
-        if value['position'] and value['velocity']:
-            samples.append((stamp_ns(value['header']), value['position'][0], value['velocity'][0]))
+        if value.position and value.velocity:
+            samples.append((stamp_ns(value.header), value.position[0], value.velocity[0]))
     elif topic == GROUND_TRUTH_TOPIC:
-        effort = value['effort'][0] if value['effort'] else np.nan
-        truth.append(
-            (stamp_ns(value['header']), value['position'][0], value['velocity'][0], effort)
-        )
+        effort = value.effort[0] if value.effort else np.nan
+        truth.append((stamp_ns(value.header), value.position[0], value.velocity[0], effort))
     elif topic.startswith(COMMAND_PREFIX):
-        points = value.get('points') or []
-        if not points or not points[0]['effort']:
+        points = value.points
+        if not points or not points[0].effort:
             return
-        stamp = stamp_ns(value['header'])
+        stamp = stamp_ns(value.header)
         next_ns = -1
         if len(points) > 1:
-            offset = points[1]['time_from_start']
-            next_ns = stamp + offset['sec'] * 1_000_000_000 + offset['nanosec']
+            offset = points[1].time_from_start
+            next_ns = stamp + offset.sec * 1_000_000_000 + offset.nanosec
         commands.setdefault(topic[len(COMMAND_PREFIX):], []).append(
-            (stamp, points[0]['effort'][0], next_ns, message.log_time)
+            (stamp, points[0].effort[0], next_ns, message.log_time)
         )
     elif topic == EVENTS_TOPIC:
-        for status in value.get('status', []):
-            entry = {kv['key']: kv['value'] for kv in status.get('values', [])}
-            entry['message'] = status.get('message', '')
-            events.append(entry)
+        events.extend(status_entries(value))
     elif topic == TABLE_TOPIC:
-        tables.append((message.log_time, value.get('data', '')))
+        tables.append((message.log_time, value.data))
     elif topic == DISTURBANCE_TOPIC:
-        if value.get('velocity'):
-            kicks.append((stamp_ns(value['header']), value['velocity'][0]))
+        if value.velocity:
+            kicks.append((stamp_ns(value.header), value.velocity[0]))
+
+
+def status_entries(array) -> list[dict]:
+    """Return the key/values of each status of a decoded DiagnosticArray, plus its message."""
+    entries = []
+    for status in array.status:
+        entry = {kv.key: kv.value for kv in status.values}
+        entry['message'] = status.message
+        entries.append(entry)
+    return entries
 
 
 def recorded_table(run: RecordedRun) -> ProtocolTable | None:
-    """The first protocol table the run carries on its table topic, if any."""
+    """Return the first protocol table the run carries on its table topic, if any."""
     import yaml
 
     for _, text in run.tables:
@@ -286,67 +315,3 @@ def recorded_table(run: RecordedRun) -> ProtocolTable | None:
         except Exception:  # a refused table is part of the record, not a table to use
             continue
     return None
-
-
-def derived_firings(run: RecordedRun, params: PendulumParams, table: ProtocolTable) -> list:
-    """Firings the core trigger makes on the recorded samples (what the node should have done)."""
-    trigger = FeedforwardTrigger(params, table)
-    fired = []
-    for t, theta, omega in zip(run.sample_ns.tolist(), run.theta.tolist(), run.omega.tolist()):
-        outcome = trigger.on_sample(Measurement(int(t), theta, omega))
-        if outcome.fired is not None:
-            fired.append(outcome.fired)
-    return fired
-
-
-def visible_stretches(sample_ns: np.ndarray, period_ns: int) -> list[tuple[int, int]]:
-    """
-    (first, last) sample index of each run of samples; a gap of more than GAP_PERIODS ticks splits
-    (an excursion out of view lasts hundreds of ticks; realtime jitter a few).
-    """
-    if len(sample_ns) == 0:
-        return []
-    breaks = np.flatnonzero(np.diff(sample_ns) > GAP_PERIODS * period_ns)
-    starts = np.concatenate([[0], breaks + 1])
-    ends = np.concatenate([breaks, [len(sample_ns) - 1]])
-    return list(zip(starts.tolist(), ends.tolist()))
-
-
-def catches(
-    run: RecordedRun, params: PendulumParams, region: FeedbackRegion | None = None
-) -> list[dict]:
-    """
-    Every return into view, from the samples alone; ``caught`` if it came back in the
-    feedback region and settled near upright (the simulator's tolerances) before leaving again.
-    """
-    region = region or FeedbackRegion.for_params(params)
-    result = []
-    stretches = visible_stretches(run.sample_ns, params.control_period_ns)
-    origin = run.origin_ns
-    for number, (first, last) in enumerate(stretches):
-        if (
-            number == 0
-            and first == 0
-            and (len(run.truth_ns) == 0 or run.sample_ns[0] <= run.truth_ns[0])
-        ):
-            continue  # the run started in view: not a return
-        theta, omega = run.theta[first:last + 1], run.omega[first:last + 1]
-        settled = (np.abs(angle_from_upright(theta)) <= CATCH_ANGLE_TOLERANCE) & (
-            np.abs(omega) <= CATCH_RATE_TOLERANCE
-        )
-        settled_at = int(np.argmax(settled)) if settled.any() else None
-        in_region = bool(region.contains(theta[0], omega[0]))
-        result.append(
-            {
-                't': (int(run.sample_ns[first]) - origin) * 1e-9,
-                'theta': float(theta[0]),
-                'omega': float(omega[0]),
-                'in_feedback_region': in_region,
-                'caught': in_region and settled_at is not None,
-                'settled_at': None
-                if settled_at is None
-                else (int(run.sample_ns[first + settled_at]) - origin) * 1e-9,
-                'left_again': last < len(run.sample_ns) - 1,
-            }
-        )
-    return result

@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""
+r"""
 Complete ``ros2msg`` message definitions, exactly as rosbag2 Jazzy writes them.
 
 rosbag2's ``LocalMessageDefinitionSource`` (rosbag2_cpp) stores, for a topic of
@@ -20,7 +20,7 @@ type ``pkg/msg/Type``, an MCAP schema named ``pkg/msg/Type`` whose text is
 
 * the type's own ``.msg`` file, verbatim (comments kept), then
 * for every dependency, depth first, each once, in sorted order per message:
-  ``"\\n" + 80 * "=" + "\\n" + "MSG: " + name + "\\n"`` and that type's ``.msg`` text,
+  ``"\n" + 80 * "=" + "\n" + "MSG: " + name + "\n"`` and that type's ``.msg`` text,
 
 where ``name`` is spelled as the field spells it (``std_msgs/Header``, no
 ``/msg/``) and a field type without a package gets the enclosing package
@@ -87,7 +87,7 @@ def split_type_name(type_name: str) -> tuple[str, str]:
 
 
 def base_type(field_type: str) -> str:
-    """The element type of a field type: drops ``[]``, ``[N]``, ``[<=N]`` and ``<=N``."""
+    """Return the element type of a field type: drops ``[]``, ``[N]``, ``[<=N]``, ``<=N``."""
     return re.sub(r'\[[^\]]*\]$', '', field_type).split('<=')[0]
 
 
@@ -151,7 +151,7 @@ def msg_file_text(type_name: str) -> str:
 
 
 def type_hash(type_name: str) -> str:
-    """The RIHS01 type hash rosidl generated for ``type_name`` ("" if unknown)."""
+    """Return the RIHS01 type hash rosidl generated for ``type_name`` ('' if unknown)."""
     package, name = split_type_name(type_name)
     try:
         data = json.loads((share_directory(package) / 'msg' / f'{name}.json').read_text())
@@ -166,7 +166,7 @@ def type_hash(type_name: str) -> str:
 
 @lru_cache(maxsize=None)
 def message_definition(type_name: str) -> MessageDefinition:
-    """The complete ros2msg definition of ``type_name`` (``pkg/msg/Type``)."""
+    """Return the complete ros2msg definition of ``type_name`` (``pkg/msg/Type``)."""
     package, name = split_type_name(type_name)
     seen: set[str] = set()
 
@@ -189,10 +189,10 @@ def message_definition(type_name: str) -> MessageDefinition:
 
 def split_definition(text: str, root_type: str) -> dict[str, str]:
     """
-    The sections of a complete definition: {``pkg/Type``: .msg text}; root first.
+    Return the sections of a complete definition: {``pkg/Type``: .msg text}; root first.
 
-    The inverse of :func:`message_definition`, used by the CDR decoder to read a
-    file's own embedded schema.
+    The inverse of :func:`message_definition`, used by the column decoder to read
+    a file's own embedded schema.
     """
     package, name = split_type_name(root_type)
     sections = {f'{package}/{name}': []}

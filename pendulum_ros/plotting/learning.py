@@ -28,29 +28,29 @@ each row's centre; every designed trial drawn thin at its own speed.
 (c) speed range covered by finished bins against the designed trials;
 (d) the learner's estimated cost (from the sensor only) of every designed trial.
 
-Everything comes from the recording: the learner's events on
-``/pendulum/learner/events`` (one per stored trip, with the Trial fields as JSON
-values, then one ``finished`` with the summary and the learned table YAML) and
-the columnar arrays of :func:`.run.load_run`. :func:`learning_figure` returns
+Everything comes from the recording: the learner's events
+(:func:`pendulum_ros.recording.learning.learner_record`) and the arrays of
+:func:`pendulum_ros.recording.run.load_run`. :func:`learning_figure` returns
 the figure and the plotted data, so tests can check what is drawn.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-import json
-from pathlib import Path
+from dataclasses import dataclass
 
+from matplotlib.patches import Patch, Polygon, Rectangle
+import matplotlib.pyplot as plt
 import numpy as np
 
-from .run import RecordedRun
-from ..core.topics import command_topic, LEARNER_EVENTS_TOPIC
+from .run import break_wraps
 from ..core.dynamics import wrap_angle
 from ..core.feedback import FeedbackRegion
 from ..core.params import PendulumParams
-from ..core.protocols import ProtocolTable, table_from_dict
+from ..core.protocols import ProtocolTable
+from ..recording.learning import learner_record, learning_curve
+from ..recording.reader import RecordingError
+from ..recording.run import RecordedRun
 
-LEARNER_COMMAND_TOPIC = command_topic('learner')
 LEARNER_SOURCE = 'learner'
 FEEDFORWARD_SOURCE = 'feedforward'
 BURN_COLOUR = 'red'
@@ -59,157 +59,12 @@ REMOVE_COLOUR = 'tab:purple'
 TRAJECTORY_COLOUR = '0.35'
 
 
-def is_learning_run(run: RecordedRun) -> bool:
-    """A learning session: the recording has the learner's command or event topic."""
-    topics = run.mcap.topics()
-    return LEARNER_COMMAND_TOPIC in topics or LEARNER_EVENTS_TOPIC in topics
-
-
-@dataclass
-class LearnerRecord:
-    """What the learner published: trip events (Trial fields), the final summary and table."""
-
-    trips: list[dict] = field(
-        default_factory=list
-    )  # every stored trip, free ones included, in order
-    summary: dict | None = (
-        None  # the 'finished' event's summary (None: the session did not finish)
-    )
-    table: ProtocolTable | None = (
-        None  # the learned table (finished event, else the recorded table topic)
-    )
-
-    @property
-    def trials(self) -> list[dict]:
-        """The designed trials (search/verify), the learner's "trials"."""
-        return [t for t in self.trips if t.get('purpose') != 'free']
-
-
-def learner_record(run: RecordedRun) -> LearnerRecord:
-    """Decode ``/pendulum/learner/events`` (a few messages: the reference decoder is fine)."""
-    import yaml
-
-    from .cdr import decoder_for
-    from .run import recorded_table
-
-    record = LearnerRecord()
-    mcap = run.mcap
-    channels = [c for c in mcap.channels.values() if c.topic == LEARNER_EVENTS_TOPIC]
-    ids = {c.id for c in channels}
-    messages = sorted((m for m in mcap.messages if m.channel_id in ids), key=lambda m: m.log_time)
-    decoders = {}
-    for message in messages:
-        channel = mcap.channels[message.channel_id]
-        decode = decoders.get(channel.id)
-        if decode is None:
-            schema = mcap.schemas[channel.schema_id]
-            decode = decoders[channel.id] = decoder_for(schema.name, schema.data.decode())
-        for status in decode(message.data).get('status', []):
-            values = {kv['key']: kv['value'] for kv in status.get('values', [])}
-            kind = values.get('event')
-            if kind == 'trial':
-                trip = {}
-                for key, text in values.items():
-                    try:
-                        trip[key] = json.loads(text)
-                    except ValueError:
-                        trip[key] = text
-                trip['event'] = 'trial'
-                record.trips.append(trip)
-            elif kind == 'finished':
-                record.summary = json.loads(values.get('summary', 'null'))
-                if values.get('table_yaml'):
-                    record.table = table_from_dict(
-                        yaml.safe_load(values['table_yaml']), 'learned table (finished event)'
-                    )
-    seen, unique = set(), []
-    for trip in record.trips:  # a restarted learner may republish nothing twice, but be safe
-        if trip.get('index') not in seen:
-            seen.add(trip.get('index'))
-            unique.append(trip)
-    record.trips = sorted(unique, key=lambda t: t.get('index', 0))
-    if record.table is None:
-        record.table = recorded_table(run)
-    return record
-
-
-def held_command(run: RecordedRun, source: str, t_ns: np.ndarray) -> np.ndarray:
-    """
-    The command ``source`` holds at each time of ``t_ns`` (N m; 0 before its first answer).
-    Commands are in log-time order; a stable sort by stamp keeps the later answer of a tick last.
-    """
-    commands = run.commands.get(source)
-    if commands is None or len(commands.stamp_ns) == 0:
-        return np.zeros(len(t_ns))
-    order = np.argsort(commands.stamp_ns, kind='stable')
-    held = np.searchsorted(commands.stamp_ns[order], t_ns, side='right') - 1
-    return np.where(held >= 0, commands.effort[order][np.maximum(held, 0)], 0.0)
-
-
-def _row_of(table: ProtocolTable | None, speed: float) -> int | None:
-    if table is None:
-        return None
-    for i, row in enumerate(table):
-        if row.v_min - 1e-9 <= speed < row.v_max + 1e-9:
-            return i
-    return None
-
-
-def learning_curve(record: LearnerRecord) -> dict:
-    """
-    Per designed trial n = 1..N: speed range covered by finished bins (rad/s) and cost.
-
-    A bin is finished at the last designed trial that tested it (its (v_low, v_high)
-    equal the learned row's): with ``bisect`` that is its last verification.
-    ``bins_covered`` is the count the learner itself published with each trip: bins
-    that have a protocol, tentative ones included (set at the first good search,
-    before the edges are verified; a bin split after a failed verification loses it).
-    """
-    trials = record.trials
-    n = len(trials)
-    number = np.arange(1, n + 1)
-    done_at = []
-    if record.table is not None:
-        for row in record.table:
-            hits = [
-                k
-                for k, t in enumerate(trials)
-                if abs(t.get('v_low', -1) - row.v_min) < 1e-9
-                and abs(t.get('v_high', -1) - row.v_max) < 1e-9
-            ]
-            done_at.append(hits[-1] + 1 if hits else n)
-    covered = np.zeros(n)
-    for k, row in zip(done_at, record.table or []):
-        covered[number >= k] += row.v_max - row.v_min
-    cost = np.array(
-        [np.nan if t.get('estimated_cost') is None else float(t['estimated_cost']) for t in trials]
-    )
-    return {
-        'trial': number,
-        'covered': covered,
-        'bins_covered': np.array([int(t.get('bins_covered', 0)) for t in trials]),
-        'cost': cost,
-        'caught': np.array([bool(t.get('caught')) for t in trials]),
-        'recovered': np.array([bool(t.get('recovered')) for t in trials]),
-        'speed': np.array([abs(float(t.get('boundary_speed', np.nan))) for t in trials]),
-        'row': [
-            _row_of(record.table, 0.5 * (t.get('v_low', 0) + t.get('v_high', 0))) for t in trials
-        ],
-        'done_at': done_at,
-        'bins_finished': np.array([sum(1 for k in done_at if k <= m) for m in number], dtype=int),
-    }
-
-
 @dataclass
 class LearningFigure:
+    """Fig. 5 and the data it draws (see :func:`learning_figure`)."""
+
     figure: object
     data: dict
-
-
-def _break_wraps(theta: np.ndarray, *columns: np.ndarray):
-    """Insert NaN where theta wraps around (> pi jump), so lines are not drawn across the plot."""
-    jumps = np.flatnonzero(np.abs(np.diff(theta)) > np.pi) + 1
-    return tuple(np.insert(c.astype(float), jumps, np.nan) for c in (theta,) + columns)
 
 
 def learning_figure(
@@ -220,28 +75,19 @@ def learning_figure(
     optimum=None,
 ) -> LearningFigure:
     """
-    Fig. 5 of a recorded learning session. ``reference``: an offline protocol table
-    drawn beside the learned rows; ``optimum``: (speeds, t1, tau, caught) arrays from
-    ``optimize_speeds`` at the learned rows' centres, or None.
+    Draw Fig. 5 of a recorded learning session.
+
+    ``reference``: an offline protocol table drawn beside the learned rows;
+    ``optimum``: (speeds, t1, tau, caught) arrays from ``optimize_speeds`` at
+    the learned rows' centres, or None.
     """
-    import matplotlib
-
-    matplotlib.use('Agg')
-    from matplotlib.patches import Patch, Polygon, Rectangle
-    import matplotlib.pyplot as plt
-
     record = learner_record(run)
     curve = learning_curve(record)
-    if len(run.truth_ns):
-        t_ns, theta, omega, source = run.truth_ns, run.truth_theta, run.truth_omega, 'ground truth'
-    else:
-        t_ns, theta, omega, source = run.sample_ns, run.theta, run.omega, '/joint_states'
+    t_ns, theta, omega, source = run.state()
     if len(t_ns) == 0:
-        from .reader import RecordingError
-
         raise RecordingError(f'{run.mcap.path}: no /joint_states or ground truth to plot')
-    u_ff = held_command(run, FEEDFORWARD_SOURCE, t_ns)
-    u_learner = held_command(run, LEARNER_SOURCE, t_ns)
+    u_ff = run.held_command(FEEDFORWARD_SOURCE, t_ns)
+    u_learner = run.held_command(LEARNER_SOURCE, t_ns)
     burn = u_ff != 0.0
     adding = (u_learner * omega > 0.0) & ~burn
     removing = (u_learner * omega < 0.0) & ~burn
@@ -258,19 +104,42 @@ def learning_figure(
     summary = record.summary or {}
     span_s = (t_ns[-1] - t_ns[0]) * 1e-9
     heading = (
-        f'Fig. 5: online learning, {summary.get("strategy", "?")} seed {summary.get("seed", "?")}, '
+        f'Fig. 5: online learning, {summary.get("strategy", "?")} '
+        f'seed {summary.get("seed", "?")}, '
         f'{summary["range"][0]:g}-{summary["range"][1]:g} rad/s: '
         if summary.get('range')
         else 'Fig. 5: online learning: '
     )
     heading += (
-        f'{len(record.trials)} designed trials, {len(record.trips)} trips out of view, {span_s:.1f} s simulated'
-        + ('' if record.summary else ' (session not finished)')
+        f'{len(record.trials)} designed trials, {len(record.trips)} trips out of view, '
+        f'{span_s:.1f} s simulated' + ('' if record.summary else ' (session not finished)')
     )
     figure.suptitle(heading, fontsize=12)
+    _draw_exploration(ax_phase, params, theta, omega, burn, adding, removing, source)
+    bars = _draw_protocols(
+        ax_bars, rows, colours, record.trials, reference, reference_name, optimum
+    )
+    _draw_coverage(ax_cover, curve, rows, colours, summary)
+    _draw_cost(ax_cost, curve, rows, colours)
 
-    # (a) the exploration in the phase plane
-    ax = ax_phase
+    curve_columns = ('covered', 'cost', 'bins_covered', 'bins_finished')
+    data = {
+        'bars': bars,  # (name, v_min, v_max, t1, tau) per learned row
+        'reference': reference_name,
+        'optimum': None if optimum is None else [list(map(float, c)) for c in optimum],
+        'trials': curve['trial'].tolist(),
+        **{key: curve[key].tolist() for key in curve_columns},
+        'trips': len(record.trips),
+        'summary': record.summary,
+        'samples_burning': int(burn.sum()),
+        'samples_learner': int((adding | removing).sum()),
+        'state_source': source,
+    }
+    return LearningFigure(figure=figure, data=data)
+
+
+def _draw_exploration(ax, params, theta, omega, burn, adding, removing, source) -> None:
+    """Draw (a), the continuous exploration in the phase plane."""
     w = params.visible_half_width
     region = FeedbackRegion.for_params(params)
     wrapped = wrap_angle(theta)
@@ -279,37 +148,13 @@ def learning_figure(
     ax.add_patch(
         Rectangle((0, -span), 2 * np.pi, 2 * span, color='0.88', zorder=0, label='sensor denied')
     )
-    ax.add_patch(
-        Rectangle(
-            (np.pi - w, -span),
-            2 * w,
-            2 * span,
-            color='white',
-            zorder=0,
-            label=f'visible window |theta - pi| <= {w:g} rad',
-        )
-    )
-    ax.add_patch(
-        Polygon(
-            region.vertices(),
-            closed=True,
-            color='tab:green',
-            alpha=0.4,
-            zorder=1,
-            label='feedback region',
-        )
-    )
-    th, om, b, a, r = _break_wraps(wrapped, omega, burn, adding, removing)
-    ax.plot(
-        th,
-        om,
-        color=TRAJECTORY_COLOUR,
-        lw=0.5,
-        alpha=0.8,
-        zorder=2,
-        rasterized=True,
-        label=f'trajectory ({source})',
-    )
+    window = {'color': 'white', 'zorder': 0, 'label': f'visible window |theta - pi| <= {w:g} rad'}
+    ax.add_patch(Rectangle((np.pi - w, -span), 2 * w, 2 * span, **window))
+    feedback = {'closed': True, 'color': 'tab:green', 'alpha': 0.4, 'label': 'feedback region'}
+    ax.add_patch(Polygon(region.vertices(), zorder=1, **feedback))
+    th, om, b, a, r = break_wraps(wrapped, omega, burn, adding, removing)
+    trajectory = {'color': TRAJECTORY_COLOUR, 'lw': 0.5, 'alpha': 0.8, 'zorder': 2}
+    ax.plot(th, om, rasterized=True, label=f'trajectory ({source})', **trajectory)
     for mask, colour, lw, label in (
         (a > 0.5, ADD_COLOUR, 2.0, "learner adds energy (u theta' > 0)"),
         (r > 0.5, REMOVE_COLOUR, 2.0, "learner removes energy (u theta' < 0)"),
@@ -332,8 +177,9 @@ def learning_figure(
     ax.set_title('(a) continuous exploration: pump in view, one burn per trip')
     ax.legend(loc='lower left', fontsize=7, framealpha=0.9)
 
-    # (b) learned protocols against the offline reference
-    ax = ax_bars
+
+def _draw_protocols(ax, rows, colours, trials, reference, reference_name, optimum) -> list:
+    """Draw (b), the learned protocols beside the offline reference; return the bars."""
     bars = []
     low = min([row.v_min for row in rows] or [0.0])
     high = max([row.v_max for row in rows] or [1.0])
@@ -391,7 +237,7 @@ def learning_figure(
             fontsize=7,
             va='center',
             zorder=5,
-            bbox=dict(boxstyle='round,pad=0.15', fc='white', ec='none', alpha=0.7),
+            bbox={'boxstyle': 'round,pad=0.15', 'fc': 'white', 'ec': 'none', 'alpha': 0.7},
         )
     if optimum is not None:
         speeds, t1, tau, caught = (np.asarray(c) for c in optimum)
@@ -415,7 +261,7 @@ def learning_figure(
                     fontsize=7,
                     va='center',
                 )
-    for k, trial in enumerate(record.trials):
+    for k, trial in enumerate(trials):
         v = abs(float(trial.get('boundary_speed', np.nan)))
         t1k, tauk = float(trial.get('t1', 0.0)), float(trial.get('tau', 0.0))
         colour = '0.2' if trial.get('caught') else 'crimson'
@@ -427,7 +273,7 @@ def learning_figure(
     ax.plot([], [], 'x-', color='crimson', ms=3, lw=0.8, label='designed trial, not caught')
     right = max(
         [row.t1 + row.tau for row in rows]
-        + [float(t.get('t1', 0)) + float(t.get('tau', 0)) for t in record.trials]
+        + [float(t.get('t1', 0)) + float(t.get('tau', 0)) for t in trials]
         + (
             [float(np.max(np.asarray(optimum[1]) + np.asarray(optimum[2])))]
             if optimum is not None and len(optimum[0])
@@ -450,9 +296,11 @@ def learning_figure(
         else '(b) no learned table in the recording'
     )
     ax.legend(loc='upper center', bbox_to_anchor=(0.5, -0.11), ncol=2, fontsize=7, frameon=False)
+    return bars
 
-    # (c) learning curve: range covered
-    ax = ax_cover
+
+def _draw_coverage(ax, curve, rows, colours, summary) -> None:
+    """Draw (c), the learning curve: the speed range covered by finished bins."""
     n = len(curve['trial'])
     total = sum(row.v_max - row.v_min for row in rows)
     target = (summary['range'][1] - summary['range'][0]) if summary.get('range') else total
@@ -498,8 +346,10 @@ def learning_figure(
     more = twin.get_legend_handles_labels()
     ax.legend(lines[0] + more[0], lines[1] + more[1], loc='lower right', fontsize=7)
 
-    # (d) learning curve: estimated cost per trial
-    ax = ax_cost
+
+def _draw_cost(ax, curve, rows, colours) -> None:
+    """Draw (d), the learning curve: the learner's estimated cost per designed trial."""
+    n = len(curve['trial'])
     if n:
         for i in range(n):
             row = curve['row'][i]
@@ -529,55 +379,3 @@ def learning_figure(
     ax.set_xlabel('designed trial')
     ax.set_ylabel('estimated cost J of the trip (from the sensor)')
     ax.set_title("(d) learning curve: the learner's cost estimate per trial")
-
-    data = {
-        'bars': bars,  # (name, v_min, v_max, t1, tau) per learned row
-        'reference': reference_name,
-        'optimum': None if optimum is None else [list(map(float, c)) for c in optimum],
-        'trials': curve['trial'].tolist(),
-        'covered': curve['covered'].tolist(),
-        'cost': curve['cost'].tolist(),
-        'bins_covered': curve['bins_covered'].tolist(),
-        'bins_finished': curve['bins_finished'].tolist(),
-        'trips': len(record.trips),
-        'summary': record.summary,
-        'samples_burning': int(burn.sum()),
-        'samples_learner': int((adding | removing).sum()),
-        'state_source': source,
-    }
-    return LearningFigure(figure=figure, data=data)
-
-
-def optimum_at_row_centres(table: ProtocolTable, params: PendulumParams):
-    """``optimize_speeds`` at each row's centre speed: (speeds, t1, tau, caught)."""
-    from ..core.optimize import optimize_speeds
-
-    speeds = np.array([0.5 * (row.v_min + row.v_max) for row in table])
-    sweep = optimize_speeds(speeds, params)
-    return speeds, sweep.column('t1'), sweep.column('tau'), sweep.column('caught').astype(bool)
-
-
-def plot_learning(
-    run: RecordedRun,
-    out: Path,
-    params: PendulumParams,
-    reference_path: Path | None,
-    optimum: bool = False,
-) -> dict:
-    """Fig. 5 of ``run`` written to ``out``; the figure's data (see :func:`learning_figure`)."""
-    from ..core.protocols import load_table
-    from ..paths import default_table_file
-    from ..plotting import save_figure
-
-    path = reference_path or default_table_file()
-    reference = load_table(path)
-    name = f'{"shipped " if reference_path is None else ""}table {Path(path).name} (rows clipped to the range)'
-    record_table = learner_record(run).table
-    best = (
-        optimum_at_row_centres(record_table, params)
-        if optimum and record_table is not None and len(record_table)
-        else None
-    )
-    result = learning_figure(run, params, reference, name, best)
-    save_figure(result.figure, out)
-    return result.data

@@ -20,72 +20,30 @@ it, the feedback region, the trajectory with the burn in red; (b) torque
 against time with the protocol's t1 and tau marked; (c) every state of the run.
 The state comes from the ground-truth topic when the run has it (the pendulum
 is drawn out of view too), else from ``/joint_states`` alone (gaps out of view).
-Headless (Agg); PNG, SVG or PDF by the file's suffix.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
-
+from matplotlib.patches import Polygon, Rectangle
+import matplotlib.pyplot as plt
 import numpy as np
 
-from .run import derived_firings, RecordedRun
 from ..core.dynamics import wrap_angle
 from ..core.feedback import FeedbackRegion
 from ..core.params import PendulumParams
 from ..core.protocols import ProtocolTable
+from ..recording.events import firing_windows, visible_stretches
+from ..recording.reader import RecordingError
+from ..recording.run import RecordedRun
 
 AFTER_RETURN = 1.0  # s of the catch drawn after the pendulum is back in view
+RUN_FIGURE_DPI = 120
 
 
-def _state(run: RecordedRun):
-    if len(run.truth_ns):
-        return run.truth_ns, run.truth_theta, run.truth_omega, 'ground truth'
-    return run.sample_ns, run.theta, run.omega, '/joint_states'
-
-
-def _torque(run: RecordedRun):
-    """Applied torque as a step function (t ns, u N m)."""
-    if len(run.truth_ns) and np.isfinite(run.truth_torque).any():
-        return run.truth_ns, run.truth_torque
-    if not run.commands:
-        return np.zeros(0, dtype=np.int64), np.zeros(0)
-    stamps = np.unique(np.concatenate([c.stamp_ns for c in run.commands.values()]))
-    total = np.zeros(len(stamps))
-    for c in run.commands.values():
-        order = np.argsort(c.stamp_ns, kind='stable')
-        held = np.searchsorted(c.stamp_ns[order], stamps, side='right') - 1
-        total += np.where(held >= 0, c.effort[order][np.maximum(held, 0)], 0.0)
-    return stamps, total
-
-
-def firings_of(run: RecordedRun, params: PendulumParams, table: ProtocolTable) -> list[dict]:
-    """(crossing, burn on, burn off, name, t1, tau) of each firing, ns; recorded events first."""
-    if run.recorded_firings():
-        return [
-            {
-                'crossing': int(e['crossing_time_ns']),
-                'on': int(e['burn_start_ns']),
-                'off': int(e['burn_end_ns']),
-                'name': e.get('protocol', '?'),
-                't1': float(e.get('t1_s', 'nan')),
-                'tau': float(e.get('tau_s', 'nan')),
-                'speed': float(e.get('boundary_speed_rad_s', 'nan')),
-            }
-            for e in run.recorded_firings()
-        ]
-    return [
-        {
-            'crossing': f.crossing_time_ns,
-            'on': f.burn_start_ns,
-            'off': f.burn_end_ns,
-            'name': f.protocol_name,
-            't1': f.t1,
-            'tau': f.tau,
-            'speed': f.boundary_speed,
-        }
-        for f in derived_firings(run, params, table)
-    ]
+def break_wraps(theta: np.ndarray, *columns: np.ndarray) -> tuple:
+    """Insert NaN where theta wraps around (> pi jump), so lines are not drawn across the plot."""
+    jumps = np.flatnonzero(np.abs(np.diff(theta)) > np.pi) + 1
+    return tuple(np.insert(c.astype(float), jumps, np.nan) for c in (theta,) + columns)
 
 
 def figure_run(
@@ -94,19 +52,18 @@ def figure_run(
     table: ProtocolTable,
     firing_number: int | None = None,
 ):
-    import matplotlib
+    """
+    Draw Fig. 4 of ``run``: (a) one excursion, (b) its torque, (c) the whole run.
 
-    matplotlib.use('Agg')
-    from matplotlib.patches import Polygon, Rectangle
-    import matplotlib.pyplot as plt
-
-    t_ns, theta, omega, source = _state(run)
+    ``firing_number`` (1-based) picks the excursion; default the first firing
+    that burns. Raises :class:`~pendulum_ros.recording.reader.RecordingError`
+    if the run holds no state to draw.
+    """
+    t_ns, theta, omega, source = run.state()
     if len(t_ns) == 0:
-        from .reader import RecordingError
-
         raise RecordingError(f'{run.mcap.path}: no /joint_states or ground truth to plot')
     origin = run.origin_ns
-    firings = firings_of(run, params, table)
+    firings = firing_windows(run, params, table)
     chosen = None
     if firings:
         burning = [f for f in firings if f['off'] > f['on']]
@@ -119,8 +76,9 @@ def figure_run(
     region = FeedbackRegion.for_params(params)
     wrapped = wrap_angle(theta)
     if chosen is not None:
-        later = [r for r in np.flatnonzero(np.diff(run.sample_ns) > 20 * params.control_period_ns)]
-        back = [run.sample_ns[k + 1] for k in later if run.sample_ns[k + 1] > chosen['crossing']]
+        stretches = visible_stretches(run.sample_ns, params.control_period_ns)
+        returns = [run.sample_ns[first] for first, _ in stretches[1:]]  # back into view
+        back = [t for t in returns if t > chosen['crossing']]
         end = (back[0] if back else t_ns[-1]) + int(AFTER_RETURN * 1e9)
         window = (t_ns >= chosen['crossing'] - int(0.3e9)) & (t_ns <= end)
     else:
@@ -137,15 +95,14 @@ def figure_run(
         )
     )
     th, om, tt = wrapped[window], omega[window], t_ns[window]
-    jumps = np.flatnonzero(np.abs(np.diff(th)) > np.pi)  # wrap-around: break the line
-    th_line = np.insert(th.astype(float), jumps + 1, np.nan)
-    om_line = np.insert(om.astype(float), jumps + 1, np.nan)
+    burn = (tt >= chosen['on']) & (tt < chosen['off']) if chosen is not None else np.zeros(len(tt))
+    th_line, om_line, burn_line = break_wraps(th, om, burn)
     ax.plot(th_line, om_line, color='tab:blue', lw=1.2, label=f'trajectory ({source})')
     if chosen is not None:
-        burn = (tt >= chosen['on']) & (tt < chosen['off'])
+        burning = burn_line > 0.5
         ax.plot(
-            np.insert(np.where(burn, th, np.nan), jumps + 1, np.nan),
-            np.insert(np.where(burn, om, np.nan).astype(float), jumps + 1, np.nan),
+            np.where(burning, th_line, np.nan),
+            np.where(burning, om_line, np.nan),
             color='red',
             lw=2.5,
             label='burn',
@@ -165,7 +122,7 @@ def figure_run(
     ax.legend(loc='lower left', fontsize=7)
     # (b) torque against time
     ax = axes[1]
-    u_t, u = _torque(run)
+    u_t, u = run.applied_torque()
     if chosen is not None:
         keep = (u_t >= chosen['crossing'] - int(0.3e9)) & (u_t <= end)
         u_t, u = u_t[keep], u[keep]
@@ -204,65 +161,3 @@ def figure_run(
         f'(c) phase portrait, {(t_ns[-1] - t_ns[0]) * 1e-9:.1f} s, {len(firings)} firing(s)'
     )
     return figure
-
-
-def save_run_figure(figure, path: str | Path) -> None:
-    import matplotlib.pyplot as plt
-
-    path = Path(path)
-    figure.savefig(path, dpi=120)
-    plt.close(figure)
-
-
-def plot_run_command(
-    path: Path,
-    out: Path,
-    params_path: Path | None,
-    table_path: Path | None,
-    as_json: bool,
-    optimum: bool = False,
-) -> int:
-    """
-    ``pendulum-ros plot RUN --out FILE``: the body of the recording case of cli/plot.py.
-    A learning session (learner topics recorded) gets Fig. 5 (.learning_figure), any other run Fig. 4.
-    """
-    import json
-
-    from .run import load_run, recorded_table
-    from ..core.params import load_params
-    from ..core.protocols import load_table
-    from ..paths import default_params_file, default_table_file
-
-    run = load_run(path)
-    params = load_params(params_path or default_params_file())
-    from .learning_figure import is_learning_run, plot_learning
-
-    if is_learning_run(run):
-        data = plot_learning(run, out, params, table_path, optimum)
-        info = {
-            'run': str(run.mcap.path),
-            'out': str(out),
-            'figure': 'fig5',
-            'recovery': run.mcap.recovery.describe(),
-            'learned_rows': len(data['bars']),
-            'trials': len(data['trials']),
-            'reference': data['reference'],
-        }
-    else:
-        table = (
-            load_table(table_path)
-            if table_path
-            else (recorded_table(run) or load_table(default_table_file()))
-        )
-        save_run_figure(figure_run(run, params, table), out)
-        info = {
-            'run': str(run.mcap.path),
-            'out': str(out),
-            'recovery': run.mcap.recovery.describe(),
-        }
-    print(
-        json.dumps(info, indent=2) if as_json else f'wrote {out} ({run.mcap.recovery.describe()})'
-    )
-    from .reader import truncation_status
-
-    return truncation_status(run.mcap, 'pendulum-ros plot')
