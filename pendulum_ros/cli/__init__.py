@@ -34,7 +34,7 @@ import sys
 from .common import UsageError
 from ..core.errors import PendulumError
 
-SUBCOMMANDS = ('simulate', 'optimize', 'minimal_set', 'dp', 'plot', 'inspect', 'replay')
+SUBCOMMANDS = ('simulate', 'optimize', 'minimal_set', 'dp', 'plot', 'inspection', 'replay')
 
 
 class OneLineParser(argparse.ArgumentParser):

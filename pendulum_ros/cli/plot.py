@@ -28,10 +28,10 @@ import argparse
 import json
 from pathlib import Path
 
-from .common import UsageError, writable_path
-from ..core.params import load_params
+from .common import add_params_argument, add_subcommand, params_from_arguments, UsageError
+from .common import writable_path
 from ..core.protocols import load_table
-from ..paths import default_params_file, default_table_file
+from ..paths import default_table_file
 
 # The figure modules (scipy, matplotlib) are imported where they are used: every
 # pendulum-ros command builds this parser, and `inspect RUN` should not pay for them.
@@ -58,9 +58,7 @@ def figure_path(text: str) -> Path:
 
 
 def register(subparsers) -> None:
-    parser = subparsers.add_parser(
-        'plot', help="draw the paper's figures", description=__doc__.split('\n\n')[1]
-    )
+    parser = add_subcommand(subparsers, 'plot', "draw the paper's figures", __doc__)
     parser.add_argument(
         'figure', metavar='FIGURE', help='; '.join(f'{k}: {v}' for k, v in TARGETS.items())
     )
@@ -91,13 +89,7 @@ def register(subparsers) -> None:
         action='store_true',
         help="Fig. 5: also draw optimize_speeds at each learned row's centre (a few s per row)",
     )
-    parser.add_argument(
-        '--params',
-        type=Path,
-        default=None,
-        metavar='FILE',
-        help='parameter file (default: config/pendulum.yaml)',
-    )
+    add_params_argument(parser)
     parser.add_argument('--json', action='store_true', help='JSON summary on stdout')
     parser.set_defaults(run=run)
 
@@ -105,9 +97,7 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     """Draw the figure ``args.figure`` names into ``args.out``; return the exit status."""
     if args.figure.endswith('.mcap') or Path(args.figure).is_dir():
-        return plot_recording(
-            Path(args.figure), args.out, args.params, args.table, args.json, args.optimum
-        )
+        return plot_recording(Path(args.figure), args)
     if args.figure not in FIGURES:
         raise UsageError(
             f'pendulum-ros plot: error: unknown figure {args.figure!r}; '
@@ -115,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
         )
     from ..plotting.save import save_figure
 
-    params = load_params(args.params or default_params_file())
+    params = params_from_arguments(args)
     info: dict = {'figure': args.figure, 'out': str(args.out)}
     if args.figure == 'fig1':
         figure = policy_figure(args, params, info)
@@ -168,46 +158,36 @@ def protocols_figure(args: argparse.Namespace, params, info: dict):
     return figure_protocols(speeds, t1, tau, caught.astype(bool), table, trips, params)
 
 
-def plot_recording(
-    path: Path,
-    out: Path,
-    params_path: Path | None,
-    table_path: Path | None,
-    as_json: bool,
-    optimum: bool = False,
-) -> int:
+def plot_recording(path: Path, args: argparse.Namespace) -> int:
     """
     Draw a recorded run: Fig. 5 for a learning session, else Fig. 4; return the exit status.
 
     The exit status is 2 for a truncated run (the figure is still written).
     """
+    from ..plotting.run import figure_run, RUN_FIGURE_DPI
+    from ..plotting.save import save_figure
     from ..recording.learning import is_learning_run
     from ..recording.reader import truncation_status
-    from ..recording.run import load_run, recorded_table
+    from ..recording.run import load_run, run_table
 
     run = load_run(path)
-    params = load_params(params_path or default_params_file())
-    info = {'run': str(run.mcap.path), 'out': str(out)}
+    params = params_from_arguments(args)
+    recovery = run.mcap.recovery.describe()
+    info = {'run': str(run.mcap.path), 'out': str(args.out)}
     if is_learning_run(run):
-        data = plot_learning(run, out, params, table_path, optimum)
-        info['figure'] = 'fig5'
-        info['recovery'] = run.mcap.recovery.describe()
+        data = plot_learning(run, args.out, params, args.table, args.optimum)
         info.update(
-            learned_rows=len(data['bars']), trials=len(data['trials']), reference=data['reference']
+            figure='fig5',
+            recovery=recovery,
+            learned_rows=len(data['bars']),
+            trials=len(data['trials']),
+            reference=data['reference'],
         )
     else:
-        from ..plotting.run import figure_run, RUN_FIGURE_DPI
-        from ..plotting.save import save_figure
-
-        table = (
-            load_table(table_path)
-            if table_path
-            else (recorded_table(run) or load_table(default_table_file()))
-        )
-        save_figure(figure_run(run, params, table), out, dpi=RUN_FIGURE_DPI, tight=False)
-        info['recovery'] = run.mcap.recovery.describe()
-    recovery = run.mcap.recovery.describe()
-    print(json.dumps(info, indent=2) if as_json else f'wrote {out} ({recovery})')
+        table, _ = run_table(run, args.table)
+        save_figure(figure_run(run, params, table), args.out, dpi=RUN_FIGURE_DPI, tight=False)
+        info['recovery'] = recovery
+    print(json.dumps(info, indent=2) if args.json else f'wrote {args.out} ({recovery})')
     return truncation_status(run.mcap, 'pendulum-ros plot')
 
 

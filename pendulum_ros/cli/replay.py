@@ -31,17 +31,13 @@ import argparse
 import json
 from pathlib import Path
 
-from .common import finite_float, positive_float, UsageError
-from ..core.params import load_params
-from ..core.protocols import load_table
-from ..paths import default_params_file, default_table_file
+from .common import add_params_argument, add_subcommand, finite_float, params_from_arguments
+from .common import positive_float, UsageError
 
 
 def register(subparsers) -> None:
-    parser = subparsers.add_parser(
-        'replay',
-        help='republish a recorded run, or --check it against the core',
-        description=__doc__.split('\n\n')[1],
+    parser = add_subcommand(
+        subparsers, 'replay', 'republish a recorded run, or --check it against the core', __doc__
     )
     parser.add_argument('path', type=Path, metavar='RUN', help='run folder or .mcap file')
     parser.add_argument(
@@ -68,9 +64,7 @@ def register(subparsers) -> None:
     parser.add_argument(
         '--check', action='store_true', help='check recorded commands against the core controllers'
     )
-    parser.add_argument(
-        '--params', type=Path, default=None, metavar='FILE', help='parameter file for --check'
-    )
+    add_params_argument(parser)
     parser.add_argument(
         '--table',
         type=Path,
@@ -83,24 +77,20 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Republish the run, or with --check compare it with the core; return the exit status."""
     if args.check:
         return run_check(args)
     return run_replay(args)
 
 
 def run_check(args: argparse.Namespace) -> int:
+    """Check the run's recorded commands against the core controllers (exit 1 on a difference)."""
     from ..recording.check import check_run
-    from ..recording.run import load_run, recorded_table
+    from ..recording.run import load_run, run_table
 
     recorded = load_run(args.path)
-    params = load_params(args.params or default_params_file())
-    if args.table:
-        table, origin = load_table(args.table), str(args.table)
-    else:
-        table = recorded_table(recorded)
-        origin = "the run's recorded table"
-        if table is None:
-            table, origin = load_table(default_table_file()), str(default_table_file())
+    params = params_from_arguments(args)
+    table, origin = run_table(recorded, args.table)
     report = check_run(recorded, params, table)
     if args.json:
         print(
@@ -130,6 +120,7 @@ def run_check(args: argparse.Namespace) -> int:
 
 
 def run_replay(args: argparse.Namespace) -> int:
+    """Publish the run's messages again at their recorded spacing (see the module docstring)."""
     from ..recording.reader import open_run
 
     mcap = open_run(args.path)

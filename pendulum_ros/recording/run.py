@@ -33,7 +33,7 @@ import numpy as np
 
 from .columns import column_decoder_for, stamps_ns
 from .reader import iter_decoded, McapRun, open_run
-from ..core.protocols import ProtocolTable, table_from_dict
+from ..core.protocols import load_table, ProtocolTable, table_from_dict
 from ..core.topics import (
     COMMAND_PREFIX,
     DISTURBANCE_TOPIC,
@@ -42,6 +42,7 @@ from ..core.topics import (
     JOINT_STATES_TOPIC,
     TABLE_TOPIC,
 )
+from ..paths import default_table_file
 
 ANALYSED_TOPICS = {
     JOINT_STATES_TOPIC,
@@ -303,6 +304,20 @@ def status_entries(array) -> list[dict]:
         entry['message'] = status.message
         entries.append(entry)
     return entries
+
+
+def run_table(run: RecordedRun, table_path: Path | None = None) -> tuple[ProtocolTable, str]:
+    """
+    Return the protocol table to read ``run`` with, and where it came from.
+
+    ``table_path`` if given, else the table the run recorded, else the shipped one.
+    """
+    if table_path:
+        return load_table(table_path), str(table_path)
+    table = recorded_table(run)
+    if table is not None:
+        return table, "the run's recorded table"
+    return load_table(default_table_file()), str(default_table_file())
 
 
 def recorded_table(run: RecordedRun) -> ProtocolTable | None:

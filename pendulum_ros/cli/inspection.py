@@ -30,51 +30,43 @@ from collections import Counter
 import json
 from pathlib import Path
 
-from ..core.params import load_params
-from ..core.protocols import load_table
-from ..paths import default_params_file, default_table_file
+from .common import add_params_argument, add_subcommand, params_from_arguments
 
 
 def register(subparsers) -> None:
-    parser = subparsers.add_parser(
-        'inspect', help='summarise a recorded run (MCAP)', description=__doc__.split('\n\n')[1]
-    )
+    parser = add_subcommand(subparsers, 'inspect', 'summarise a recorded run (MCAP)', __doc__)
     parser.add_argument('path', type=Path, metavar='RUN', help='run folder or .mcap file')
-    parser.add_argument(
-        '--params',
-        type=Path,
-        default=None,
-        metavar='FILE',
-        help='parameter file (default: config/pendulum.yaml)',
-    )
+    add_params_argument(parser)
     parser.add_argument(
         '--table',
         type=Path,
         default=None,
         metavar='FILE',
-        help="table for re-derived firings (default: the run's recorded table, else config/protocols.yaml)",
+        help="table for re-derived firings (default: the run's recorded table, "
+        'else config/protocols.yaml)',
     )
     parser.add_argument('--json', action='store_true', help='JSON on stdout instead of text')
     parser.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    """Print what the run holds; return 2 if it was truncated, else 0."""
     from ..recording.reader import truncation_status
 
-    info = inspect_run(args.path, args.params, args.table)
+    info = inspect_run(args.path, params_from_arguments(args), args.table)
     mcap = info.pop('_mcap')
     print(json.dumps(info, indent=2) if args.json else format_text(info), flush=True)
     return truncation_status(mcap, 'pendulum-ros inspect')
 
 
-def inspect_run(path: Path, params_path: Path | None, table_path: Path | None) -> dict:
+def inspect_run(path: Path, params, table_path: Path | None) -> dict:
+    """Return what the run at ``path`` holds (see the module docstring); ``_mcap``: its file."""
     from ..core.simulator import firing_summary
     from ..recording.events import catches, derived_firings
-    from ..recording.run import load_run, recorded_table
+    from ..recording.run import load_run, run_table
 
     recorded = load_run(path)
     mcap = recorded.mcap
-    params = load_params(params_path or default_params_file())
     counts = Counter(m.channel_id for m in mcap.messages)
     first = min((m.log_time for m in mcap.messages), default=None)
     last = max((m.log_time for m in mcap.messages), default=None)
@@ -104,11 +96,7 @@ def inspect_run(path: Path, params_path: Path | None, table_path: Path | None) -
             for e in recorded.recorded_firings()
         ]
     else:
-        table = (
-            load_table(table_path)
-            if table_path
-            else (recorded_table(recorded) or load_table(default_table_file()))
-        )
+        table, _ = run_table(recorded, table_path)
         source = 'derived from /joint_states with the core trigger'
         firings = []
         for f in derived_firings(recorded, params, table):
@@ -138,6 +126,7 @@ def inspect_run(path: Path, params_path: Path | None, table_path: Path | None) -
 
 
 def format_text(info: dict) -> str:
+    """Return :func:`inspect_run`'s summary as the command's text."""
     lines = [f'run: {info["run"]} (profile {info["profile"]}; {info["recovery"]})']
     lines.append(f'time span: {info["duration_s"]:.3f} s of log time, {info["messages"]} messages')
     width = max([len(t['topic']) for t in info['topics']] + [5])
@@ -151,8 +140,10 @@ def format_text(info: dict) -> str:
     lines.append(f'firings ({info["firings_source"]}): {len(info["firings"])}')
     for f in info['firings']:
         lines.append(
-            f"  t = {f['crossing_time']:8.3f} s  left view at |theta'0| = {f['boundary_speed']:.3f} rad/s "
-            f'({"+" if f["direction"] > 0 else "-"}); {f["protocol"]}: t1 = {f["t1"]:.3f} s, tau = {f["tau"]:.3f} s, '
+            f"  t = {f['crossing_time']:8.3f} s  "
+            f"left view at |theta'0| = {f['boundary_speed']:.3f} rad/s "
+            f'({"+" if f["direction"] > 0 else "-"}); '
+            f'{f["protocol"]}: t1 = {f["t1"]:.3f} s, tau = {f["tau"]:.3f} s, '
             f'burn {f["burn_on"]:.3f}-{f["burn_off"]:.3f} s'
         )
     lines.append(f'returns into view: {len(info["returns"])}, caught: {len(info["catches"])}')
@@ -165,6 +156,7 @@ def format_text(info: dict) -> str:
             else 'outside the feedback region'
         )
         lines.append(
-            f"  t = {r['t']:8.3f} s  back in view at theta = {r['theta']:.4f} rad, theta' = {r['omega']:+.3f} rad/s: {verdict}"
+            f"  t = {r['t']:8.3f} s  back in view at theta = {r['theta']:.4f} rad, "
+            f"theta' = {r['omega']:+.3f} rad/s: {verdict}"
         )
     return '\n'.join(lines)
