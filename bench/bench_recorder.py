@@ -13,7 +13,9 @@
 # limitations under the License.
 
 """
-Recorder figures: messages lost at 1 kHz over a realtime run, file size per minute, recorder CPU
+Recorder figures: messages lost, file size, recorder CPU; inspect and plot time on a long run.
+
+Messages lost at 1 kHz over a realtime run, file size per minute, recorder CPU
 share; inspect and plot time on a 10-minute run. Prints figures, asserts nothing.
 
     source scripts/env.sh && python bench/bench_recorder.py [--seconds 60] [--long-minutes 10]
@@ -28,9 +30,10 @@ what the file holds; the recorder's CPU time is read from /proc over the plant's
 + String 10 Hz) instead of the graph. Part 2 writes a 10-minute run with the graph's topics at
 their real rates (samples, ground truth, two command topics at 1 kHz) through the
 recorder's writer, then times `pendulum-ros inspect` and `pendulum-ros plot` on it,
-against a baseline of reading the file alone (--reference: also the analysis load with the
-reference per-message decoder, the path inspect/plot took before the columnar fast path;
---keep DIR: write the 10-minute run there once and reuse it).
+against a baseline of reading the file alone (--reference: also the two library paths the
+fast paths stand in for -- the mcap stream reader's per-message records, and the analysis
+load with the reference per-message decoder, mcap_ros2; --keep DIR: write the 10-minute run
+there once and reuse it).
 """
 
 from __future__ import annotations
@@ -54,7 +57,8 @@ def cpu_seconds(pid: int) -> float:
 
 
 GRAPH_TOPICS = (
-    "['/joint_states:sensor_msgs/msg/JointState','/pendulum/ground_truth:sensor_msgs/msg/JointState',"
+    "['/joint_states:sensor_msgs/msg/JointState',"
+    "'/pendulum/ground_truth:sensor_msgs/msg/JointState',"
     "'/pendulum/command/feedback:trajectory_msgs/msg/JointTrajectory',"
     "'/pendulum/command/feedforward:trajectory_msgs/msg/JointTrajectory',"
     "'/pendulum/feedforward/events:diagnostic_msgs/msg/DiagnosticArray:transient_local',"
@@ -125,7 +129,7 @@ def graph_realtime_bench(seconds: float, folder: Path) -> None:
         )  # a zombie's /proc/stat still holds its times until it is reaped
         plant.wait()
         summary = json.loads(
-            next(l for l in rest.splitlines() if l.startswith('PLANT_SUMMARY'))[14:]
+            next(x for x in rest.splitlines() if x.startswith('PLANT_SUMMARY'))[14:]
         )
         time.sleep(0.5)
         for process in controllers:
@@ -153,7 +157,8 @@ def graph_realtime_bench(seconds: float, folder: Path) -> None:
     )
     for topic, count in published.items():
         print(
-            f'  {topic}: published {count}, written {written.get(topic, 0)}, lost {count - written.get(topic, 0)}'
+            f'  {topic}: published {count}, written {written.get(topic, 0)}, '
+            f'lost {count - written.get(topic, 0)}'
         )
     for topic in sorted(set(written) - set(published)):
         print(f'  {topic}: written {written[topic]} (published count not reported by its node)')
@@ -161,13 +166,14 @@ def graph_realtime_bench(seconds: float, folder: Path) -> None:
         (abs(run.truth_ns[1:] - run.truth_ns[:-1] - 1_000_000) == 0).all()
     )
     print(
-        f'  ground truth stamps contiguous tick by tick: {stamps_ok}; firings recorded: {len(run.recorded_firings())}'
+        f'  ground truth stamps contiguous tick by tick: {stamps_ok}; '
+        f'firings recorded: {len(run.recorded_firings())}'
     )
     size = run.mcap.path.stat().st_size
     duration = summary['simulated_s']
     print(
-        f'file size: {size / 1e6:.2f} MB for {duration:.1f} s = {size / 1e6 * 60 / duration:.2f} MB per minute '
-        f'(all graph topics, zstd chunks)'
+        f'file size: {size / 1e6:.2f} MB for {duration:.1f} s = '
+        f'{size / 1e6 * 60 / duration:.2f} MB per minute (all graph topics, zstd chunks)'
     )
     print(
         f'recorder CPU: {cpu1 - cpu0:.2f} s over {wall1 - wall0:.1f} s wall = '
@@ -218,15 +224,17 @@ def realtime_bench(seconds: float, folder: Path) -> None:
     duration = (run.messages[-1].log_time - run.messages[0].log_time) * 1e-9
     for topic, count in published.items():
         print(
-            f'realtime {seconds:.0f} s at 1 kHz: {topic}: published {count}, written {written.get(topic, 0)}, '
+            f'realtime {seconds:.0f} s at 1 kHz: {topic}: published {count}, '
+            f'written {written.get(topic, 0)}, '
             f'lost {count - written.get(topic, 0)}'
         )
     print(
-        f'file size: {size / 1e6:.2f} MB for {duration:.1f} s = {size / 1e6 * 60 / duration:.2f} MB per minute '
-        f'(JointState 1 kHz + String 10 Hz, zstd chunks)'
+        f'file size: {size / 1e6:.2f} MB for {duration:.1f} s = '
+        f'{size / 1e6 * 60 / duration:.2f} MB per minute (JointState 1 kHz + String 10 Hz, zstd)'
     )
     print(
-        f'recorder CPU: {cpu1 - cpu0:.2f} s over {wall1 - wall0:.1f} s wall = {100 * (cpu1 - cpu0) / (wall1 - wall0):.1f} % of one core'
+        f'recorder CPU: {cpu1 - cpu0:.2f} s over {wall1 - wall0:.1f} s wall = '
+        f'{100 * (cpu1 - cpu0) / (wall1 - wall0):.1f} % of one core'
     )
 
 
@@ -242,13 +250,24 @@ def long_run_bench(minutes: float, folder: Path, reference: bool = False) -> Non
     read_s = time.monotonic() - t0
     print(f'reading the file alone (recording.reader.open_run): {read_s:.1f} s')
     if reference:
+        from mcap.stream_reader import StreamReader
+        from pendulum_ros.recording.reader import resolve_run_path
         from pendulum_ros.recording.run import load_run
+
+        t0 = time.monotonic()
+        with open(resolve_run_path(folder), 'rb') as stream:
+            records = sum(1 for _ in StreamReader(stream, validate_crcs=True).records)
+        print(
+            f'mcap StreamReader, a record object per message ({records} records): '
+            f'{time.monotonic() - t0:.1f} s'
+        )
 
         for fast in (False, True):
             t0 = time.monotonic()
             load_run(folder, fast=fast)
             print(
-                f'load_run, {"columnar fast path" if fast else "reference decoder (dict per message)"}: '
+                f'load_run, '
+                f'{"column fast path" if fast else "reference decoder (mcap_ros2, per message)"}: '
                 f'{time.monotonic() - t0:.1f} s'
             )
     for name, command_line in (
@@ -263,7 +282,8 @@ def long_run_bench(minutes: float, folder: Path, reference: bool = False) -> Non
         )
         elapsed = time.monotonic() - t0
         print(
-            f'{name}: {elapsed:.1f} s (exit {done.returncode}); baseline: reading the file alone {read_s:.1f} s '
+            f'{name}: {elapsed:.1f} s (exit {done.returncode}); '
+            f'baseline: reading the file alone {read_s:.1f} s '
             f'-> ratio {elapsed / read_s:.1f}'
         )
 
@@ -336,7 +356,8 @@ def write_long_run(minutes: float, folder: Path) -> None:
     size = writer.mcap_path.stat().st_size
     print(
         f'{minutes:g}-minute run: {writer.message_count} messages, {size / 1e6:.1f} MB '
-        f'({size / 1e6 / minutes:.2f} MB per minute with ground truth and commands); written in {write_s:.1f} s '
+        f'({size / 1e6 / minutes:.2f} MB per minute with ground truth and commands); '
+        f'written in {write_s:.1f} s '
         f'(simulated in {simulate_s:.1f} s)'
     )
 

@@ -65,7 +65,7 @@ def same(a, b) -> bool:
 
 
 def disagreements(type_name: str, definition: str, messages: list[bytes]) -> tuple[int, list[str]]:
-    """(number of fields compared, list of differences) over every message."""
+    """Return (number of fields compared, list of differences) over every message."""
     reference = decoder_for(type_name, definition)
     columns = column_decoder_for(type_name, definition).decode(messages, strings=True)
     compared, problems = 0, []

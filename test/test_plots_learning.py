@@ -25,6 +25,7 @@ import os
 import signal
 from types import SimpleNamespace
 
+from graph_harness import start, stop
 import numpy as np
 from pendulum_ros.cli import main
 from pendulum_ros.cli.plot import plot_learning
@@ -37,7 +38,6 @@ from pendulum_ros.recording.run import load_run
 import pytest
 
 pytest.importorskip('pendulum_ros.nodes.learner')
-from graph_harness import start, stop  # noqa: E402
 
 PARAMS = load_params(default_params_file())
 V_MIN, V_MAX = 1.6, 2.4
@@ -147,7 +147,8 @@ def test_fig5_draws_one_bar_per_learned_row_and_the_learning_curve_ends_at_the_t
     assert data['trips'] == summary['trips'] == len(stored)
     assert data['covered'][-1] == pytest.approx(V_MAX - V_MIN)
     assert np.all(np.diff(data['covered']) >= 0)
-    # a finished bin has a protocol: never more finished than the learner's published count, equal at the end
+    # a finished bin has a protocol: never more finished than the learner's published count,
+    # equal at the end
     assert np.all(np.array(data['bins_finished']) <= np.array(data['bins_covered']))
     assert (
         data['bins_finished'][-1]
@@ -171,7 +172,8 @@ def test_fig5_can_show_the_offline_optimum_at_the_row_centres(learning_session, 
     run = load_run(learning_session / 'recording')
     data = plot_learning(run, tmp_path / 'fig5.pdf', PARAMS, None, optimum=True)
     speeds, t1, tau, caught = data['optimum']
-    # The learner split 1.6-2.0 at its no-burn limit (1.85 rad/s): rows 1.6-1.85, 1.85-2.0, 2.0-2.4.
+    # The learner split 1.6-2.0 at its no-burn limit (1.85 rad/s):
+    # rows 1.6-1.85, 1.85-2.0, 2.0-2.4.
     learned = load_table(learning_session / 'learned_table.yaml')
     assert [(r.v_min, r.v_max) for r in learned] == [(1.6, 1.85), (1.85, 2.0), (2.0, 2.4)]
     assert speeds == pytest.approx([1.725, 1.925, 2.2]) and all(caught)
@@ -183,7 +185,7 @@ def test_fig5_can_show_the_offline_optimum_at_the_row_centres(learning_session, 
 
 def test_only_a_run_with_learner_topics_is_a_learning_run():
     def fake(*topics):
-        return SimpleNamespace(mcap=SimpleNamespace(topics=lambda: {t: None for t in topics}))
+        return SimpleNamespace(mcap=SimpleNamespace(topics=lambda: dict.fromkeys(topics)))
 
     assert not is_learning_run(
         fake('/joint_states', '/pendulum/command/feedforward', '/pendulum/feedforward/events')

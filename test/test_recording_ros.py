@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The recorder and replay over real DDS, against a stand-in publisher process (test/recording_publisher.py)."""
+"""The recorder and replay over real DDS, against a stand-in publisher (recording_publisher.py)."""
 
 from pathlib import Path
 import signal
@@ -78,7 +78,7 @@ def test_recorder_keeps_every_message_and_closes_cleanly(ros_env, tmp_path, sig)
     counts = {topic: len(run.messages_on(topic)) for topic in run.topics()}
     assert counts == published
     assert (tmp_path / 'run' / 'metadata.yaml').exists()
-    positions = [s for s in load_run(tmp_path / 'run').theta]
+    positions = list(load_run(tmp_path / 'run').theta)
     assert positions == [
         float(k) for k in range(published['/joint_states'])
     ]  # in order, none lost
