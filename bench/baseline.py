@@ -64,7 +64,7 @@ def odeint_trip(speed, t1, tau, params, horizon=6.0):
 
 
 def baseline_optimize(speed, params, seed, hops=5, maxfev=60, penalty=1e4, x0=(0.3, 0.2)):
-    """The paper's method: Nelder-Mead inside basin hopping on the odeint cost."""
+    """Optimise as the paper does: Nelder-Mead inside basin hopping on the odeint cost."""
     calls = [0]
 
     def objective(x):

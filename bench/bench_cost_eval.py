@@ -25,9 +25,10 @@ import time
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from baseline import odeint_trip  # noqa: E402
+from baseline import odeint_trip  # noqa: E402, I100 (the module beside this file)
+from pendulum_ros.core.cost_map import cost_maps  # noqa: E402
 from pendulum_ros.core.evaluate import evaluate_protocols  # noqa: E402
-from pendulum_ros.core.optimize import cost_maps, OptimizeSettings  # noqa: E402
+from pendulum_ros.core.optimize import OptimizeSettings  # noqa: E402
 from pendulum_ros.core.params import PendulumParams  # noqa: E402
 
 
@@ -62,18 +63,22 @@ def main():
     lookup_rate = len(xs) / (time.perf_counter() - start)
 
     print(
-        f'odeint per-step baseline: {base_rate:10.1f} evaluations/s ({1 / base_rate * 1e3:.1f} ms each)'
+        f'odeint per-step baseline: {base_rate:10.1f} evaluations/s '
+        f'({1 / base_rate * 1e3:.1f} ms each)'
     )
     print(f'  batch evaluator agrees with it to {agree:.2e} J (odeint vs RK4, same 1 ms steps)')
     print(
-        f'batch evaluate_protocols: {batch_rate:10.0f} evaluations/s  ratio {batch_rate / base_rate:8.0f}x'
+        f'batch evaluate_protocols: {batch_rate:10.0f} evaluations/s  '
+        f'ratio {batch_rate / base_rate:8.0f}x'
     )
     print(
-        f'cost map (all 1 ms cells): {cells} cells in {build:.3f} s = {cells / build:10.0f} cells/s  '
+        f'cost map (all 1 ms cells): {cells} cells in {build:.3f} s = '
+        f'{cells / build:10.0f} cells/s  '
         f'ratio {cells / build / base_rate:8.0f}x'
     )
     print(
-        f'cost-map lookup (the basin-hopping objective): {lookup_rate:10.0f} calls/s  ratio {lookup_rate / base_rate:8.0f}x'
+        f'cost-map lookup (the basin-hopping objective): {lookup_rate:10.0f} calls/s  '
+        f'ratio {lookup_rate / base_rate:8.0f}x'
     )
 
 

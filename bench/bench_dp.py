@@ -36,10 +36,12 @@ def main():
     tracemalloc.stop()
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(
-        f'DP 201 x 201: {wall:.2f} s, {result.iterations} iterations, residual {result.residual:.2g} J'
+        f'DP 201 x 201: {wall:.2f} s, {result.iterations} iterations, '
+        f'residual {result.residual:.2g} J'
     )
     print(
-        f'  peak numpy/python allocations {peak / 2**20:.1f} MiB (tracemalloc), process max RSS {rss:.0f} MiB'
+        f'  peak numpy/python allocations {peak / 2**20:.1f} MiB (tracemalloc), '
+        f'process max RSS {rss:.0f} MiB'
     )
     for name, s in FIG1_STARTS.items():
         run = simulate_policy(result, params, s, duration=25.0)

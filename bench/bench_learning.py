@@ -22,7 +22,7 @@ Run: source scripts/env.sh && python bench/bench_learning.py [--seeds 10] [--no-
   trips to a complete table, stuck sessions (incomplete or out of time),
   failed trials, recoveries, simulated time;
 * the learned tables' true cost per configured bin against the bin optimum,
-  the per-speed optima and the shipped offline table (``core.learning_report``;
+  the per-speed optima and the shipped offline table (``core.learning.report``;
   ground truth, for judging only);
 * the wall time of one full default session (bisect, seed 1) in the lockstep
   node graph (plant + feedback + feedforward + learner processes), and whether
@@ -47,8 +47,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from pendulum_ros.core.learning import LearnerConfig  # noqa: E402
-from pendulum_ros.core.learning_report import cost_against_optimum  # noqa: E402
-from pendulum_ros.core.learning_session import run_learning_session  # noqa: E402
+from pendulum_ros.core.learning.report import cost_against_optimum  # noqa: E402
+from pendulum_ros.core.learning.session import run_learning_session  # noqa: E402
 from pendulum_ros.core.params import PendulumParams  # noqa: E402
 
 MAX_SIM_TIME = 7200.0  # s: a session still going after 2 simulated hours counts as stuck
@@ -68,7 +68,7 @@ def one_session(job):
 
 
 def graph_session(seed: int) -> dict:
-    """One full default session in the lockstep graph, as scripts/learn.sh runs it (no recorder)."""
+    """Run one full default session in the lockstep graph, as scripts/learn.sh (no recorder)."""
     exe = Path(os.environ['PENDULUM_ROS_PREFIX']) / 'lib' / 'pendulum_ros'
     work = Path(tempfile.mkdtemp(prefix='bench_learning_'))
     env = {**os.environ, 'ROS_DOMAIN_ID': str(os.getpid() % 90 + 5), 'PYTHONUNBUFFERED': '1'}
@@ -118,9 +118,9 @@ def graph_session(seed: int) -> dict:
             except subprocess.TimeoutExpired:
                 p.kill()
     learner_log = (work / 'learner.log').read_text()
-    line = next((l for l in learner_log.splitlines() if l.startswith('LEARNER_SUMMARY ')), None)
+    line = next((x for x in learner_log.splitlines() if x.startswith('LEARNER_SUMMARY ')), None)
     plant_log = (work / 'plant.log').read_text()
-    plant_line = next((l for l in plant_log.splitlines() if l.startswith('PLANT_SUMMARY ')), None)
+    plant_line = next((x for x in plant_log.splitlines() if x.startswith('PLANT_SUMMARY ')), None)
     return {
         'wall_s': wall,
         'summary': json.loads(line.split(' ', 1)[1]) if line else None,
@@ -173,7 +173,8 @@ def main():
     with ProcessPoolExecutor(args.workers) as pool:
         results = dict(zip(jobs, pool.map(one_session, jobs)))
     print(
-        f'in-process sessions over 0..5 rad/s: {len(jobs)} in {time.perf_counter() - start:.0f} s wall ({args.workers} workers)'
+        f'in-process sessions over 0..5 rad/s: {len(jobs)} in '
+        f'{time.perf_counter() - start:.0f} s wall ({args.workers} workers)'
     )
     for strategy in ('bisect', 'paper'):
         rows = [results[(strategy, seed)] for seed in seeds]
@@ -181,8 +182,11 @@ def main():
         print(f'  designed trials to a complete table  {describe([r["trials"] for r in rows])}')
         print(f'  trips out of view (incl. free ones)  {describe([r["trips"] for r in rows])}')
         print(f'  failed trials (not caught)           {describe([r["failed"] for r in rows])}')
+        recovered = sum(r['recovered'] for r in rows)
+        stuck = sum(r['stuck'] for r in rows)
         print(
-            f'  stuck trips, all recovered           {describe([r["stuck"] for r in rows])} (recovered {sum(r["recovered"] for r in rows)} of {sum(r["stuck"] for r in rows)})'
+            f'  stuck trips, all recovered           {describe([r["stuck"] for r in rows])} '
+            f'(recovered {recovered} of {stuck})'
         )
         print(f'  simulated time, s                    {describe([r["sim_time"] for r in rows])}')
         print(f'  wall time in process, s              {describe([r["wall_s"] for r in rows])}')
@@ -190,8 +194,9 @@ def main():
         print(f'  stuck (incomplete) sessions: {len(stuck_sessions)} {stuck_sessions or ""}')
         for r in rows:
             print(
-                f'    seed {r["seed"]:2d}: {r["trials"]:4d} trials, {r["trips"]:4d} trips, {r["failed"]:3d} failed, '
-                f'{r["stuck"]} stuck/{r["recovered"]} recovered, {r["bins_covered"]}/{r["bins"]} bins, {r["sim_time"]:7.1f} s sim'
+                f'    seed {r["seed"]:2d}: {r["trials"]:4d} trials, {r["trips"]:4d} trips, '
+                f'{r["failed"]:3d} failed, {r["stuck"]} stuck/{r["recovered"]} recovered, '
+                f'{r["bins_covered"]}/{r["bins"]} bins, {r["sim_time"]:7.1f} s sim'
             )
     bisect_median = np.median([results[('bisect', s)]['trials'] for s in seeds])
     paper_median = np.median([results[('paper', s)]['trials'] for s in seeds])
@@ -205,8 +210,9 @@ def main():
     bins = LearnerConfig().bins()
     shipped = load_table(default_table_file())
     print(
-        '\ncost of the learned tables per bin (mean true J over 5 speeds of the bin): learned / bin optimum - 1,'
-        ' median and worst over seeds; in brackets learned / mean per-speed optimum - 1 and learned / shipped offline table - 1'
+        '\ncost of the learned tables per bin (mean true J over 5 speeds of the bin): '
+        'learned / bin optimum - 1, median and worst over seeds; in brackets '
+        'learned / mean per-speed optimum - 1 and learned / shipped offline table - 1'
     )
     for strategy in ('bisect', 'paper'):
         per_bin: dict = {}
@@ -232,14 +238,17 @@ def main():
                 )
                 continue
             print(
-                f'    {low:4.2f}-{high:4.2f}  ({len(values):2d} tables)  median {100 * np.median(excess):+7.2f} %  worst {100 * max(excess):+7.2f} %'
-                f'   [per-speed {100 * np.median(per_speed):+7.2f} %, offline table {100 * np.median(offline):+7.2f} %]'
+                f'    {low:4.2f}-{high:4.2f}  ({len(values):2d} tables)  '
+                f'median {100 * np.median(excess):+7.2f} %  worst {100 * max(excess):+7.2f} %'
+                f'   [per-speed {100 * np.median(per_speed):+7.2f} %, '
+                f'offline table {100 * np.median(offline):+7.2f} %]'
                 f'   tables missing a sampled speed: {misses[(low, high)]}'
             )
     print(f'  (cost evaluation {time.perf_counter() - start:.0f} s)')
 
     print(
-        '\nspeeds missed by the learned tables on a 0.025 rad/s grid over 0..5 rad/s, both directions (exact evaluator):'
+        '\nspeeds missed by the learned tables on a 0.025 rad/s grid over 0..5 rad/s, '
+        'both directions (exact evaluator):'
     )
     grid = np.round(0.025 * np.arange(1, 201), 6)  # rad/s, 0.025 ... 5.0
     speeds = np.concatenate([grid, -grid])
@@ -265,12 +274,14 @@ def report_graph(params) -> None:
     ref_trials = [asdict(t) for t in reference.learner.trials]
     simulated = graph['plant']['simulated_s'] if graph['plant'] else float('nan')
     print(
-        f'\nlockstep graph, full default session (bisect, seed 1, 0..5 rad/s): {graph["wall_s"]:.0f} s wall for '
-        f'{simulated:.0f} s simulated ({simulated / graph["wall_s"]:.2f}x real time); in process {in_process:.1f} s'
+        '\nlockstep graph, full default session (bisect, seed 1, 0..5 rad/s): '
+        f'{graph["wall_s"]:.0f} s wall for {simulated:.0f} s simulated '
+        f'({simulated / graph["wall_s"]:.2f}x real time); in process {in_process:.1f} s'
     )
     print(f'  graph summary: {graph["summary"]}')
     print(
-        f'  trials equal to the in-process session: {graph["trials"] == ref_trials} ({len(graph["trials"])} vs {len(ref_trials)})'
+        f'  trials equal to the in-process session: {graph["trials"] == ref_trials} '
+        f'({len(graph["trials"])} vs {len(ref_trials)})'
     )
     print(f'  logs: {graph["work"]}')
 

@@ -29,7 +29,7 @@ import time
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from baseline import baseline_optimize  # noqa: E402
+from baseline import baseline_optimize  # noqa: E402, I100 (the module beside this file)
 from pendulum_ros.core.evaluate import evaluate_protocols  # noqa: E402
 from pendulum_ros.core.optimize import optimize_speeds, PAPER_SPEEDS  # noqa: E402
 from pendulum_ros.core.params import PendulumParams  # noqa: E402
@@ -58,14 +58,18 @@ def main():
         base_cost = float(exact.cost) + (0.0 if exact.caught else 1e4)
         row = ours.rows[i]
         worse += row.cost > base_cost + 1e-9
+        base_outcome = 'caught' if exact.caught else 'missed'
+        our_outcome = 'caught' if row.caught else 'missed'
         print(
-            f"  theta'0 = {speed:.2f}: baseline {elapsed:6.1f} s ({calls} odeint evaluations) J = {base_cost:11.5f} (t1 {t1:.4f}, tau {tau:.4f})"
-            f' {"caught" if exact.caught else "missed"} | ours J = {row.cost:11.5f} (t1 {row.t1:.4f}, tau {row.tau:.4f}) {"caught" if row.caught else "missed"}'
+            f"  theta'0 = {speed:.2f}: baseline {elapsed:6.1f} s ({calls} odeint evaluations) "
+            f'J = {base_cost:11.5f} (t1 {t1:.4f}, tau {tau:.4f}) {base_outcome} | '
+            f'ours J = {row.cost:11.5f} (t1 {row.t1:.4f}, tau {row.tau:.4f}) {our_outcome}'
         )
     per_speed = base_time / len(picks)
     print(
         f'baseline: {per_speed:.1f} s per speed -> about {31 * per_speed:.0f} s for 31 speeds '
-        f'(ratio {31 * per_speed / wall:.0f}x); ours costlier than the baseline at {worse}/{len(picks)} speeds'
+        f'(ratio {31 * per_speed / wall:.0f}x); '
+        f'ours costlier than the baseline at {worse}/{len(picks)} speeds'
     )
 
 

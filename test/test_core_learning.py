@@ -17,6 +17,7 @@
 import json
 import math
 
+from learning_strategies import OVERBLEED, OVERBLEED_STRATEGY, OverBleedFirstStrategy
 import numpy as np
 from pendulum_ros.core.controller import boundary_state
 from pendulum_ros.core.dynamics import energy_error
@@ -31,12 +32,12 @@ from pendulum_ros.core.learning import (
     LearnerStateError,
     OnlineLearner,
     PaperStrategy,
+    strategy_class,
     Trial,
-    TrialPlan,
     VERIFY_WINDOW,
 )
-from pendulum_ros.core.learning_report import cost_against_optimum, format_bin_costs
-from pendulum_ros.core.learning_session import run_learning_session
+from pendulum_ros.core.learning.report import cost_against_optimum, format_bin_costs
+from pendulum_ros.core.learning.session import run_learning_session
 from pendulum_ros.core.params import PendulumParams
 from pendulum_ros.core.simulator import simulate_from_boundary
 import pytest
@@ -104,9 +105,7 @@ def test_the_learned_table_costs_within_ten_percent_of_the_best_single_protocol_
 
 def test_a_bin_whose_slow_part_needs_no_burn_is_split_there_and_burns_only_above(short_session):
     learner = short_session.learner
-    limit = (
-        learner.strategy.no_burn_limit()
-    )  # rad/s: coasting returns inside the catch window up to here
+    limit = learner.window.max_coasting_exit_speed()  # rad/s: coasting returns inside up to here
     assert 1.6 < limit < 2.0
     table = learner.minimal_table()
     for speed in np.arange(1.61, 2.0, 0.01):
@@ -137,7 +136,7 @@ def _trial(index, purpose, speed, t1, tau, e0, e1, caught, state, target=None):
     )
 
 
-def test_cost_descent_shrinks_the_burn_about_its_centre_until_the_fast_edge_returns_just_inside_the_window():
+def test_cost_descent_shrinks_the_burn_about_its_centre_until_the_fast_edge_lands_just_inside():
     config = LearnerConfig(v_min=2.0, v_max=2.4)
     strategy = BisectStrategy(PARAMS, config, CatchWindow(PARAMS, _region(), config.energy_margin))
     window = strategy.window
@@ -154,7 +153,8 @@ def test_cost_descent_shrinks_the_burn_about_its_centre_until_the_fast_edge_retu
         0.60,
         0.08,
     )
-    # It removed 1.5 J, returning well below the window's top: descend about the same centre, 0.64 s.
+    # It removed 1.5 J, returning well below the window's top: descend about the same
+    # centre, 0.64 s.
     state.trials.append(_trial(0, 'verify', fast, 0.60, 0.08, e0, e0 - 1.5, True, state))
     step = strategy._verify_or_finish(state, rng)
     goal = e0 - (window.high - DESCENT_AIM)
@@ -205,7 +205,7 @@ def test_from_rest_upright_the_first_slow_trial_starts_within_seconds():
     # (the upright equilibrium does not tip over by itself: once it took 190 s of drift).
     config = LearnerConfig(v_min=0.0, v_max=0.8, seed=1)
     result = run_learning_session(
-        PARAMS, config, max_sim_time=30.0, stop=lambda l: len(l.trials) >= 1
+        PARAMS, config, max_sim_time=30.0, stop=lambda learner: len(learner.trials) >= 1
     )
     first = result.learner.trials[0]
     assert first.purpose == 'search' and abs(first.boundary_speed) < 0.4
@@ -225,22 +225,14 @@ def test_a_trial_learns_only_from_the_crossing_and_return_samples(short_session)
             assert window.low <= trial.energy_back <= window.high
 
 
-class OverBleedFirst(BisectStrategy):
-    """Proposes a burn far too long for its first trial, then behaves."""
-
-    def propose(self, state, rng):
-        if not any(t.tau == 0.8 for t in state.trials):
-            return TrialPlan(
-                state.v_low, state.v_high, 0.5 * (state.v_low + state.v_high), 0.1, 0.8, 'search'
-            )
-        return super().propose(state, rng)
+#: A session whose first trial burns far too long (test/learning_strategies.py), injected by name.
+OVER_BLEED = LearnerConfig(v_min=2.0, v_max=2.4, seed=1, strategy=OVERBLEED_STRATEGY)
+OVERBLEED_TAU = OVERBLEED[1]  # s
 
 
 def test_an_over_bleeding_trial_is_detected_recovered_and_learning_goes_on():
-    config = LearnerConfig(v_min=2.0, v_max=2.4, seed=1)
-    learner = _over_bleed_learner(config)
-    result = run_learning_session(PARAMS, config, max_sim_time=200.0, learner=learner)
-    first = next(t for t in result.learner.trials if t.tau == 0.8)
+    result = run_learning_session(PARAMS, OVER_BLEED, max_sim_time=200.0)
+    first = next(t for t in result.learner.trials if t.tau == OVERBLEED_TAU)
     assert first.stuck and first.recovered and not first.caught
     # The pendulum really had been stuck: with that burn the batch model never sees it again.
     assert not evaluate_protocols(
@@ -260,7 +252,7 @@ def test_a_killed_learner_resumes_from_its_file_without_repeating_a_stored_trial
     state = tmp_path / 'learner.json'
     config = LearnerConfig(v_min=1.6, v_max=2.8, seed=5)
     first = run_learning_session(
-        PARAMS, config, state_path=state, stop=lambda l: len(l.trials) >= 6
+        PARAMS, config, state_path=state, stop=lambda learner: len(learner.trials) >= 6
     ).learner
     stored = json.loads(state.read_text())['trials']
     assert len(stored) == 6
@@ -277,32 +269,21 @@ def test_a_killed_learner_resumes_from_its_file_without_repeating_a_stored_trial
     assert len(json.loads(state.read_text())['trials']) == len(finished.trials)
 
 
-def _over_bleed_learner(config):
-    return OnlineLearner(
-        PARAMS,
-        config,
-        strategy=OverBleedFirst(
-            PARAMS, config, CatchWindow(PARAMS, _region(), config.energy_margin)
-        ),
-    )
-
-
 @pytest.mark.parametrize('moment', ['out of view, before the deadline', 'during the recovery'])
 def test_a_learner_restarted_out_of_view_recovers_the_trip_as_if_never_stopped(moment):
     """
-    Killed while the over-bleeding trip is out of view (the pendulum never comes back by
-    itself): the restarted learner, knowing only its state document, still recovers it, and
-    the session is the uninterrupted one trial for trial.
+    Kill the learner while the over-bleeding trip is out of view; it recovers the trip.
+
+    The pendulum never comes back by itself: the restarted learner, knowing only its
+    state document, still recovers it, and the session is the uninterrupted one trial
+    for trial.
     """
-    config = LearnerConfig(v_min=2.0, v_max=2.4, seed=1)
-    reference = run_learning_session(
-        PARAMS, config, max_sim_time=200.0, learner=_over_bleed_learner(config)
-    ).learner
+    reference = run_learning_session(PARAMS, OVER_BLEED, max_sim_time=200.0).learner
     restarts = []
 
     def restart(learner, t_ns):
         trip = learner.trip
-        if restarts or trip is None or trip.firing.tau != 0.8:
+        if restarts or trip is None or trip.firing.tau != OVERBLEED_TAU:
             return False
         due = (
             trip.recovery_from_ns is not None
@@ -315,27 +296,23 @@ def test_a_learner_restarted_out_of_view_recovers_the_trip_as_if_never_stopped(m
         return False
 
     restarted = run_learning_session(
-        PARAMS, config, max_sim_time=200.0, learner=_over_bleed_learner(config), restart=restart
+        PARAMS, OVER_BLEED, max_sim_time=200.0, restart=restart
     ).learner
     assert len(restarts) == 1
     kept = restarts[0][1]
-    assert kept is not None and kept['firing']['tau'] == 0.8
+    assert kept is not None and kept['firing']['tau'] == OVERBLEED_TAU
     assert (kept['recovery_from_ns'] is not None) == (moment == 'during the recovery')
     assert [t.__dict__ for t in restarted.trials] == [t.__dict__ for t in reference.trials]
-    first = next(t for t in restarted.trials if t.tau == 0.8)
+    first = next(t for t in restarted.trials if t.tau == OVERBLEED_TAU)
     assert first.stuck and first.recovered and restarted.finished
 
 
 def test_a_state_document_without_the_trip_record_still_loads_and_a_broken_one_is_refused(
     tmp_path,
 ):
-    config = LearnerConfig(v_min=2.0, v_max=2.4, seed=1)
+    config = OVER_BLEED
     stopped = run_learning_session(
-        PARAMS,
-        config,
-        max_sim_time=200.0,
-        learner=_over_bleed_learner(config),
-        stop=lambda l: len(l.trials) >= 1,
+        PARAMS, config, max_sim_time=200.0, stop=lambda learner: len(learner.trials) >= 1
     ).learner
     document = json.loads(json.dumps(stopped.state_document()))
     del document['trip']  # a file from before trips were kept
@@ -380,6 +357,15 @@ def test_the_cost_estimated_from_the_sensor_is_within_half_a_percent_of_the_true
     assert estimate == pytest.approx(float(outcome.cost), rel=5e-3)
 
 
+def test_a_strategy_is_named_built_in_or_by_import_path():
+    assert strategy_class('bisect') is BisectStrategy
+    assert strategy_class('paper') is PaperStrategy
+    learner = OnlineLearner(PARAMS, OVER_BLEED)
+    assert type(learner.strategy) is OverBleedFirstStrategy
+    assert learner.strategy.config is OVER_BLEED and learner.strategy.window is learner.window
+    assert (learner.plan.t1, learner.plan.tau) == OVERBLEED  # its first proposal
+
+
 def test_the_paper_strategy_builds_tau_up_from_zero_for_each_t1_of_its_grid():
     config = LearnerConfig(strategy='paper')
     strategy = PaperStrategy(PARAMS, config, CatchWindow(PARAMS, _region(), 0.05))
@@ -392,6 +378,10 @@ def test_the_paper_strategy_builds_tau_up_from_zero_for_each_t1_of_its_grid():
 def test_bad_learner_settings_are_refused_by_name():
     with pytest.raises(Exception, match="strategy 'greedy' is unknown"):
         LearnerConfig(strategy='greedy')
+    with pytest.raises(Exception, match="strategy 'no_such_module:X': cannot import"):
+        LearnerConfig(strategy='no_such_module:X')
+    with pytest.raises(Exception, match="'learning_strategies:OVERBLEED'.* not a Strategy"):
+        LearnerConfig(strategy='learning_strategies:OVERBLEED')
     with pytest.raises(Exception, match='v_min < v_max'):
         LearnerConfig(v_min=3.0, v_max=2.0)
     with pytest.raises(Exception, match="'seed' must be a finite number"):

@@ -96,6 +96,8 @@ def test_plant_applies_kicks_at_their_rounded_up_tick_and_senses_only_in_view():
 
 def test_the_one_step_reach_test_covers_every_torque_and_the_trigger():
     """
+    Check that the reach test says 'may leave' whenever a step or the trigger says so.
+
     Whenever one RK4 step (any |u| <= u_max) leaves the window, or the trigger
     would fire, the conservative reach test says the pendulum may leave.
     """
@@ -150,7 +152,8 @@ def test_a_near_edge_source_is_awaited_only_near_the_edge_or_while_it_holds_some
     book.receive('feedforward', 3 * MS, 0.0, None, near_edge_only=True)
     book.mark_stale('learner')
     assert book.awaited_on_sample(math.pi, 0.0, MS) == ['feedback']
-    # ...but on every sync sample (tick index a multiple of SYNC_EVERY), so its backlog stays bounded
+    # ...but on every sync sample (tick index a multiple of SYNC_EVERY), so its backlog
+    # stays bounded
     waits = [
         k
         for k in range(1, 3 * SYNC_EVERY + 1)
@@ -166,6 +169,8 @@ def test_a_near_edge_source_that_answers_only_owed_samples_never_leaves_the_plan
     late_burn,
 ):
     """
+    Check that a source answering only the samples it owes never leaves the plant waiting.
+
     The feedforward source answers only the samples it owes (near_edge_answer_owed) and
     its wake-ups; answers the plant does not wait for reach it as late as possible (only
     when it next waits). Over kicks both ways (U1, U2, U4, U6, U7), and with a U2 whose burn
@@ -246,8 +251,10 @@ def test_a_near_edge_source_that_answers_only_owed_samples_never_leaves_the_plan
     assert awaited_samples > 0 and skipped_answers > 10 * awaited_samples
 
 
-def test_a_near_edge_source_revived_with_an_old_answer_is_dropped_from_a_wait_its_newer_answer_ends():
+def test_a_revived_near_edge_source_is_dropped_from_a_wait_its_newer_answer_ends():
     """
+    Drop a revived near-edge source from a wait once its newer answer holds nothing.
+
     A source that was stale speaks again with an answer from before (a wake-up the plant
     has passed): the plant awaits it on the next sample. Once its newer answer, stamped
     before that sample, says it holds nothing, a sample that is neither near the edge nor

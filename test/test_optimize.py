@@ -18,17 +18,12 @@ import math
 
 import numpy as np
 from pendulum_ros.cli import main
+from pendulum_ros.core.cost_map import cost_maps
+from pendulum_ros.core.energy_budget import catch_energy_band
 from pendulum_ros.core.evaluate import evaluate_protocols
 from pendulum_ros.core.feedback import FeedbackRegion
-from pendulum_ros.core.optimize import (
-    catch_energy_band,
-    cost_maps,
-    load_result,
-    optimize_speeds,
-    OptimizeSettings,
-    ResultFileError,
-    save_result,
-)
+from pendulum_ros.core.optimize import optimize_speeds, OptimizeSettings
+from pendulum_ros.core.optimum_file import load_result, ResultFileError, save_result
 from pendulum_ros.core.params import PendulumParams
 import pytest
 

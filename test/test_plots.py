@@ -17,7 +17,8 @@
 import numpy as np
 from pendulum_ros.cli import main
 from pendulum_ros.core.dp import DPSettings, save_npz, solve
-from pendulum_ros.core.optimize import optimize_speeds, OptimizeSettings, save_result
+from pendulum_ros.core.optimize import optimize_speeds, OptimizeSettings
+from pendulum_ros.core.optimum_file import save_result
 from pendulum_ros.core.params import PendulumParams
 import pytest
 

@@ -12,7 +12,13 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Argument helpers shared by the subcommands: files, finite numbers, outputs."""
+"""
+Helpers shared by the subcommands: their parsers, arguments, and progress printing.
+
+Argument types refuse bad input with one message naming the value; the common
+options (``--params``, ``--out``, ``--json``) are added by one function each, so
+that every subcommand spells them alike.
+"""
 
 from __future__ import annotations
 
@@ -20,6 +26,7 @@ import argparse
 import math
 import os
 from pathlib import Path
+import sys
 
 from ..core.params import eigenvector_aligned_rate_gain, load_params, PendulumParams
 from ..core.protocols import load_table, ProtocolTable
@@ -42,6 +49,7 @@ def finite_float(text: str) -> float:
 
 
 def positive_float(text: str) -> float:
+    """Argparse type: a finite float > 0."""
     value = finite_float(text)
     if value <= 0:
         raise argparse.ArgumentTypeError(f'{text!r} must be > 0')
@@ -61,8 +69,23 @@ def writable_path(text: str) -> Path:
     return path
 
 
-def add_model_arguments(parser: argparse.ArgumentParser) -> None:
-    """--params, --table and --gain-design: what every simulating command needs."""
+def stderr_progress(message: str) -> None:
+    """Print a progress line of a core computation to stderr (the CLI's progress callback)."""
+    print(message, file=sys.stderr, flush=True)
+
+
+def add_subcommand(subparsers, name: str, summary: str, doc: str) -> argparse.ArgumentParser:
+    """
+    Add the parser of subcommand ``name``: ``summary`` in the list, ``doc``'s body as description.
+
+    ``doc`` is the subcommand module's docstring; its second paragraph (after the
+    title line) describes the command.
+    """
+    return subparsers.add_parser(name, help=summary, description=doc.split('\n\n')[1])
+
+
+def add_params_argument(parser: argparse.ArgumentParser) -> None:
+    """Add --params FILE, the parameter file (default: the shipped one)."""
     parser.add_argument(
         '--params',
         type=Path,
@@ -70,6 +93,26 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
         metavar='FILE',
         help='parameter file (ROS 2 params YAML); default: the shipped config/pendulum.yaml',
     )
+
+
+def params_from_arguments(args: argparse.Namespace) -> PendulumParams:
+    """Load the parameters named by :func:`add_params_argument`."""
+    return load_params(args.params or default_params_file())
+
+
+def add_output_arguments(
+    parser: argparse.ArgumentParser, metavar: str, what: str, required: bool = False
+) -> None:
+    """Add --out FILE (a writable path; ``what`` says what is written) and --json."""
+    parser.add_argument(
+        '--out', type=writable_path, required=required, metavar=metavar, help=what
+    )
+    parser.add_argument('--json', action='store_true', help='JSON summary on stdout')
+
+
+def add_model_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add --params, --table and --gain-design: what every simulating command needs."""
+    add_params_argument(parser)
     parser.add_argument(
         '--table',
         type=Path,
@@ -88,7 +131,7 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
 
 def model_from_arguments(args: argparse.Namespace) -> tuple[PendulumParams, ProtocolTable, Path]:
     """Load the parameters and table named by :func:`add_model_arguments`."""
-    params = load_params(args.params or default_params_file())
+    params = params_from_arguments(args)
     if args.gain_design == 'eigenvector':
         params = params.replace(feedback_gain_rate=eigenvector_aligned_rate_gain(params))
     table_path = args.table or default_table_file()

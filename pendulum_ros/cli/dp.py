@@ -24,19 +24,22 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
-from .common import positive_float, UsageError, writable_path
+from .common import (
+    add_output_arguments,
+    add_params_argument,
+    add_subcommand,
+    params_from_arguments,
+    positive_float,
+    stderr_progress,
+    UsageError,
+)
 from ..core.dp import DPSettings, FIG1_STARTS, save_npz, simulate_policy, solve
-from ..core.optimize import stderr_progress
-from ..core.params import load_params
-from ..paths import default_params_file
 
 
 def register(subparsers) -> None:
-    parser = subparsers.add_parser(
-        'dp', help='dynamic-programming benchmark policy', description=__doc__.split('\n\n')[1]
-    )
+    """Add the ``dp`` subcommand."""
+    parser = add_subcommand(subparsers, 'dp', 'dynamic-programming benchmark policy', __doc__)
     parser.add_argument(
         '--n-theta',
         type=int,
@@ -70,27 +73,16 @@ def register(subparsers) -> None:
         metavar='S',
         help='length of the Fig. 1 runs (default 20 s)',
     )
-    parser.add_argument(
-        '--params',
-        type=Path,
-        default=None,
-        metavar='FILE',
-        help='parameter file (default: config/pendulum.yaml)',
-    )
-    parser.add_argument(
-        '--out',
-        type=writable_path,
-        metavar='FILE.npz',
-        help='write value function and policy (NPZ)',
-    )
-    parser.add_argument('--json', action='store_true', help='JSON summary on stdout')
+    add_params_argument(parser)
+    add_output_arguments(parser, 'FILE.npz', 'write value function and policy (NPZ)')
     parser.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    """Solve, save and simulate the DP policy; return the exit status."""
     if args.n_theta < 8 or args.n_omega < 5:
         raise UsageError('pendulum-ros dp: error: --n-theta must be >= 8 and --n-omega >= 5')
-    params = load_params(args.params or default_params_file())
+    params = params_from_arguments(args)
     settings = DPSettings(
         n_theta=args.n_theta, n_omega=args.n_omega, omega_max=args.omega_max, dt=args.dt
     )
@@ -107,7 +99,8 @@ def run(args: argparse.Namespace) -> int:
     else:
         s = result.summary()
         print(
-            f'DP on {s["grid"][0]} x {s["grid"][1]}: {s["iterations"]} iterations, residual {s["residual"]:.2g} J, '
+            f'DP on {s["grid"][0]} x {s["grid"][1]}: {s["iterations"]} iterations, '
+            f'residual {s["residual"]:.2g} J, '
             f'control on at {100 * s["fraction_on"]:.1f} % of nodes'
         )
         for name, r in runs.items():
@@ -116,7 +109,9 @@ def run(args: argparse.Namespace) -> int:
                 if r['entered_feedback_region_at'] is not None
                 else 'never enters the feedback region'
             )
+            caught = 'caught' if r['caught'] else 'not caught'
             print(
-                f'  {name} start {r["start"]}: {where}, {"caught" if r["caught"] else "not caught"}, cost {r["cost_until_region"]:.1f}'
+                f'  {name} start {r["start"]}: {where}, {caught}, '
+                f'cost {r["cost_until_region"]:.1f}'
             )
     return 0

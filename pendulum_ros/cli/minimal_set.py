@@ -27,10 +27,20 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+import sys
 
 import numpy as np
 
-from .common import finite_float, positive_float, UsageError, writable_path
+from .common import (
+    add_output_arguments,
+    add_params_argument,
+    add_subcommand,
+    finite_float,
+    params_from_arguments,
+    positive_float,
+    stderr_progress,
+    UsageError,
+)
 from ..core.errors import PendulumError
 from ..core.minimal_set import (
     build_minimal_set,
@@ -39,17 +49,18 @@ from ..core.minimal_set import (
     verification_speeds,
     verify_table,
 )
-from ..core.optimize import load_result, OptimizeSettings, stderr_progress
-from ..core.params import load_params
+from ..core.optimize import OptimizeSettings
+from ..core.optimum_file import load_result
 from ..core.protocols import save_table
-from ..paths import default_params_file
 
 
 def register(subparsers) -> None:
-    parser = subparsers.add_parser(
+    """Add the ``minimal-set`` subcommand."""
+    parser = add_subcommand(
+        subparsers,
         'minimal-set',
-        help='group protocols into the minimal set and write a protocol table',
-        description=__doc__.split('\n\n')[1],
+        'group protocols into the minimal set and write a protocol table',
+        __doc__,
     )
     parser.add_argument(
         '--input',
@@ -105,29 +116,19 @@ def register(subparsers) -> None:
     parser.add_argument(
         '--seed', type=int, default=0, help='seed of the candidate optimisation (default 0)'
     )
-    parser.add_argument(
-        '--params',
-        type=Path,
-        default=None,
-        metavar='FILE',
-        help='parameter file (default: config/pendulum.yaml)',
+    add_params_argument(parser)
+    add_output_arguments(
+        parser, 'FILE.yaml', 'protocol table to write (e.g. config/protocols.yaml)', required=True
     )
-    parser.add_argument(
-        '--out',
-        type=writable_path,
-        required=True,
-        metavar='FILE.yaml',
-        help='protocol table to write (e.g. config/protocols.yaml)',
-    )
-    parser.add_argument('--json', action='store_true', help='JSON summary on stdout')
     parser.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    """Build, check and write the minimal protocol set; return the exit status."""
     prog = 'pendulum-ros minimal-set'
     if args.speed_margin < 0:
         raise UsageError(f'{prog}: error: --speed-margin must be >= 0 rad/s')
-    params = load_params(args.params or default_params_file())
+    params = params_from_arguments(args)
     if args.input:
         rows = load_result(args.input)
         candidates = [Candidate(0.0, 0.0, 0.0)] + [
@@ -173,9 +174,10 @@ def run(args: argparse.Namespace) -> int:
         summary['verification'] = check.summary()
         if not check.all_caught:
             print(
-                f'{prog}: error: reference simulator misses {check.failures()} rad/s; table not written',
+                f'{prog}: error: reference simulator misses {check.failures()} rad/s; '
+                'table not written',
                 flush=True,
-                file=__import__('sys').stderr,
+                file=sys.stderr,
             )
             if args.json:
                 print(json.dumps(summary, indent=2))
@@ -187,9 +189,11 @@ def run(args: argparse.Namespace) -> int:
     else:
         for p in result.table:
             print(
-                f"{p.name:>4}: {p.v_min:5.2f} <= |theta'0| < {p.v_max:5.2f} rad/s  t1 = {p.t1:.3f} s  tau = {p.tau:.3f} s"
+                f"{p.name:>4}: {p.v_min:5.2f} <= |theta'0| < {p.v_max:5.2f} rad/s  "
+                f't1 = {p.t1:.3f} s  tau = {p.tau:.3f} s'
             )
         print(
-            f'{len(result.table)} protocols cover 0..{result.covered[1]:.2f} rad/s; written to {args.out}'
+            f'{len(result.table)} protocols cover 0..{result.covered[1]:.2f} rad/s; '
+            f'written to {args.out}'
         )
     return 0

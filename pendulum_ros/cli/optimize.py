@@ -28,22 +28,24 @@ import json
 
 import numpy as np
 
-from .common import finite_float, positive_float, UsageError, writable_path
-from ..core.optimize import (
-    no_burn_limit,
-    optimize_speeds,
-    OptimizeSettings,
-    PAPER_SPEEDS,
-    save_result,
+from .common import (
+    add_output_arguments,
+    add_params_argument,
+    add_subcommand,
+    finite_float,
+    params_from_arguments,
+    positive_float,
     stderr_progress,
+    UsageError,
 )
-from ..core.params import load_params
-from ..paths import default_params_file
+from ..core.optimize import optimize_speeds, OptimizeSettings, PAPER_SPEEDS
+from ..core.optimum_file import fastest_no_burn_optimum, save_result
 
 
 def add_speed_arguments(
     parser: argparse.ArgumentParser, v_min: float, v_max: float, count: int
 ) -> None:
+    """Add --v-min, --v-max and --count: evenly spaced boundary speeds (rad/s)."""
     group = parser.add_argument_group('speeds')
     group.add_argument(
         '--v-min',
@@ -69,6 +71,7 @@ def add_speed_arguments(
 
 
 def speeds_from_arguments(args: argparse.Namespace, prog: str) -> np.ndarray:
+    """Return the speeds (rad/s) of :func:`add_speed_arguments`; UsageError if they are bad."""
     if args.v_min <= 0:
         raise UsageError(
             f'{prog}: error: --v-min must be > 0 rad/s (the pendulum must leave the window)'
@@ -85,6 +88,7 @@ def speeds_from_arguments(args: argparse.Namespace, prog: str) -> np.ndarray:
 
 
 def add_search_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add --seed, --hops, --t1-max, --tau-max and --params: what the search needs."""
     group = parser.add_argument_group('search')
     group.add_argument('--seed', type=int, default=0, help='seed of the basin hopping (default 0)')
     group.add_argument(
@@ -107,26 +111,20 @@ def add_search_arguments(parser: argparse.ArgumentParser) -> None:
         metavar='S',
         help='longest burn (default %(default)s s)',
     )
-    group.add_argument(
-        '--params',
-        type=__import__('pathlib').Path,
-        default=None,
-        metavar='FILE',
-        help='parameter file (default: config/pendulum.yaml)',
-    )
+    add_params_argument(group)
 
 
 def settings_from_arguments(args: argparse.Namespace, prog: str, **extra) -> OptimizeSettings:
+    """Return the settings of :func:`add_search_arguments` (and ``extra``)."""
     if args.hops < 0:
         raise UsageError(f'{prog}: error: --hops must be >= 0')
     return OptimizeSettings(hops=args.hops, t1_max=args.t1_max, tau_max=args.tau_max, **extra)
 
 
 def register(subparsers) -> None:
-    parser = subparsers.add_parser(
-        'optimize',
-        help='optimise (t1, tau) per boundary speed',
-        description=__doc__.split('\n\n')[1],
+    """Add the ``optimize`` subcommand."""
+    parser = add_subcommand(
+        subparsers, 'optimize', 'optimise (t1, tau) per boundary speed', __doc__
     )
     add_speed_arguments(parser, float(PAPER_SPEEDS[0]), float(PAPER_SPEEDS[-1]), PAPER_SPEEDS.size)
     add_search_arguments(parser)
@@ -137,24 +135,23 @@ def register(subparsers) -> None:
         metavar='J',
         help='shrink the band of catching return energies by this much on each side (default 0)',
     )
-    parser.add_argument(
-        '--out', type=writable_path, metavar='FILE.csv', help='write the result table (CSV)'
-    )
-    parser.add_argument('--json', action='store_true', help='JSON summary on stdout')
+    add_output_arguments(parser, 'FILE.csv', 'write the result table (CSV)')
     parser.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    """Optimise the speeds of the arguments, print and save the result; return the status."""
     prog = 'pendulum-ros optimize'
     speeds = speeds_from_arguments(args, prog)
     if args.energy_margin < 0:
         raise UsageError(f'{prog}: error: --energy-margin must be >= 0 J')
-    params = load_params(args.params or default_params_file())
+    params = params_from_arguments(args)
     settings = settings_from_arguments(args, prog, energy_margin=args.energy_margin)
     result = optimize_speeds(speeds, params, settings, seed=args.seed, progress=stderr_progress)
     result.source = (
-        f'pendulum-ros optimize --v-min {args.v_min:g} --v-max {args.v_max:g} --count {args.count} '
-        f'--seed {args.seed} --hops {args.hops} --t1-max {args.t1_max:g} --tau-max {args.tau_max:g} '
+        f'pendulum-ros optimize --v-min {args.v_min:g} --v-max {args.v_max:g} '
+        f'--count {args.count} --seed {args.seed} --hops {args.hops} '
+        f'--t1-max {args.t1_max:g} --tau-max {args.tau_max:g} '
         f'--energy-margin {args.energy_margin:g}'
     )
     if args.out:
@@ -165,9 +162,11 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(summary, indent=2))
     else:
         for r in result.rows:
+            outcome = 'caught' if r.caught else 'MISSED'
             print(
-                f"theta'0 = {r.speed:6.3f} rad/s  t1 = {r.t1:6.3f} s  tau = {r.tau:6.3f} s  J = {r.cost:9.2f}  {'caught' if r.caught else 'MISSED'}"
+                f"theta'0 = {r.speed:6.3f} rad/s  t1 = {r.t1:6.3f} s  tau = {r.tau:6.3f} s  "
+                f'J = {r.cost:9.2f}  {outcome}'
             )
-        limit = no_burn_limit(result)
+        limit = fastest_no_burn_optimum(result)
         print(f'no burn needed up to {limit:.3f} rad/s' if limit else 'every speed needs a burn')
     return 0

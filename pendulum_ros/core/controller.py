@@ -27,7 +27,7 @@ the very same code:
   which realises the schedule with timers).
 
 :class:`HybridController` composes them the way the plant does: it holds each
-controller's latest command and applies the saturated sum.
+controller's latest command and applies their saturated sum (:func:`applied_torque`).
 
 Times are integer nanoseconds (ROS time's own representation), so that a
 burn's switching instants compare exactly between the graph and the reference.
@@ -38,6 +38,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import IntEnum
 import math
+from typing import Iterable
 
 from .dynamics import saturate
 from .feedback import FeedbackController, FeedbackRegion
@@ -172,13 +173,15 @@ class FeedforwardTrigger:
 
     def holds_action_at(self, t_ns: int) -> bool:
         """
-        Does an answer at ``t_ns`` carry something: a non-zero torque or a next switch?
-        (What a lockstep plant must wait on, ``core.lockstep.near_edge_answer_owed``.)
+        Tell whether an answer at ``t_ns`` carries something: a torque or a next switch.
+
+        What a lockstep plant must wait on (``core.lockstep.near_edge_answer_owed``):
+        a non-zero torque, or a switch still to come.
         """
         return self.torque_at(t_ns) != 0.0 or self.next_switch_ns(t_ns) is not None
 
     def pending(self, t_ns: int) -> bool:
-        """True while a chosen burn has not started yet."""
+        """Tell whether a chosen burn has not started yet at ``t_ns``."""
         firing = self.firing
         return firing is not None and firing.burns and t_ns < firing.burn_start_ns
 
@@ -189,7 +192,7 @@ def controller_mode(
     trigger: FeedforwardTrigger,
     t_ns: int,
 ) -> Mode:
-    """The :class:`Mode` for a step, from what the controllers know at ``t_ns``."""
+    """Return the :class:`Mode` of a step, from what the controllers know at ``t_ns``."""
     if measurement is not None:
         return Mode.FEEDBACK if in_feedback_region else Mode.COAST_IN_VIEW
     if trigger.burning(t_ns):
@@ -197,6 +200,22 @@ def controller_mode(
     if trigger.pending(t_ns):
         return Mode.FEEDFORWARD_WAIT
     return Mode.COAST_OUT_OF_VIEW
+
+
+def applied_torque(commands: Iterable[float], params: PendulumParams) -> float:
+    """
+    Return the torque the plant applies for its held commands (N m): their saturated sum.
+
+    The commands are summed left to right from 0.0, in the order given -- feedback,
+    feedforward, learner in the reference simulator and the learning session, the
+    ``command_sources`` order in the plant node's command book -- and the sum is then
+    clipped to [-u_max, u_max]. The one fixed order makes the floating-point sum, and
+    so a lockstep run of the graph, bit-for-bit the reference's.
+    """
+    total = 0.0
+    for command in commands:
+        total = total + command
+    return float(saturate(total, params))
 
 
 @dataclass(frozen=True)
@@ -230,7 +249,7 @@ class HybridController:
             in_region = self.feedback.in_region(measurement.theta, measurement.omega)
             self.feedback_command = self.feedback.command(measurement.theta, measurement.omega)
             sample = self.trigger.on_sample(measurement)
-        torque = float(saturate(self.feedback_command + self.trigger.torque_at(t_ns), self.params))
+        torque = applied_torque((self.feedback_command, self.trigger.torque_at(t_ns)), self.params)
         return ControlOutput(
             torque, controller_mode(measurement, in_region, self.trigger, t_ns), sample
         )

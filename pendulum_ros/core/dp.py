@@ -24,9 +24,9 @@ point is interpolated bilinearly (periodic in theta, clamped in theta'), and
 c = Q e^2 + R u^2 is the paper's running cost (trapezoid in e over the step).
 The cost is undiscounted and the feedback region is an absorbing target
 (V = 0 there: the feedback takes over). Without the target V never converges:
-nodes beside the homoclinic orbit pay a small e^2 forever under interpolation. The landing indices and weights
-do not change between iterations, so they are computed once and each
-iteration is a few gathers.
+nodes beside the homoclinic orbit pay a small e^2 forever under interpolation.
+The landing indices and weights do not change between iterations, so they are
+computed once and each iteration is a few gathers.
 
 Saved as NPZ (``save_npz``):
 
@@ -49,7 +49,6 @@ import math
 import os
 from pathlib import Path
 import tempfile
-from typing import Callable
 
 import numpy as np
 
@@ -57,6 +56,7 @@ from .dynamics import energy_error, rk4_step, TWO_PI
 from .errors import PendulumError
 from .feedback import feedback_law, FeedbackRegion
 from .params import params_from_mapping, PendulumParams
+from .progress import Progress, silent
 
 #: The two Fig. 1 starts (the paper shows them but does not print numbers): at
 #: the bottom, one with far too little energy (pumped up over several swings),
@@ -102,7 +102,7 @@ class DPResult:
     params: PendulumParams
 
     def torque(self, theta, omega):
-        """Policy torque (N m) at arbitrary states: the nearest grid node's action."""
+        """Return the policy's command in N m at given states: the nearest grid node's action."""
         step = TWO_PI / self.theta.size
         i = np.rint(np.mod(theta, TWO_PI) / step).astype(int) % self.theta.size
         span = self.omega[-1] - self.omega[0]
@@ -145,10 +145,10 @@ def _landing(theta, omega, torque, params, settings):
 def solve(
     params: PendulumParams,
     settings: DPSettings = DPSettings(),
-    progress: Callable[[str], None] | None = None,
+    progress: Progress | None = None,
 ) -> DPResult:
     """Value iteration to convergence (``settings.tolerance``) or ``max_iterations``."""
-    report = progress or (lambda message: None)
+    report = progress or silent
     n_t, n_w = settings.n_theta, settings.n_omega
     theta = TWO_PI * np.arange(n_t) / n_t
     omega = np.linspace(-settings.omega_max, settings.omega_max, n_w)

@@ -96,8 +96,13 @@ def evaluate_protocols(
         swing direction.
     t1, tau : array_like
         Burn delay after the crossing and burn duration, s, >= 0.
+    params : PendulumParams
+        The model.
+    region : FeedbackRegion, optional
+        The region a return must land in; the paper's for ``params`` by default.
     horizon : float
         Give up after this many seconds (the trajectory never returned).
+
     """
     region = region or FeedbackRegion.for_params(params)
     speed, t1, tau = np.broadcast_arrays(

@@ -51,20 +51,22 @@ are unit-testable:
 * A source that does not answer within the plant's wall-clock timeout is
   declared stale: its command is zeroed and nobody waits for it, until it
   speaks again.
-* The plant applies ``saturate(sum of held commands)`` in source order.
+* The plant applies the saturated sum of the held commands in source order
+  (:func:`~pendulum_ros.core.controller.applied_torque`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .dynamics import angle_from_upright, saturate
+from .controller import applied_torque
+from .dynamics import angle_from_upright
 from .params import PendulumParams
 
-SYNC_EVERY = 200  # ticks: a near-edge source is waited for on every sample at a multiple of this (sensor depth is 1000)
-ROUNDING_MARGIN = (
-    1e-9  # rad: the reach bound is widened by this much against floating-point rounding
-)
+#: A near-edge source is waited for on every sample at a multiple of this many ticks
+#: (the sensor topic's depth is 1000).
+SYNC_EVERY = 200  # ticks
+ROUNDING_MARGIN = 1e-9  # rad: the reach bound is widened by this against rounding
 
 
 @dataclass
@@ -84,14 +86,15 @@ class SourceState:
     )
 
     def holds_action(self) -> bool:
-        """A non-zero command or an announced wake-up: its next answer may change things."""
+        """Tell whether it holds a non-zero command or a wake-up (its next answer may matter)."""
         return self.command != 0.0 or self.next_wake_ns is not None
 
 
 def may_leave_window(theta: float, omega: float, params: PendulumParams) -> bool:
     """
-    Could the pendulum, seen at (theta rad, omega rad/s), be outside the visible
-    window one control step later, whatever torque |u| <= u_max is applied?
+    Tell whether the pendulum may be out of view one control step later, whatever the torque.
+
+    Seen at (theta rad, omega rad/s), with any torque |u| <= u_max applied.
 
     Conservative: with |theta''| <= a = |g/l| + u_max/(m l^2), both the exact solution
     and one RK4 step satisfy |theta(t+dt) - theta - omega dt| <= a dt^2 / 2 (each RK4
@@ -106,9 +109,11 @@ def may_leave_window(theta: float, omega: float, params: PendulumParams) -> bool
 
 def is_sync_sample(t_ns: int, dt_ns: int) -> bool:
     """
-    Is a sample at ``t_ns`` one on which every near-edge source is awaited (tick index a
-    multiple of SYNC_EVERY)? A function of the time alone, so that plant and source agree
-    without a message; an in-view stretch has one every SYNC_EVERY samples.
+    Tell whether every near-edge source is awaited on a sample at ``t_ns``.
+
+    True when the tick index is a multiple of SYNC_EVERY: a function of the time
+    alone, so that plant and source agree without a message; an in-view stretch has
+    one every SYNC_EVERY samples.
     """
     return (t_ns // dt_ns) % SYNC_EVERY == 0
 
@@ -117,7 +122,7 @@ def near_edge_answer_owed(
     theta: float, omega: float, t_ns: int, params: PendulumParams, holds: bool, held: bool
 ) -> bool:
     """
-    Must a near-edge-only source answer its sample (theta rad, omega rad/s, t_ns)?
+    Tell whether a near-edge-only source must answer its sample (theta, omega, t_ns).
 
     ``holds``: its answer to it carries a non-zero command or a wake-up; ``held``: its
     previous answer did. True on every sample the plant may wait on it (see the module
@@ -132,7 +137,7 @@ def near_edge_answer_owed(
 
 
 def tick_at_or_after(t_ns: int, dt_ns: int) -> int:
-    """The first tick time (integer ns, multiple of dt) at or after ``t_ns``."""
+    """Return the first tick time (integer ns, multiple of dt) at or after ``t_ns``."""
     return -(-t_ns // dt_ns) * dt_ns
 
 
@@ -156,9 +161,10 @@ class CommandBook:
         next_command: float | None = None,
     ) -> str | None:
         """
-        Record an answer. Returns 'ready' on a first answer, 'revived' for a stale
-        source speaking again, else None. An answer older than the held one is ignored.
-        ``near_edge_only``: the source's declared waiting rule (module docstring).
+        Record an answer; return 'ready' (a first answer), 'revived' (a stale source) or None.
+
+        An answer older than the held one is ignored. ``near_edge_only``: the
+        source's declared waiting rule (module docstring).
         """
         state = self.sources[source]
         event = None
@@ -181,8 +187,10 @@ class CommandBook:
 
     def apply_announced(self, t_ns: int) -> list[tuple[str, int, float]]:
         """
-        Realtime only: make each announced switch (the answer's next switch and its
-        effort) take effect at the first tick at or after it -- the tick the reference
+        Apply the announced switches due at ``t_ns`` (realtime only); return them.
+
+        Each announced switch (the answer's next switch and its effort) takes
+        effect at the first tick at or after it -- the tick the reference
         applies it at -- without waiting for the source's own answer at that time, which
         can only arrive later (timer wake-up and delivery). The answer then confirms it
         and brings the following switch. Returns [(source, switch ns, effort)] applied.
@@ -203,8 +211,9 @@ class CommandBook:
 
     def awaited_on_sample(self, theta: float, omega: float, t_ns: int) -> list[str]:
         """
-        The live sources the plant must wait for on a sample (theta, omega) at t_ns:
-        all, except near-edge-only sources while the pendulum cannot leave the window
+        Return the live sources the plant must wait for on a sample (theta, omega) at t_ns.
+
+        All, except near-edge-only sources while the pendulum cannot leave the window
         within one step, they hold nothing and it is not a sync sample (module docstring).
         """
         near_edge = None
@@ -226,13 +235,15 @@ class CommandBook:
         self, sources: list[str], theta: float, omega: float, t_ns: int
     ) -> list[str]:
         """
-        Of ``sources`` (awaited on the sample at t_ns when it went out), those still to
-        be waited for after the answers received since. A near-edge source awaited only
-        because it held something, whose latest answer now holds nothing, is dropped
-        when the sample is neither near the edge nor a sync sample: its answer to it, if
-        any, is (0, no wake-up). In a healthy run the view never changes while the plant
-        waits (module docstring); this keeps a source revived with an old answer (one
-        that was stale, then spoke again) from stalling the plant a second time.
+        Return those of ``sources`` still to be waited for after the answers received.
+
+        ``sources`` were awaited on the sample at t_ns when it went out. A near-edge
+        source awaited only because it held something, whose latest answer now holds
+        nothing, is dropped when the sample is neither near the edge nor a sync sample:
+        its answer to it, if any, is (0, no wake-up). In a healthy run the view never
+        changes while the plant waits (module docstring); this keeps a source revived
+        with an old answer (one that was stale, then spoke again) from stalling the
+        plant a second time.
         """
         if not any(self.sources[name].near_edge_only for name in sources):
             return sources
@@ -255,8 +266,9 @@ class CommandBook:
 
     def next_wake_tick_ns(self) -> int | None:
         """
-        Earliest announced wake-up tick of any live source: how far the plant may
-        integrate without waiting while nothing is visible.
+        Return the earliest announced wake-up tick (ns) of any live source.
+
+        How far the plant may integrate without waiting while nothing is visible.
         """
         ticks = [
             tick for tick in (self.wake_tick_ns(name) for name in self.live()) if tick is not None
@@ -289,8 +301,5 @@ class CommandBook:
         state.next_command = None
 
     def torque(self) -> float:
-        """The saturated sum of the held commands (N m), summed in source order."""
-        total = 0.0
-        for state in self.sources.values():
-            total = total + state.command
-        return float(saturate(total, self.params))
+        """Return the saturated sum of the held commands (N m), summed in source order."""
+        return applied_torque((state.command for state in self.sources.values()), self.params)

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import math
-from typing import Callable, Sequence
+from typing import Sequence
 
 import numpy as np
 
@@ -45,6 +45,7 @@ from .evaluate import evaluate_protocols
 from .feedback import FeedbackRegion
 from .optimize import optimize_speeds, OptimizeSettings
 from .params import PendulumParams
+from .progress import Progress, silent
 from .protocols import make_table, ProtocolTable
 from .simulator import simulate_from_boundary
 
@@ -84,9 +85,9 @@ def candidate_pool(
     margins: Sequence[float] = (0.0, 0.3),
     settings: OptimizeSettings = OptimizeSettings(tau_max=2.0),
     seed: int = 0,
-    progress: Callable[[str], None] | None = None,
+    progress: Progress | None = None,
 ) -> list[Candidate]:
-    """Optimised protocols for ``speeds`` at each catch-band margin (J), no-burn first, caught only."""
+    """Return optimised protocols for ``speeds`` at each catch-band margin (J), no-burn first."""
     pool = [Candidate(0.0, 0.0, 0.0)]
     for margin in margins:
         sweep = optimize_speeds(
@@ -142,7 +143,7 @@ def greedy_cover(
     grid: np.ndarray, caught: np.ndarray, margin_cells: int, v_max: float | None = None
 ) -> tuple[list[tuple[int, float, float]], bool]:
     """
-    The paper's greedy grouping on a speed grid; rows (candidate, v_min, v_max).
+    Group greedily as the paper does, on a speed grid; return rows (candidate, v_min, v_max).
 
     The first row starts at 0 rad/s and must catch from the first grid point;
     each next row starts where the previous stops. A candidate may take over
@@ -193,7 +194,7 @@ def build_minimal_set(
     grid_top: float = 6.5,
     horizon: float = 4.0,
     source: str = '',
-    progress: Callable[[str], None] | None = None,
+    progress: Progress | None = None,
 ) -> MinimalSet:
     """Greedy minimal set from ``candidates``; ``v_max`` None = as far as any candidate catches."""
     if not candidates:
@@ -207,9 +208,10 @@ def build_minimal_set(
         raise PendulumError('grid step must be > 0 and speed margin >= 0 (rad/s)')
     top = grid_top if v_max is None else v_max + speed_margin + grid_step
     grid = np.round(np.arange(1, int(math.floor(top / grid_step)) + 1) * grid_step, 9)
-    report = progress or (lambda message: None)
+    report = progress or silent
     report(
-        f'minimal-set: catch matrix of {len(candidates)} candidates on {grid.size} speeds, both directions'
+        f'minimal-set: catch matrix of {len(candidates)} candidates on {grid.size} speeds, '
+        'both directions'
     )
     caught = catch_matrix(candidates, grid, params, horizon=horizon)
     margin_cells = int(math.ceil(speed_margin / grid_step - 1e-9))
@@ -247,7 +249,7 @@ class Verification:
 
 
 def verification_speeds(table: ProtocolTable, step: float) -> np.ndarray:
-    """A grid over the table's range, offset half a step so it falls between the build grid's points."""
+    """Return a speed grid over the table's range, half a step off the build grid's points."""
     low, high = table.coverage
     speeds = np.arange(max(low, step / 2), high, step)
     return np.append(speeds, high) if speeds.size == 0 or speeds[-1] < high else speeds
@@ -258,11 +260,11 @@ def verify_table(
     params: PendulumParams,
     speeds: Sequence[float],
     duration: float = 6.0,
-    progress: Callable[[str], None] | None = None,
+    progress: Progress | None = None,
 ) -> Verification:
     """Reference-simulator check: every speed, both directions, caught within ``duration`` s."""
     speeds = np.asarray(speeds, dtype=float)
-    report = progress or (lambda message: None)
+    report = progress or silent
     positive = np.zeros(speeds.size, dtype=bool)
     negative = np.zeros(speeds.size, dtype=bool)
     for i, v in enumerate(speeds):

@@ -38,10 +38,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .evaluate import evaluate_protocols
-from .optimize import optimize_speeds
-from .params import PendulumParams
-from .protocols import ProtocolTable
+from ..evaluate import evaluate_protocols
+from ..optimize import optimize_speeds
+from ..params import PendulumParams
+from ..protocols import ProtocolTable
 
 BIN_SPEEDS = 5  # speeds per row at which the bin optimum is judged
 COARSE_T1 = np.arange(0.0, 1.0001, 0.02)  # s
@@ -63,7 +63,7 @@ def _mean_cost(speeds: np.ndarray, t1: np.ndarray, tau: np.ndarray, params: Pend
 def bin_optimum(
     v_low: float, v_high: float, params: PendulumParams
 ) -> tuple[float, float, float, bool]:
-    """(t1, tau, mean cost J, feasible) of the best single protocol for the row (grid, then refined)."""
+    """Return (t1, tau, mean cost J, feasible) of the best single protocol for the row."""
     speeds = bin_speeds(v_low, v_high)
     best = None
     for t1_grid, tau_grid in ((COARSE_T1, COARSE_TAU), (None, None)):
@@ -85,8 +85,10 @@ def table_cost(
     table: ProtocolTable, speeds: np.ndarray, params: PendulumParams
 ) -> tuple[float, bool, list]:
     """
-    Mean true cost (J) of what ``table`` fires at ``speeds``, whether it caught them all,
-    and the rows it used; a speed no row covers counts as not caught (cost NaN).
+    Return the mean true cost (J) of what ``table`` fires at ``speeds``, caught, rows used.
+
+    Caught: whether it caught them all; a speed no row covers counts as not caught
+    (cost NaN).
     """
     rows = [table.lookup(v) for v in speeds]
     if any(r is None for r in rows):
@@ -141,7 +143,7 @@ def cost_against_optimum(
     cache: dict | None = None,
 ) -> list[BinCost]:
     """
-    True cost of ``table`` over every bin beside the optima (see the module docstring).
+    Return the true cost of ``table`` over every bin beside the optima (module docstring).
 
     ``bins`` defaults to the table's own rows. ``cache`` (a dict the caller keeps)
     saves the optima of bins and speeds seen before: judging many tables of the same
@@ -183,18 +185,22 @@ def cost_against_optimum(
 
 
 def format_bin_costs(costs: list[BinCost]) -> list[str]:
-    """A printable table, one line per bin, and a closing line with the worst excess."""
+    """Return a printable table, one line per bin, and a closing line with the worst excess."""
 
     def pct(x):
         return '      n/a' if x is None else f'{100 * x:+8.2f}%'
 
     with_reference = any(c.reference_cost is not None for c in costs)
-    header = '  bin rad/s  learned (t1, tau) s                | mean J: learned   bin optimum (t1, tau)      excess | per-speed opt    excess'
+    header = (
+        '  bin rad/s  learned (t1, tau) s                | mean J: learned   '
+        'bin optimum (t1, tau)      excess | per-speed opt    excess'
+    )
     lines = [header + (' | offline table    excess' if with_reference else '')]
     for c in costs:
         used = ' + '.join(f'({t1:.3f}, {tau:.3f})' for t1, tau in c.protocols) or 'none'
+        missed = ' ' if c.caught else '!'
         line = (
-            f'  {c.v_low:4.2f}-{c.v_high:4.2f}  {used:<34s} | {c.cost:14.3f}{" " if c.caught else "!"} '
+            f'  {c.v_low:4.2f}-{c.v_high:4.2f}  {used:<34s} | {c.cost:14.3f}{missed} '
             f'{c.optimum_cost:8.3f} ({c.optimum_t1:.3f}, {c.optimum_tau:.3f}) {pct(c.excess)} '
             f'| {c.per_speed_cost:13.3f} {pct(c.per_speed_excess)}'
         )
@@ -205,7 +211,8 @@ def format_bin_costs(costs: list[BinCost]) -> list[str]:
     feasible = [c.excess for c in costs if c.excess is not None]
     if feasible:
         lines.append(
-            f'  worst excess over the bin optimum: {100 * max(feasible):+.2f} % ({len(feasible)} bins with a feasible optimum; '
+            f'  worst excess over the bin optimum: {100 * max(feasible):+.2f} % '
+            f'({len(feasible)} bins with a feasible optimum; '
             "'!' = the table misses a sampled speed)"
         )
     return lines

@@ -19,8 +19,9 @@ The in-process reference for the learner node, as :mod:`simulator` is for the
 control graph: per control step the plant is observed, the feedback and the
 feedforward trigger act on the sample exactly as in the simulator, the
 learner acts on it, a table the learner changed is handed to the trigger
-(effective from the next sample), and the plant integrates the saturated sum
-of the held commands.
+(effective from the next sample), and the plant (:class:`~pendulum_ros.core.plant.Plant`,
+as in the simulator and the plant node) integrates the saturated sum of the held
+commands (:func:`~pendulum_ros.core.controller.applied_torque`).
 """
 
 from __future__ import annotations
@@ -33,21 +34,26 @@ from typing import Callable
 
 import numpy as np
 
-from .controller import FeedforwardTrigger
-from .dynamics import rk4_step, saturate
-from .feedback import FeedbackController
-from .learning import LearnerConfig, OnlineLearner, Trial
-from .params import PendulumParams
-from .sensing import observe
+from .config import LearnerConfig
+from .learner import OnlineLearner
+from ..controller import applied_torque, FeedforwardTrigger
+from ..feedback import FeedbackController
+from ..params import PendulumParams
+from ..plant import Plant
+
+TRAJECTORY_KEYS = ('t', 'theta', 'omega', 'torque', 'learner_torque')
 
 
 @dataclass
 class LearningSessionResult:
+    """What a session produced: the learner, the simulated time, the trajectory if kept."""
+
     learner: OnlineLearner
     sim_time: float  # s of simulated time
-    trajectory: dict[str, np.ndarray] | None  # t, theta, omega, torque, learner_torque (decimated)
+    trajectory: dict[str, np.ndarray] | None  # TRAJECTORY_KEYS (decimated), None if not kept
 
     def summary(self) -> dict:
+        """Return the learner's summary with the simulated time (s)."""
         return {**self.learner.summary(), 'sim_time': self.sim_time}
 
 
@@ -71,30 +77,25 @@ def run_learning_session(
     keeps every n-th step of the trajectory. ``restart(learner, t_ns)``, asked
     before each step: when True the learner is replaced by one resumed from its
     own state document, as a learner node killed and restarted there would be.
+    The strategy is the one ``config.strategy`` names.
     """
     learner = learner or OnlineLearner(params, config)
     feedback = FeedbackController(params, learner.region)
     trigger = FeedforwardTrigger(params, learner.table)
     table_version = learner.table_version
-    theta, omega = initial_state
+    plant = Plant(params, initial_state)
     feedback_command = 0.0
     learner_command = 0.0
-    dt_ns = params.control_period_ns
     steps = int(max_sim_time / params.control_period)
     trials_seen = len(learner.trials)
-    recorded: dict[str, list] = {
-        k: [] for k in ('t', 'theta', 'omega', 'torque', 'learner_torque')
-    }
+    recorded: dict[str, list] = {key: [] for key in TRAJECTORY_KEYS}
     k = 0
     for k in range(steps):
-        t_ns = k * dt_ns
+        t_ns = plant.t_ns
         if restart is not None and restart(learner, t_ns):
-            strategy = type(learner.strategy)(params, config, learner.window)
-            document = json.loads(
-                json.dumps(learner.state_document())
-            )  # through the file's format
-            learner = OnlineLearner.from_document(document, params, config, strategy)
-        m = observe(t_ns, theta, omega, params)
+            document = json.loads(json.dumps(learner.state_document()))  # the file's format
+            learner = OnlineLearner.from_document(document, params, config)
+        _, m = plant.begin_tick()
         if m is not None:
             feedback_command = feedback.command(m.theta, m.omega)
             trigger.on_sample(m)
@@ -104,14 +105,14 @@ def run_learning_session(
         if learner.table_version != table_version:
             trigger.set_table(learner.table)
             table_version = learner.table_version
-        torque = float(
-            saturate(feedback_command + trigger.torque_at(t_ns) + learner_command, params)
+        torque = applied_torque(
+            (feedback_command, trigger.torque_at(t_ns), learner_command), params
         )
         if record_every and k % record_every == 0:
-            for key, value in zip(recorded, (t_ns * 1e-9, theta, omega, torque, learner_command)):
+            row = (t_ns * 1e-9, plant.theta, plant.omega, torque, learner_command)
+            for key, value in zip(TRAJECTORY_KEYS, row):
                 recorded[key].append(value)
-        theta, omega = rk4_step(theta, omega, torque, params)
-        theta, omega = float(theta), float(omega)
+        plant.advance(torque)
         if len(learner.trials) != trials_seen:
             trials_seen = len(learner.trials)
             if state_path is not None:
@@ -122,6 +123,3 @@ def run_learning_session(
             break
     trajectory = {key: np.asarray(v) for key, v in recorded.items()} if record_every else None
     return LearningSessionResult(learner, (k + 1) * params.control_period, trajectory)
-
-
-__all__ = ['LearningSessionResult', 'Trial', 'run_learning_session']

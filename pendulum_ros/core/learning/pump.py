@@ -1,0 +1,95 @@
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+In view: the learner's energy servo, which sets up the next trial's exit speed.
+
+In view the learner adds or removes energy with u = +-u_max sign(theta') until
+the next exit's energy is the planned one. Its command is relative: it cancels
+the feedback command (which it can compute), so the plant's saturated sum is the
+pump torque.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .catch_window import CatchWindow
+from .trials import TrialPlan
+from ..dynamics import angle_from_upright, energy_error, rk4_step
+from ..feedback import FeedbackController
+from ..params import PendulumParams
+from ..sensing import is_visible, Measurement
+
+AT_REST_SPEED = 0.05  # rad/s: slower than this the pendulum is taken as at rest (held)
+NEAR_TOP_ANGLE = 0.1  # rad from upright: the pendulum is near the top
+UPRIGHT_ANGLE = 0.05  # rad from upright: close enough to push off the planned way
+UPRIGHT_SPEED = 0.1  # rad/s: slow enough to push off the planned way
+
+
+def pump_command(
+    m: Measurement,
+    plan: TrialPlan | None,
+    feedback: FeedbackController,
+    window: CatchWindow,
+    params: PendulumParams,
+    tolerance: float,
+) -> float:
+    """
+    Return the learner's relative command (N m) that steers toward the plan's exit energy.
+
+    The energy at the exit is the energy now plus the work u * (angle) still done
+    before the edge. Energy is added at once; it is removed as late as possible, on
+    the last stretch before the edge, where the pendulum moves fastest -- braking
+    near the top could stall it (u_max = 3 N m beats gravity everywhere in the
+    window, so late braking never does). ``tolerance`` (J) is close enough.
+    """
+    feedback_command = feedback.command(m.theta, m.omega)
+    if plan is None:
+        return 0.0  # done: leave the pendulum to feedback
+    target = window.exit_energy(plan.target_speed)
+    work = target - float(energy_error(m.theta, m.omega, params))
+    u_max = params.max_torque
+    step_angle = abs(m.omega) * params.control_period  # rad swept this step
+    offset = angle_from_upright(m.theta)
+    direction = plan.direction
+    if direction and feedback.in_region(m.theta, m.omega) and m.omega * direction <= AT_REST_SPEED:
+        # The plan wants the other swing direction: let feedback bring the pendulum
+        # near upright, then push off the planned way.
+        if abs(offset) < UPRIGHT_ANGLE and abs(m.omega) < UPRIGHT_SPEED:
+            return direction * u_max - feedback_command
+        return 0.0
+    if abs(m.omega) < AT_REST_SPEED and (work > 0.0 or abs(offset) < NEAR_TOP_ANGLE):
+        # Nearly at rest (held by feedback): push off -- the planned way when
+        # near the top, else toward the far edge, where there is room to gain energy.
+        # Near the top it pushes even when the planned exit has less energy than
+        # resting upright (a slow exit, below the homoclinic speed): upright is an
+        # equilibrium, and waiting for it to tip over by itself took minutes.
+        near_top = abs(offset) < NEAR_TOP_ANGLE
+        push = (direction or 1) if near_top else -math.copysign(1.0, offset)
+        pump = push * u_max
+    elif abs(work) <= tolerance or m.omega == 0.0:
+        pump = 0.0
+    elif work > 0.0:
+        pump = math.copysign(min(u_max, work / step_angle), m.omega)
+    else:
+        ahead = params.visible_half_width - offset * math.copysign(1.0, m.omega)
+        if u_max * (ahead - step_angle) <= -work:
+            pump = -math.copysign(min(u_max, -work / step_angle), m.omega)
+        else:
+            pump = 0.0
+    theta_next, _ = rk4_step(m.theta, m.omega, pump, params)
+    if not is_visible(theta_next, params):
+        pump = 0.0  # never push it across the edge: the trigger's exit estimate assumes no torque
+    return pump - feedback_command
