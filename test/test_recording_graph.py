@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""A recorded lockstep run of the real node graph (plant, feedback, feedforward) and what the tools make of it."""
+"""A recorded lockstep run of the node graph (plant, feedback, feedforward), and what tools say."""
 
 import json
 import math
@@ -27,7 +27,7 @@ from pendulum_ros.core.params import load_params
 from pendulum_ros.core.protocols import load_table, save_table
 from pendulum_ros.core.simulator import Kick, simulate
 from pendulum_ros.paths import default_params_file, default_table_file
-from pendulum_ros.recording.check import owed_but_unanswered
+from pendulum_ros.recording.command_check import owed_but_unanswered
 from pendulum_ros.recording.run import load_run
 import pytest
 
@@ -36,7 +36,8 @@ PARAMS = load_params(default_params_file())
 TABLE = load_table(default_table_file())
 
 TOPICS = (
-    "['/joint_states:sensor_msgs/msg/JointState','/pendulum/ground_truth:sensor_msgs/msg/JointState',"
+    "['/joint_states:sensor_msgs/msg/JointState',"
+    "'/pendulum/ground_truth:sensor_msgs/msg/JointState',"
     "'/pendulum/command/feedback:trajectory_msgs/msg/JointTrajectory',"
     "'/pendulum/command/feedforward:trajectory_msgs/msg/JointTrajectory',"
     "'/pendulum/feedforward/events:diagnostic_msgs/msg/DiagnosticArray:transient_local',"
@@ -55,12 +56,13 @@ def node(module: str, ros_env, *params: str, **kwargs) -> subprocess.Popen:
 
 
 class CommandWatcher:
-    """The highest stamp answered on each command topic, seen from this process (own rclpy context)."""
+    """Keep the highest stamp answered on each command topic (seen from its own rclpy context)."""
 
     def __init__(self, domain_id: int):
         import threading
 
-        from pendulum_ros.nodes import common
+        from pendulum_ros.core import topics
+        from pendulum_ros.nodes import qos
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from trajectory_msgs.msg import JointTrajectory
@@ -74,13 +76,14 @@ class CommandWatcher:
         for source in self.latest:
             self.node.create_subscription(
                 JointTrajectory,
-                common.command_topic(source),
+                topics.command_topic(source),
                 lambda m, s=source: self.on_command(s, m),
-                common.COMMAND_QOS,
+                qos.COMMAND_QOS,
             )
-        # Subscribed like the recorder, so that the controllers wait for both (wait_for_recorders:=2).
+        # Subscribed like the recorder, so that the controllers wait for both
+        # (wait_for_recorders:=2).
         self.node.create_subscription(
-            DiagnosticArray, common.EVENTS_TOPIC, lambda m: None, common.EVENTS_QOS
+            DiagnosticArray, topics.EVENTS_TOPIC, lambda m: None, qos.EVENTS_QOS
         )
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
@@ -152,7 +155,7 @@ def lockstep_run(tmp_path_factory, isolated_ros_world):
         )
         assert plant.returncode == 0, plant.stderr[-2000:]
         summary = json.loads(
-            next(l for l in plant.stdout.splitlines() if l.startswith('PLANT_SUMMARY'))[14:]
+            next(x for x in plant.stdout.splitlines() if x.startswith('PLANT_SUMMARY'))[14:]
         )
         # Nothing to wait for: every answer a controller owes the plant waited for, and
         # stopped, each one lets the recorder acknowledge its last messages first.
@@ -299,6 +302,8 @@ def test_a_controller_told_to_wait_for_a_recorder_holds_the_start_until_one_subs
     ros_env, tmp_path
 ):
     """
+    Hold the start while no recorder subscribes to a controller told to wait for one.
+
     A controller started with wait_for_recorders:=1 does not report ready while only the
     plant subscribes its commands, so the plant (which waits for every source) does not start;
     once a recorder (here the command watcher) subscribes, the run goes ahead.

@@ -85,13 +85,13 @@ def run(args: argparse.Namespace) -> int:
 
 def run_check(args: argparse.Namespace) -> int:
     """Check the run's recorded commands against the core controllers (exit 1 on a difference)."""
-    from ..recording.check import check_run
+    from ..recording.command_check import check_commands
     from ..recording.run import load_run, run_table
 
     recorded = load_run(args.path)
     params = params_from_arguments(args)
     table, origin = run_table(recorded, args.table)
-    report = check_run(recorded, params, table)
+    report = check_commands(recorded, params, table)
     if args.json:
         print(
             json.dumps(

@@ -20,16 +20,16 @@ files; the recorder node and the replay publisher live in ``nodes/``, the
 figures of a run in ``plotting/``. Format choices and timestamps:
 docs/recording.md.
 
-| module     | what                                                                  |
-|------------|-----------------------------------------------------------------------|
-| ``schema`` | complete ros2msg definition text of a type, as rosbag2 writes it       |
-| ``mcap``   | the MCAP writer (``mcap`` library) with chunks closed by size and age  |
-| ``bag``    | rosbag2 folder layout: ``<run>/<run>_0.mcap`` + ``metadata.yaml``      |
-| ``reader`` | MCAP reader (``mcap`` library) with crash recovery, one clear error    |
-| ``cdr``    | the reference CDR decoder (``mcap_ros2``), from a file's own schema    |
-| ``columns``| fast path: many messages of one type straight into numpy columns      |
-| ``run``    | a recorded run as arrays: samples, truth, commands, events, kicks      |
-| ``events`` | firings (recorded or re-derived) and returns into view of a run        |
-| ``learning``| a learning session's trips, summary, table and learning curve        |
-| ``check``  | the recorded commands checked against the core controllers            |
+| module            | what                                                                  |
+|-------------------|-----------------------------------------------------------------------|
+| ``schema``        | complete ros2msg definition text of a type, as rosbag2 writes it      |
+| ``mcap``          | the MCAP writer (``mcap`` library) with chunks closed by size and age |
+| ``bag``           | rosbag2 folder layout: ``<run>/<run>_0.mcap`` + ``metadata.yaml``     |
+| ``reader``        | MCAP reader (``mcap`` library) with crash recovery, one clear error   |
+| ``cdr``           | the reference CDR decoder (``mcap_ros2``), from a file's own schema   |
+| ``columns``       | fast path: many messages of one type straight into numpy columns      |
+| ``run``           | a recorded run as arrays: samples, truth, commands, events, kicks     |
+| ``events``        | firings (recorded or re-derived) and returns into view of a run       |
+| ``learning``      | a learning session's trips, summary, table and learning curve         |
+| ``command_check`` | the recorded commands checked against the core controllers            |
 """

@@ -45,13 +45,11 @@ from ..core.params import PendulumParams
 from ..core.protocols import ProtocolTable
 from ..core.sensing import Measurement
 
-READY_STAMP_TOLERANCE = (
-    0  # a command stamped before the first sample is the start-up "ready" answer
-)
-
 
 @dataclass
-class CheckReport:
+class CommandCheckReport:
+    """Commands checked and skipped per source, and one line per difference found."""
+
     checked: dict[str, int] = field(default_factory=dict)
     differences: list[str] = field(default_factory=list)
     skipped: dict[str, int] = field(default_factory=dict)
@@ -61,10 +59,17 @@ class CheckReport:
         return not self.differences
 
 
-def check_run(
+def check_commands(
     run: RecordedRun, params: PendulumParams, table: ProtocolTable, tolerance: float = 0.0
-) -> CheckReport:
-    report = CheckReport()
+) -> CommandCheckReport:
+    """
+    Check every recorded command of ``run`` against the core (see the module docstring).
+
+    ``tolerance`` (N m) is the largest difference of effort taken as equal; a
+    command stamped before the first sample (the start-up "ready" answer) is
+    skipped, not checked.
+    """
+    report = CommandCheckReport()
     samples = list(zip(run.sample_ns.tolist(), run.theta.tolist(), run.omega.tolist()))
     by_stamp = {t: (theta, omega) for t, theta, omega in samples}
     first_sample = samples[0][0] if samples else None
