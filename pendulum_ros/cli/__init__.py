@@ -34,7 +34,16 @@ import sys
 from .common import UsageError
 from ..core.errors import PendulumError
 
-SUBCOMMANDS = ('simulate', 'optimize', 'minimal_set', 'dp', 'plot', 'inspection', 'replay')
+SUBCOMMANDS = (
+    'simulate',
+    'optimize',
+    'minimal_set',
+    'dp',
+    'plot',
+    'inspection',
+    'replay',
+    'robustness',
+)
 
 
 class OneLineParser(argparse.ArgumentParser):

@@ -1,0 +1,169 @@
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Catch rate over a grid of uncertainty fields, for one or more protocol tables.
+
+A sweep is the Cartesian product of its axes (``field=v1,v2,...``), each point
+put over a base :class:`~pendulum_ros.core.uncertainty.Uncertainty`, every
+point and table run on the same seed and trials
+(:mod:`pendulum_ros.core.robustness`). Written as JSON (format
+:data:`SWEEP_FORMAT`, everything needed to redo it) and CSV (one row per
+table and point), atomically.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import asdict, fields
+import io
+import itertools
+import json
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from .errors import ParameterError
+from .files import atomic_write_text
+from .params import PendulumParams
+from .protocols import ProtocolTable
+from .robustness import (
+    batch_trials,
+    reference_trial,
+    summarise_trials,
+    trial_kicks,
+    TrialOutcomes,
+    TrialScenario,
+)
+from .trial_kernel import OUTCOMES
+from .uncertainty import Uncertainty, UNCERTAINTY_SPECS
+
+SWEEP_FORMAT = 'pendulum_ros/catch_rate_sweep/1'
+GRID_FIELDS = tuple(field.name for field in fields(Uncertainty) if field.name != 'seed')
+
+
+def parse_axis(text: str) -> tuple[str, list[float]]:
+    """
+    Parse ``FIELD=V1,V2,...`` into (field, values); refuse a bad one in one line.
+
+    Every value is checked against the field's range (the same check as the
+    parameter file's).
+    """
+    field, sep, values_text = text.partition('=')
+    field = field.strip()
+    if not sep or field not in GRID_FIELDS:
+        raise ParameterError(
+            f'grid axis {text!r} must be FIELD=V1,V2,... with FIELD one of '
+            f'{", ".join(GRID_FIELDS)}'
+        )
+    values = []
+    for part in values_text.split(','):
+        try:
+            value = float(part)
+        except ValueError:
+            raise ParameterError(f"grid axis '{field}': {part!r} is not a number") from None
+        Uncertainty(**{field: value})  # one-line ParameterError naming field and range
+        values.append(value)
+    if not values or len(set(values)) != len(values):
+        raise ParameterError(f"grid axis '{field}' needs distinct values")
+    return field, values
+
+
+def sweep(
+    params: PendulumParams,
+    tables: Sequence[tuple[str, ProtocolTable]],
+    base: Uncertainty,
+    axes: Sequence[tuple[str, list[float]]],
+    trials: int,
+    scenario: TrialScenario,
+    engine: str = 'kernel',
+) -> list[dict]:
+    """
+    Run ``trials`` trials per table and grid point; return one summary dict per pair.
+
+    ``engine`` is ``kernel`` (the compiled batch) or ``reference`` (every trial
+    through the reference simulator: slow, for checking).
+    """
+    names = [name for name, _ in axes]
+    if len(set(names)) != len(names):
+        raise ParameterError('each grid field may appear only once')
+    kicks = trial_kicks(base.seed, trials, scenario)
+    points = []
+    for values in itertools.product(*(values for _, values in axes)):
+        uncertainty = base.replace(**dict(zip(names, values)))
+        for table_name, table in tables:
+            if engine == 'kernel':
+                outcomes = batch_trials(params, table, uncertainty, scenario, kicks)
+            else:
+                rows = [
+                    reference_trial(params, table, uncertainty, scenario, kick, i)
+                    for i, kick in enumerate(kicks)
+                ]
+                outcomes = TrialOutcomes(*(np.asarray(column) for column in zip(*rows)))
+            point = {'table': table_name, 'values': dict(zip(names, values))}
+            point.update(summarise_trials(outcomes))
+            points.append(point)
+    return points
+
+
+def sweep_document(params, tables, base, axes, trials, scenario, points, command='') -> dict:
+    """Return the JSON document of a sweep: settings, units and the points."""
+    return {
+        'format': SWEEP_FORMAT,
+        'command': command,
+        'params': params.to_dict(),
+        'tables': [name for name, _ in tables],
+        'base_uncertainty': base.to_dict(),
+        'axes': dict(axes),
+        'units': {name: UNCERTAINTY_SPECS[name].unit for name, _ in axes},
+        'trials': trials,
+        'seed': base.seed,
+        'scenario': asdict(scenario),
+        'outcomes': list(OUTCOMES),
+        'confidence': 0.95,
+        'points': points,
+    }
+
+
+def sweep_csv(document: dict) -> str:
+    """Return the sweep as CSV: table, one column per axis, the summary, failure counts."""
+    axes = list(document['axes'])
+    columns = ['table', *axes, 'trials', 'caught', 'catch_rate', 'catch_rate_low']
+    columns += ['catch_rate_high', 'mean_cost_caught', *OUTCOMES[1:]]
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator='\n')
+    writer.writerow(columns)
+    for point in document['points']:
+        row = [point['table'], *(point['values'][name] for name in axes)]
+        row += [point[key] for key in columns[1 + len(axes):1 + len(axes) + 6]]
+        row += [point['outcomes'][name] for name in OUTCOMES[1:]]
+        writer.writerow(['' if value is None else value for value in row])
+    return out.getvalue()
+
+
+def write_sweep(document: dict, json_path: Path | None, csv_path: Path | None) -> None:
+    """Write the sweep's JSON and/or CSV, each atomically."""
+    if json_path is not None:
+        atomic_write_text(json_path, json.dumps(document, indent=2) + '\n')
+    if csv_path is not None:
+        atomic_write_text(csv_path, sweep_csv(document))
+
+
+def load_sweep(path: str | Path) -> dict:
+    """Read a sweep's JSON document, refusing another format."""
+    document = json.loads(Path(path).read_text())
+    if not isinstance(document, dict) or document.get('format') != SWEEP_FORMAT:
+        raise ParameterError(f'{path}: not a catch-rate sweep ({SWEEP_FORMAT})')
+    return document

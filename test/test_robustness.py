@@ -1,0 +1,178 @@
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The catch-rate instrument against answers known independently, and batch == reference."""
+
+import csv
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+from pendulum_ros.core.catch_rate import load_sweep, parse_axis
+from pendulum_ros.core.errors import ParameterError
+from pendulum_ros.core.params import PendulumParams
+from pendulum_ros.core.protocols import load_table
+from pendulum_ros.core.robustness import (
+    batch_trials,
+    reference_trial,
+    summarise_trials,
+    trial_kicks,
+    TrialScenario,
+    wilson_interval,
+)
+from pendulum_ros.core.trial_kernel import CAUGHT, NOT_RETURNED, OUTCOMES, wrap
+from pendulum_ros.core.uncertainty import Uncertainty
+from pendulum_ros.paths import default_table_file
+import pytest
+
+PARAMS = PendulumParams()
+TABLE = load_table(default_table_file())
+SCENARIO = TrialScenario()
+
+
+def _batch(uncertainty, trials=400, scenario=SCENARIO):
+    kicks = trial_kicks(uncertainty.seed, trials, scenario)
+    return batch_trials(PARAMS, TABLE, uncertainty, scenario, kicks)
+
+
+def test_without_uncertainty_the_shipped_table_catches_every_kick_of_its_range():
+    outcomes = _batch(Uncertainty(), trials=2000)
+    assert np.all(outcomes.reason == CAUGHT)
+    summary = summarise_trials(outcomes)
+    assert summary['catch_rate'] == 1.0 and summary['catch_rate_low'] > 0.998
+
+
+def test_a_friction_that_eats_more_than_a_revolution_of_energy_leaves_nothing_to_catch():
+    # 1 N m s/rad takes about c * |theta'| * 2 pi > 18 J per turn at 3 rad/s, more
+    # than any kick of 3-5.9 rad/s gives (1/2 v^2 <= 17.4 J above upright).
+    scenario = TrialScenario(kick_min=3.0, kick_max=5.9)
+    outcomes = _batch(Uncertainty(friction=1.0), scenario=scenario)
+    assert np.all(outcomes.reason == NOT_RETURNED)
+    assert summarise_trials(outcomes)['catch_rate'] == 0.0
+
+
+def test_a_noise_free_latency_shorter_than_every_t1_leaves_every_outcome_unchanged():
+    # Kicks up to 5.1 rad/s leave view below 5.19 rad/s, where every protocol has
+    # t1 >= 39 ms: a 5 ms latency delays no burn (the trigger times it from the stamp).
+    scenario = TrialScenario(kick_min=1.0, kick_max=5.1)
+    assert min(row.t1 for row in TABLE if row.v_min < 5.19 and row.burns) > 0.005
+    plain = _batch(Uncertainty(), scenario=scenario)
+    late = _batch(Uncertainty(sensor_latency=0.005), scenario=scenario)
+    assert np.array_equal(plain.reason, late.reason) and np.all(late.reason == CAUGHT)
+
+
+def test_two_runs_with_the_same_seed_are_identical_and_the_seed_matters():
+    world = Uncertainty(seed=7, sensor_noise_angle=0.005, sensor_noise_rate=0.05)
+    first, again = _batch(world, 200), _batch(world, 200)
+    other = _batch(world.replace(seed=8), 200)
+    assert np.array_equal(first.reason, again.reason) and np.array_equal(first.cost, again.cost)
+    assert not np.array_equal(first.cost, other.cost)
+
+
+WORLDS = [
+    Uncertainty(),
+    Uncertainty(seed=1, sensor_noise_angle=0.01, sensor_noise_rate=0.1),
+    Uncertainty(seed=2, sensor_latency=0.012, sensor_jitter=0.006, sensor_dropout=0.2),
+    Uncertainty(
+        seed=3,
+        actuator_delay=0.004,
+        actuator_gain=0.93,
+        torque_noise=0.2,
+        disturbance_torque=0.3,
+        disturbance_correlation_time=0.05,
+    ),
+    Uncertainty(seed=4, mass_ratio=1.08, length_ratio=0.95, gravity_ratio=1.02, friction=0.02),
+    Uncertainty(
+        seed=5,
+        sensor_noise_angle=0.002,
+        sensor_noise_rate=0.02,
+        sensor_noise_growth=3.0,
+        sensor_latency=0.003,
+        sensor_jitter=0.002,
+        sensor_dropout=0.05,
+        actuator_delay=0.002,
+        torque_noise=0.05,
+        disturbance_torque=0.1,
+        friction=0.01,
+        mass_ratio=1.05,
+    ),
+]
+
+
+@pytest.mark.parametrize('world', WORLDS, ids=lambda w: w.describe()[:60])
+def test_the_batch_and_the_reference_simulator_agree_trial_by_trial(world):
+    kicks = trial_kicks(world.seed, 40, SCENARIO)
+    sample = [0, 7, 13, 26, 39]
+    batch = batch_trials(PARAMS, TABLE, world, SCENARIO, kicks)
+    for i in sample:
+        reason, tick, cost = reference_trial(PARAMS, TABLE, world, SCENARIO, kicks[i], i)
+        assert (OUTCOMES[batch.reason[i]], batch.decided_tick[i]) == (OUTCOMES[reason], tick)
+        assert batch.cost[i] == cost  # same operations in the same order: bit for bit
+
+
+def test_the_wilson_interval_matches_its_closed_form_values():
+    assert wilson_interval(0, 10) == pytest.approx((0.0, 0.27753), abs=1e-5)
+    assert wilson_interval(5, 10) == pytest.approx((0.23659, 0.76341), abs=1e-5)
+    assert wilson_interval(10, 10) == pytest.approx((0.72247, 1.0), abs=1e-5)
+
+
+def test_the_kernel_wraps_angles_bit_for_bit_like_python():
+    values = np.concatenate(
+        [np.random.default_rng(0).uniform(-40, 40, 20000), [0.0, 2 * math.pi, -2 * math.pi]]
+    )
+    assert all(wrap(v) == v % (2 * math.pi) for v in values.tolist())
+
+
+def test_a_grid_axis_names_a_field_and_is_range_checked():
+    assert parse_axis('friction=0,0.02') == ('friction', [0.0, 0.02])
+    with pytest.raises(ParameterError, match="'sensor_latency'.*\\[0, 1\\] s"):
+        parse_axis('sensor_latency=0,2')
+    with pytest.raises(ParameterError, match='FIELD=V1'):
+        parse_axis('seed=1,2')
+
+
+def test_the_command_writes_json_and_csv_for_every_table_and_grid_point(tmp_path):
+    args = ['--trials', '60', '--grid', 'friction=0,0.05', '--grid', 'sensor_latency=0,0.01']
+    args += ['--table', str(default_table_file()), '--table', str(default_table_file())]
+    args += ['--json', str(tmp_path / 'r.json'), '--csv', str(tmp_path / 'r.csv')]
+    result = subprocess.run(
+        [sys.executable, '-m', 'pendulum_ros.cli', 'robustness', *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert result.returncode == 0, result.stderr
+    document = load_sweep(tmp_path / 'r.json')
+    assert len(document['points']) == 8 and document['axes']['friction'] == [0.0, 0.05]
+    nominal = document['points'][0]
+    assert nominal['values'] == {'friction': 0.0, 'sensor_latency': 0.0}
+    assert nominal['catch_rate'] == 1.0 and nominal['trials'] == 60
+    rows = list(csv.DictReader((tmp_path / 'r.csv').open()))
+    assert len(rows) == 8 and float(rows[0]['catch_rate']) == 1.0
+    assert 'catch 100.0 % [' in result.stdout
+    json.dumps(document)  # plain JSON types only
+
+
+def test_a_bad_grid_value_is_refused_in_one_line():
+    result = subprocess.run(
+        [sys.executable, '-m', 'pendulum_ros.cli', 'robustness', '--grid', 'friction=0,20'],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert result.returncode == 2
+    (line,) = result.stderr.strip().splitlines()
+    assert "'friction'" in line and '[0, 10] N m s/rad' in line
