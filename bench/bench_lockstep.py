@@ -46,17 +46,20 @@ def main():
     with tempfile.TemporaryDirectory() as directory:
         run = run_graph(env, Path(directory), kicks=kicks, duration=50.0, timeout=600)
     s = run.summary
-    caught = sum(1 for e in run.record.fired)
+    fired = len(run.record.fired)
     print(
-        f'lockstep: {s["simulated_s"]:.1f} s simulated in {s["wall_s"]:.1f} s wall = {s["speed_ratio"]:.2f}x real time '
-        f'({s["ticks"]} ticks, {s["samples"]} in-view samples answered, {len(run.record.fired)} firings, stale {s["stale"]})'
+        f'lockstep: {s["simulated_s"]:.1f} s simulated in {s["wall_s"]:.1f} s wall = '
+        f'{s["speed_ratio"]:.2f}x real time ({s["ticks"]} ticks, {s["samples"]} in-view '
+        f'samples answered, {fired} firings, stale {s["stale"]})'
     )
     in_view_share = s['samples'] / s['ticks']
     print(
-        f'  {100 * in_view_share:.0f}% of ticks in view (each a round trip to the sources due on it); firings seen: {caught}'
+        f'  {100 * in_view_share:.0f}% of ticks in view (each a round trip to the sources '
+        f'due on it); firings seen: {fired}'
     )
     print(
-        f'  sample answers awaited per source: {s.get("awaited_sample_answers")}, not awaited: {s.get("skipped_sample_answers")}'
+        f'  sample answers awaited per source: {s.get("awaited_sample_answers")}, '
+        f'not awaited: {s.get("skipped_sample_answers")}'
     )
     print(f'  load average during the run: {os.getloadavg()}')
     start = time.perf_counter()
@@ -69,8 +72,9 @@ def main():
     )
     in_process = time.perf_counter() - start
     print(
-        f'baseline, same process: the in-process reference simulator, same scenario, {in_process:.2f} s '
-        f'({50.0 / in_process:.0f}x real time, {len(reference.firings)} firings); '
+        'baseline, same process: the in-process reference simulator, same scenario, '
+        f'{in_process:.2f} s ({50.0 / in_process:.0f}x real time, '
+        f'{len(reference.firings)} firings); '
         f'the graph takes {s["wall_s"] / in_process:.1f}x as long'
     )
 

@@ -36,15 +36,17 @@ from pathlib import Path
 import sys
 import tempfile
 
-import numpy as np
-
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / 'test'))
 from graph_harness import run_graph  # noqa: E402
+from pendulum_ros.core.timing import spread  # noqa: E402
 
 
-def stats(values):
-    v = np.asarray(values, dtype=float)
-    return f'median {np.median(v):8.1f}  p99 {np.percentile(v, 99):8.1f}  max {v.max():8.1f}  (n = {len(v)})'
+def stats(values) -> str:
+    figures = spread(values)
+    return (
+        f'median {figures["median"]:8.1f}  p99 {figures["p99"]:8.1f}  '
+        f'max {figures["max"]:8.1f}  (n = {len(values)})'
+    )
 
 
 def main():
@@ -67,12 +69,10 @@ def main():
     for kind in ('onset', 'end'):
         switches = [x for x in s.get('switches', []) if x['kind'] == kind]
         if switches:
-            print(
-                f'burn {kind:5s} applied error (us):   {stats([x["applied_error_us"] for x in switches])}'
-            )
-            print(
-                f'burn {kind:5s} applied late (ticks): {stats([x["applied_tick_delay"] for x in switches])}'
-            )
+            errors = [x['applied_error_us'] for x in switches]
+            delays = [x['applied_tick_delay'] for x in switches]
+            print(f'burn {kind:5s} applied error (us):   {stats(errors)}')
+            print(f'burn {kind:5s} applied late (ticks): {stats(delays)}')
             arrivals = [
                 x['arrival_error_us'] for x in switches if x.get('arrival_error_us') is not None
             ]

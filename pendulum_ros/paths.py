@@ -24,7 +24,7 @@ PACKAGE_NAME = 'pendulum_ros'
 
 def config_dir() -> Path:
     """
-    The package's ``config/`` folder.
+    Return the package's ``config/`` folder.
 
     In a checkout (and a colcon ``--symlink-install``) it sits next to the
     Python package; in a plain ROS install it is ``share/pendulum_ros/config``,

@@ -23,7 +23,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 
 usage() {
   cat <<USAGE
-Usage: scripts/learn.sh [--range V_MIN-V_MAX] [--strategy bisect|paper] [--seed N]
+Usage: scripts/learn.sh [--range V_MIN-V_MAX] [--strategy bisect|paper|MODULE:CLASS] [--seed N]
                         [--name SESSION] [--no-cost] [--help]
 
 Learns feedforward protocols online from rest upright, in lockstep (sim time),
@@ -32,7 +32,8 @@ per trip out of view, recovers a pendulum it lost, until every 0.4 rad/s bin of
 the range has a verified protocol.
   --range A-B     boundary speeds to learn, rad/s (default 0-5)
   --strategy S    bisect (default: bisection on tau, burn centred on the bottom)
-                  or paper (the paper's t1 x tau grid)
+                  or paper (the paper's t1 x tau grid), or package.module:ClassName
+                  (a Strategy subclass importable from the learner's PYTHONPATH)
   --seed N        seed of the trial speeds (default 1)
   --name SESSION  folder runs/SESSION (default learn_<strategy>_s<seed>_<date-time>)
   --no-cost       skip the cost report (about 50 s for 0-5 rad/s)
@@ -66,14 +67,14 @@ case "$range" in
   *-*) v_min="$(as_double "${range%%-*}")" v_max="$(as_double "${range#*-}")" ;;
   *) echo "learn: --range must be A-B, got '$range'" >&2; exit 2 ;;
 esac
-case "$strategy" in bisect|paper) ;; *) echo "learn: --strategy must be bisect or paper" >&2; exit 2 ;; esac
+case "$strategy" in bisect|paper|?*:?*) ;; *) echo "learn: --strategy must be bisect, paper or package.module:ClassName" >&2; exit 2 ;; esac
 case "$seed" in ''|*[!0-9]*) echo "learn: --seed must be a non-negative integer" >&2; exit 2 ;; esac
 
 "$root/scripts/setup.sh"
 # shellcheck source=scripts/env.sh
 source "$root/scripts/env.sh"
 bin="$PENDULUM_ROS_PREFIX/lib/pendulum_ros"
-name="${name:-learn_${strategy}_s${seed}_$(date +%Y%m%d-%H%M%S)}"
+name="${name:-learn_${strategy//[:.]/_}_s${seed}_$(date +%Y%m%d-%H%M%S)}"
 session="$root/runs/$name"
 if [ -e "$session" ]; then echo "learn: $session exists; choose another --name" >&2; exit 2; fi
 mkdir -p "$session/logs"
@@ -135,7 +136,7 @@ import json, sys
 from pathlib import Path
 
 from pendulum_ros.core.learning import LearnerConfig
-from pendulum_ros.core.learning_report import cost_against_optimum, format_bin_costs
+from pendulum_ros.core.learning.report import cost_against_optimum, format_bin_costs
 from pendulum_ros.core.params import load_params
 from pendulum_ros.core.protocols import load_table
 from pendulum_ros.paths import default_params_file, default_table_file

@@ -33,15 +33,16 @@ ROS_SAFE_DOMAIN_IDS = range(
 
 
 def session_domain_id() -> int:
-    """A domain for this test process, from its PID: parallel runs differ with odds 100:1."""
+    """Return a domain for this test process, from its PID (parallel runs differ 100:1)."""
     return ROS_SAFE_DOMAIN_IDS[os.getpid() % len(ROS_SAFE_DOMAIN_IDS)]
 
 
 @pytest.fixture(scope='session', autouse=True)
 def isolated_ros_world(tmp_path_factory):
     """
-    Set ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE, ROS_LOG_DIR and the Fast DDS
-    profile for the session.
+    Give the session a ROS world of its own.
+
+    ROS_DOMAIN_ID, ROS_AUTOMATIC_DISCOVERY_RANGE, ROS_LOG_DIR and the Fast DDS profile.
     """
     with pytest.MonkeyPatch.context() as patch:
         patch.setenv('ROS_DOMAIN_ID', str(session_domain_id()))
@@ -60,8 +61,10 @@ _tests_so_far = itertools.count(1)
 
 def fresh_domain_id() -> int:
     """
-    A domain of its own for one test: the session's, stepped by 37 (coprime to 101)
-    per test, so a session walks through all 101 domains before it reuses one.
+    Return a domain of its own for one test.
+
+    The session's, stepped by 37 (coprime to 101) per test, so a session walks
+    through all 101 domains before it reuses one.
     """
     step = next(_tests_so_far)
     return ROS_SAFE_DOMAIN_IDS[(session_domain_id() - 1 + 37 * step) % len(ROS_SAFE_DOMAIN_IDS)]

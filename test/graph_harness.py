@@ -83,12 +83,15 @@ class Recorder:
 
     def __init__(self, with_ground_truth: bool = True):
         from diagnostic_msgs.msg import DiagnosticArray
+        from pendulum_ros.core import topics
         from pendulum_ros.core.graph_result import FiredEvent
-        from pendulum_ros.nodes import common
-        from pendulum_ros.nodes.feedforward import read_firing_event
+        from pendulum_ros.nodes import qos
+        from pendulum_ros.nodes.commands import time_to_ns
+        from pendulum_ros.nodes.events import read_firing_event
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from sensor_msgs.msg import JointState
+        from trajectory_msgs.msg import JointTrajectory
 
         self.record = Record()
         self.context = rclpy.Context()
@@ -97,13 +100,13 @@ class Recorder:
         record = self.record
 
         def on_sample(m):
-            t = common.time_to_ns(m.header.stamp)
+            t = time_to_ns(m.header.stamp)
             record.samples[t] = (m.position[0], m.velocity[0])
             record.sample_list.append((t, m.position[0], m.velocity[0]))
 
         def on_truth(m):
             record.truth.append(
-                (common.time_to_ns(m.header.stamp), m.position[0], m.velocity[0], m.effort[0])
+                (time_to_ns(m.header.stamp), m.position[0], m.velocity[0], m.effort[0])
             )
 
         def on_event(m):
@@ -113,27 +116,26 @@ class Recorder:
                 record.fired.append(FiredEvent(*parsed))
 
         self.node.create_subscription(
-            JointState, common.JOINT_STATES_TOPIC, on_sample, common.SENSOR_QOS
+            JointState, topics.JOINT_STATES_TOPIC, on_sample, qos.SENSOR_QOS
         )
         if with_ground_truth:
             self.node.create_subscription(
-                JointState, common.GROUND_TRUTH_TOPIC, on_truth, common.GROUND_TRUTH_QOS
+                JointState, topics.GROUND_TRUTH_TOPIC, on_truth, qos.GROUND_TRUTH_QOS
             )
         self.events = self.node.create_subscription(
-            DiagnosticArray, common.EVENTS_TOPIC, on_event, common.EVENTS_QOS
+            DiagnosticArray, topics.EVENTS_TOPIC, on_event, qos.EVENTS_QOS
         )
         # The controllers count this recorder on their command topics before they report
         # ready, so it subscribes them too, but on a node of its own that is never spun:
         # their effect is on ground truth already, and taking 2000 commands/s in this
         # thread made it lag behind a realtime run. Unread, each keeps its last 100.
         self.command_node = rclpy.create_node('test_recorder_commands', context=self.context)
-        command_type = type(common.make_command(0, 0.0))
         for source in COMMAND_SOURCES:
             self.command_node.create_subscription(
-                command_type,
-                common.command_topic(source),
+                JointTrajectory,
+                topics.command_topic(source),
                 lambda _message: None,
-                common.COMMAND_QOS,
+                qos.COMMAND_QOS,
             )
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
@@ -204,15 +206,15 @@ def run_graph(
             wait_for_recorders=1,
         ),
     }
-    plant_parameters = dict(
-        clock_mode=mode,
-        duration=duration,
-        wait_for_recorders=1,
-        kick_times=[float(t) for t, _ in kicks] or [0.0],
-        kick_sizes=[float(v) for _, v in kicks] or [0.0],
-        initial_theta=float(initial[0]),
-        initial_omega=float(initial[1]),
-    )
+    plant_parameters = {
+        'clock_mode': mode,
+        'duration': duration,
+        'wait_for_recorders': 1,
+        'kick_times': [float(t) for t, _ in kicks] or [0.0],
+        'kick_sizes': [float(v) for _, v in kicks] or [0.0],
+        'initial_theta': float(initial[0]),
+        'initial_omega': float(initial[1]),
+    }
     plant_parameters.update(plant_extra or {})
     processes['plant'] = start('plant', env, log_dir, **plant_parameters)
     try:
@@ -232,8 +234,8 @@ def run_graph(
 
 
 def graph_result(run: Run):
-    from pendulum_ros.core.params import load_params
     from pendulum_ros.core.graph_result import graph_result as build
+    from pendulum_ros.core.params import load_params
     from pendulum_ros.paths import default_params_file
 
     params = load_params(default_params_file())

@@ -81,6 +81,8 @@ def test_a_controller_stopped_by_sigterm_or_sigint_exits_cleanly_while_it_waits_
     ros_env, tmp_path
 ):
     """
+    Stop a controller that waits for its recorders promptly and cleanly by a signal.
+
     Controllers take SIGINT/SIGTERM themselves (to flush what their recorders have not
     acknowledged): a signal must still end one promptly, with exit code 0, while it waits
     for its start (the graph tests stop running ones the same way, and check their codes).

@@ -108,13 +108,16 @@ def test_a_feedforward_node_restarted_mid_run_is_taken_back_without_stalling_the
     ros_env, tmp_path
 ):
     """
+    Take back a restarted feedforward node without stalling the plant.
+
     Lockstep: once the first kick is caught and the pendulum rests upright (in view, far
     from the edge), SIGKILL the feedforward node; once the plant has declared it stale,
     start a new one. The plant takes it back at its first answer and never waits for it
     again on a sample it does not answer (it answers only the samples it owes, and its
     first answer already says so); a second kick, given once it is back, fires it.
     """
-    from pendulum_ros.nodes import common
+    from pendulum_ros.core import topics
+    from pendulum_ros.nodes import qos
     from std_msgs.msg import Float64
 
     def plant_log():
@@ -127,7 +130,7 @@ def test_a_feedforward_node_restarted_mid_run_is_taken_back_without_stalling_the
         assert condition(), plant_log()[-2000:]
 
     def kill_restart_and_kick(processes, recorder):
-        kick = recorder.node.create_publisher(Float64, common.KICK_TOPIC, common.KICK_QOS)
+        kick = recorder.node.create_publisher(Float64, topics.KICK_TOPIC, qos.KICK_QOS)
         wait_until(lambda: recorder.record.fired and len(recorder.record.truth) > 4000)
         processes['feedforward'].kill()
         processes['feedforward'].wait()
@@ -186,7 +189,8 @@ def set_parameter(node, target: str, name: str, value):
 
 
 def test_bad_parameter_and_bad_table_are_refused_and_the_old_table_kept(ros_env, tmp_path):
-    from pendulum_ros.nodes import common
+    from pendulum_ros.core import topics
+    from pendulum_ros.nodes import qos
     from std_msgs.msg import String
 
     bad = tmp_path / 'bad.yaml'
@@ -205,7 +209,7 @@ def test_bad_parameter_and_bad_table_are_refused_and_the_old_table_kept(ros_env,
         assert not result.successful
         result = set_parameter(recorder.node, 'plant', 'mass', 2.0)
         assert not result.successful  # physics is read-only while running
-        publisher = recorder.node.create_publisher(String, common.TABLE_TOPIC, common.TABLE_QOS)
+        publisher = recorder.node.create_publisher(String, topics.TABLE_TOPIC, qos.TABLE_QOS)
         deadline = time.monotonic() + 30
         while publisher.get_subscription_count() < 1 and time.monotonic() < deadline:
             time.sleep(0.05)
@@ -330,10 +334,11 @@ def test_start_script_records_by_default_and_not_with_no_record(ros_env, tmp_pat
 
 def test_realtime_plant_zeroes_the_command_of_a_feedforward_node_that_died(ros_env, tmp_path):
     """
+    Zero the command of a dead realtime source: the liveliness lease tells the plant.
+
     Realtime: the plant never waits, so a dead source would hold its last command (or
     its announced burn) forever; the command topics' liveliness lease tells the plant.
     """
-
     killed_at = []
 
     def kill_at_first_firing(processes, recorder):
@@ -364,7 +369,7 @@ def test_realtime_plant_zeroes_the_command_of_a_feedforward_node_that_died(ros_e
     # during the run shows below: zero torque out of view from then on.
     kill_t = (killed_at[0] - run.summary['origin_ns']) * 1e-9
     assert kill_t < stale[0]['t'], (kill_t, stale)
-    # From then on nothing but feedback acts, and feedback is silent out of view: zero torque there.
+    # From then on nothing but feedback acts, silent out of view: zero torque there.
     after = stale[0]['t'] * 1e9 + 5e6
     out_of_view = [
         torque

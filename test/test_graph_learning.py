@@ -27,14 +27,16 @@ The learner node in the live lockstep graph (plant, feedback, feedforward, learn
 
 from dataclasses import asdict
 import json
+import os
 from pathlib import Path
 import signal
 import time
 
-from graph_harness import CATCHING_TABLE, Recorder, run_graph, start, stop
+from graph_harness import CATCHING_TABLE, Recorder, run_graph, start, stop, TEST_DIR
+from learning_strategies import OVERBLEED, OVERBLEED_STRATEGY
 import numpy as np
-from pendulum_ros.core.learning import LearnerConfig, OnlineLearner, OverBleedFirstStrategy
-from pendulum_ros.core.learning_session import run_learning_session
+from pendulum_ros.core.learning import LearnerConfig
+from pendulum_ros.core.learning.session import run_learning_session
 from pendulum_ros.core.params import load_params
 from pendulum_ros.core.protocols import load_table, table_to_yaml
 from pendulum_ros.core.simulator import simulate_from_boundary
@@ -44,12 +46,22 @@ PARAMS = load_params(default_params_file())
 SOURCES = ['feedback', 'feedforward', 'learner']
 
 
+def learner_env(env: dict) -> dict:
+    """Return ``env`` with this folder on PYTHONPATH: the learner imports the test strategies."""
+    path = os.pathsep.join(p for p in (str(TEST_DIR), env.get('PYTHONPATH')) if p)
+    return {**env, 'PYTHONPATH': path}
+
+
+def start_learner(env, log_dir: Path, learner: dict):
+    return start('learner', learner_env(env), log_dir, use_sim_time=True, **learner)
+
+
 def start_graph(env, log_dir: Path, learner: dict, stale_timeout: float = 30.0) -> dict:
     log_dir.mkdir(parents=True, exist_ok=True)
     return {
         'feedback': start('feedback', env, log_dir, use_sim_time=True),
         'feedforward': start('feedforward', env, log_dir, use_sim_time=True),
-        'learner': start('learner', env, log_dir, use_sim_time=True, **learner),
+        'learner': start_learner(env, log_dir, learner),
         'plant': start(
             'plant',
             env,
@@ -80,7 +92,7 @@ def stored_trials(path: Path) -> list[dict]:
 
 
 def subscribers_of_ground_truth_and_learner_topics(timeout: float = 20.0):
-    """Live introspection from a node of our own: who subscribes the ground truth, what the learner subscribes."""
+    """Return who subscribes the ground truth and what the learner subscribes (live)."""
     import rclpy
 
     context = rclpy.Context()
@@ -94,26 +106,27 @@ def subscribers_of_ground_truth_and_learner_topics(timeout: float = 20.0):
                 learner_topics = {
                     t for t, _ in node.get_subscriber_names_and_types_by_node('learner', '/')
                 }
-                if learner_topics:
+                # Its sensor subscription is the last one the node's constructor makes.
+                if '/joint_states' in learner_topics:
                     truth = {
                         info.node_name
                         for info in node.get_subscriptions_info_by_topic('/pendulum/ground_truth')
                     }
                     return truth, learner_topics
             time.sleep(0.05)
-        raise AssertionError('the learner node never appeared in the graph')
+        raise AssertionError('the learner node never subscribed /joint_states')
     finally:
         node.destroy_node()
         rclpy.shutdown(context=context)
 
 
-def test_lockstep_learning_session_equals_in_process_catches_its_range_and_never_reads_ground_truth(
+def test_lockstep_learning_session_equals_in_process_catches_its_range_never_reads_ground_truth(
     ros_env, tmp_path
 ):
     config = LearnerConfig(v_min=1.6, v_max=2.4, seed=1)
     state = tmp_path / 'learner.json'
     processes = start_graph(
-        ros_env, tmp_path, dict(v_min=1.6, v_max=2.4, seed=1, state_file=str(state))
+        ros_env, tmp_path, {'v_min': 1.6, 'v_max': 2.4, 'seed': 1, 'state_file': str(state)}
     )
     truth_readers, learner_topics = subscribers_of_ground_truth_and_learner_topics()
     result = finish_graph(processes, tmp_path)
@@ -138,17 +151,23 @@ def test_lockstep_learning_session_equals_in_process_catches_its_range_and_never
 
 
 def test_a_forced_over_bleeding_trial_is_detected_and_recovered_in_the_graph(ros_env, tmp_path):
-    config = LearnerConfig(v_min=2.0, v_max=2.4, seed=1)
+    config = LearnerConfig(v_min=2.0, v_max=2.4, seed=1, strategy=OVERBLEED_STRATEGY)
     state = tmp_path / 'learner.json'
     processes = start_graph(
         ros_env,
         tmp_path,
-        dict(v_min=2.0, v_max=2.4, seed=1, state_file=str(state), force_overbleed=True),
+        {
+            'v_min': 2.0,
+            'v_max': 2.4,
+            'seed': 1,
+            'state_file': str(state),
+            'strategy': OVERBLEED_STRATEGY,
+        },
     )
     result = finish_graph(processes, tmp_path)
     assert result['summary'] is not None, result['logs']['learner'][-3000:]
     trials = stored_trials(state)
-    first = next(t for t in trials if t['tau'] == OverBleedFirstStrategy.OVERBLEED[1])
+    first = next(t for t in trials if t['tau'] == OVERBLEED[1])
     assert (
         first['stuck']
         and first['recovered']
@@ -160,14 +179,7 @@ def test_a_forced_over_bleeding_trial_is_detected_and_recovered_in_the_graph(ros
     )
     assert result['summary']['recovered'] == 1 and result['summary']['complete']
     # The recovery ran on the learner's announced wake-ups exactly as in process.
-    window = OnlineLearner(PARAMS, config).window
-    reference = run_learning_session(
-        PARAMS,
-        config,
-        learner=OnlineLearner(
-            PARAMS, config, strategy=OverBleedFirstStrategy(PARAMS, config, window)
-        ),
-    )
+    reference = run_learning_session(PARAMS, config)
     assert trials == [asdict(t) for t in reference.learner.trials]
 
 
@@ -175,7 +187,7 @@ def test_a_killed_learner_resumes_from_its_file_without_repeating_a_stored_trial
     ros_env, tmp_path
 ):
     state = tmp_path / 'learner.json'
-    parameters = dict(v_min=1.6, v_max=2.8, seed=5, state_file=str(state))
+    parameters = {'v_min': 1.6, 'v_max': 2.8, 'seed': 5, 'state_file': str(state)}
     processes = start_graph(ros_env, tmp_path, parameters)
     deadline = time.monotonic() + 90
     while time.monotonic() < deadline and not (state.exists() and len(stored_trials(state)) >= 4):
@@ -185,7 +197,7 @@ def test_a_killed_learner_resumes_from_its_file_without_repeating_a_stored_trial
     stored = stored_trials(state)
     assert len(stored) >= 4
     (tmp_path / 'learner.log').rename(tmp_path / 'learner-killed.log')
-    processes['learner'] = start('learner', ros_env, tmp_path, use_sim_time=True, **parameters)
+    processes['learner'] = start_learner(ros_env, tmp_path, parameters)
     result = finish_graph(processes, tmp_path)
     assert result['summary'] is not None, result['logs']['learner'][-3000:]
     assert f'resumed {len(stored)} trials' in result['logs']['learner']
@@ -196,18 +208,26 @@ def test_a_killed_learner_resumes_from_its_file_without_repeating_a_stored_trial
     assert result['summary']['trips'] == len(final)
 
 
-def test_a_learner_killed_out_of_view_mid_trip_is_restarted_and_the_session_goes_on_as_if_never_stopped(
+def test_a_learner_killed_out_of_view_mid_trip_is_restarted_and_goes_on_as_if_never_stopped(
     ros_env, tmp_path
 ):
     """
+    Kill the learner out of view mid-trip: the restarted one goes on with the same trip.
+
     SIGKILL right after the over-bleeding trip left the window (the pendulum will not come
     back by itself), restart: the new learner takes the trip from its file, answers the tick
     the plant is still waiting at, recovers the pendulum, and the stored trials are those of
     the uninterrupted in-process session.
     """
-    overbleed_tau = OverBleedFirstStrategy.OVERBLEED[1]
+    overbleed_tau = OVERBLEED[1]
     state = tmp_path / 'learner.json'
-    parameters = dict(v_min=2.0, v_max=2.4, seed=1, state_file=str(state), force_overbleed=True)
+    parameters = {
+        'v_min': 2.0,
+        'v_max': 2.4,
+        'seed': 1,
+        'state_file': str(state),
+        'strategy': OVERBLEED_STRATEGY,
+    }
     processes = start_graph(ros_env, tmp_path, parameters)
 
     def trip_in_progress():
@@ -225,19 +245,12 @@ def test_a_learner_killed_out_of_view_mid_trip_is_restarted_and_the_session_goes
     kept = trip_in_progress()
     assert kept is not None, 'the learner never stored the over-bleeding trip'
     (tmp_path / 'learner.log').rename(tmp_path / 'learner-killed.log')
-    processes['learner'] = start('learner', ros_env, tmp_path, use_sim_time=True, **parameters)
+    processes['learner'] = start_learner(ros_env, tmp_path, parameters)
     result = finish_graph(processes, tmp_path)
     assert result['summary'] is not None, result['logs']['learner'][-3000:]
     assert 'and the trip out of view in progress' in result['logs']['learner']
-    config = LearnerConfig(v_min=2.0, v_max=2.4, seed=1)
-    window = OnlineLearner(PARAMS, config).window
-    reference = run_learning_session(
-        PARAMS,
-        config,
-        learner=OnlineLearner(
-            PARAMS, config, strategy=OverBleedFirstStrategy(PARAMS, config, window)
-        ),
-    )
+    config = LearnerConfig(v_min=2.0, v_max=2.4, seed=1, strategy=OVERBLEED_STRATEGY)
+    reference = run_learning_session(PARAMS, config)
     assert stored_trials(state) == [asdict(t) for t in reference.learner.trials]
     assert result['summary']['recovered'] == 1 and result['summary']['complete']
     assert result['codes']['plant'] == 0 and not json.loads(state.read_text())['trip']
@@ -245,11 +258,14 @@ def test_a_learner_killed_out_of_view_mid_trip_is_restarted_and_the_session_goes
 
 def test_a_table_update_arriving_during_a_burn_takes_effect_only_after_the_burn(ros_env, tmp_path):
     """
+    Apply a table update that arrives during a burn only from the next crossing on.
+
     Realtime graph: kick into U4 (t1 0.42 s, tau 0.2 s); halfway through its burn a
     table with U4's tau doubled arrives on /pendulum/protocol_table. The burn in force
     keeps its 0.2 s; the next crossing (a second kick) fires the new 0.4 s.
     """
-    from pendulum_ros.nodes import common
+    from pendulum_ros.core import topics
+    from pendulum_ros.nodes import qos
     from std_msgs.msg import String
 
     table = load_table(CATCHING_TABLE)
@@ -261,7 +277,7 @@ def test_a_table_update_arriving_during_a_burn_takes_effect_only_after_the_burn(
     published = {}
 
     def during(processes, recorder: Recorder):
-        publisher = recorder.node.create_publisher(String, common.TABLE_TOPIC, common.TABLE_QOS)
+        publisher = recorder.node.create_publisher(String, topics.TABLE_TOPIC, qos.TABLE_QOS)
         deadline = time.monotonic() + 30
         # Wait for the firing, then for the plant's own stamps to pass the burn's middle:
         # judged by events, not by the wall clock (a loaded machine lets sim time lag it).
@@ -289,8 +305,9 @@ def test_a_table_update_arriving_during_a_burn_takes_effect_only_after_the_burn(
         'ns'
     ] < first.burn_end_ns
     assert any('table accepted from /pendulum/protocol_table' in e for e in run.record.events)
-    # Applied torque (ground truth) during the first trip: the 0.2 s burn, not 0.4 s (realtime: a switch may
-    # reach the plant a few ticks late on a loaded machine, docs/graph.md; the measured figure is in bench_realtime).
+    # Applied torque (ground truth) during the first trip: the 0.2 s burn, not 0.4 s
+    # (realtime: a switch may reach the plant a few ticks late on a loaded machine,
+    # docs/graph.md; the measured figure is in bench_realtime).
     # (Out of view only: the window ends 0.2 s after the planned burn, long before the return.)
     burn_torque = -3.0 * first.direction
     burnt = [

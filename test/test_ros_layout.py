@@ -38,7 +38,7 @@ SOURCE_ROOT = Path(__file__).resolve().parent.parent
 
 @pytest.fixture
 def declared_console_scripts(monkeypatch) -> dict[str, str]:
-    """{executable name: 'module:function'} exactly as setup.py hands them to setuptools."""
+    """Return {executable name: 'module:function'} as setup.py hands them to setuptools."""
     captured = {}
     monkeypatch.chdir(SOURCE_ROOT)  # setup.py globs config/ relative to itself
     with mock.patch('setuptools.setup', lambda **kwargs: captured.update(kwargs)):

@@ -15,10 +15,23 @@
 """
 Thin rclpy nodes over the ROS-free core; topic contract in docs/graph.md.
 
-| module        | executable    | role                                                    |
-|---------------|---------------|---------------------------------------------------------|
-| ``plant``     | plant         | integrates the pendulum, senses, owns /clock (lockstep) |
-| ``feedback``  | feedback      | saturated -Kx on every sample (zero outside the region) |
-| ``feedforward``| feedforward  | boundary crossing -> protocol -> burn on rclpy timers   |
-| ``monitor``   | monitor       | prints what happened (reads ground truth: not in loop)  |
+| module         | executable  | role                                                    |
+|----------------|-------------|---------------------------------------------------------|
+| ``plant``      | plant       | integrates the pendulum, senses, owns /clock (lockstep) |
+| ``feedback``   | feedback    | saturated -Kx on every sample (zero outside the region) |
+| ``feedforward``| feedforward | boundary crossing -> protocol -> burn on rclpy timers   |
+| ``learner``    | learner     | online exploration that fills the protocol table        |
+| ``monitor``    | monitor     | prints what happened (reads ground truth: not in loop)  |
+| ``recorder``   | recorder    | every topic, raw CDR, to an MCAP run folder             |
+
+What they share, one module per job: ``qos`` (the QoS profiles; topic names are in
+``core.topics``), ``commands`` (samples in, the JointTrajectory command codec),
+``events`` (firings, tables and trials as DiagnosticArray), ``parameters``
+(descriptors, validation), ``lifecycle`` (a node process's start and stop),
+``participant`` (the controllers' start-up handshake and sample fast path),
+``timers`` (deadline timers on ROS time) and ``rclpy_adapter``, the one module
+that uses rclpy internals. The plant's loops are ``plant_lockstep`` and
+``plant_realtime``; ``plant_parameters``, ``learner_parameters`` and
+``learner_tables`` hold the rest of those two nodes; ``recorded_topics`` and
+``replayer`` serve the recorder and ``pendulum-ros replay``.
 """

@@ -22,56 +22,55 @@ Subscribes ``/joint_states``; answers every sample on ``/pendulum/command/feedba
 from __future__ import annotations
 
 from rclpy.node import Node
-from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
 
-from .common import (
-    COMMAND_QOS,
-    command_topic,
-    declare_physical_parameters,
-    JOINT_STATES_TOPIC,
-    make_command,
-    read_sample,
-    run_node,
-    SENSOR_QOS,
-)
+from .commands import make_command, SampleInput
+from .lifecycle import run_node
+from .parameters import declare_physical_parameters
 from .participant import finish_participant, ReadyAnnouncer, spin_with_sample_fast_path
+from .qos import COMMAND_QOS
 from ..core.feedback import FeedbackController
+from ..core.sensing import Measurement
+from ..core.topics import command_topic, JOINT_STATES_TOPIC
 
 SOURCE = 'feedback'
 
 
 class FeedbackNode(Node):
+    """The feedback controller on the graph: one command per sample."""
+
     def __init__(self):
         super().__init__('feedback')
         self.params = declare_physical_parameters(self)
         self.controller = FeedbackController(self.params)
-        self.dropped = 0  # non-finite or malformed samples, never acted on
         self.command_publisher = self.create_publisher(
-            type(make_command(0, 0.0)), command_topic(SOURCE), COMMAND_QOS
+            JointTrajectory, command_topic(SOURCE), COMMAND_QOS
         )
-        self.samples = self.create_subscription(
-            JointState, JOINT_STATES_TOPIC, self.on_sample, SENSOR_QOS
-        )
+        self.samples = SampleInput(self, self.on_sample)
         self.ready = ReadyAnnouncer(self, self.command_publisher)
+        params = self.params
         self.get_logger().info(
-            f'feedback K = [{self.params.feedback_gain_angle:g}, {self.params.feedback_gain_rate:g}], '
-            f'|u| <= {self.params.max_torque:g} N m, on {JOINT_STATES_TOPIC} -> {command_topic(SOURCE)}'
+            f'feedback K = [{params.feedback_gain_angle:g}, {params.feedback_gain_rate:g}], '
+            f'|u| <= {params.max_torque:g} N m, on {JOINT_STATES_TOPIC} -> {command_topic(SOURCE)}'
         )
 
-    def on_sample(self, message: JointState) -> None:
-        m = read_sample(message)
-        if m is None:
-            self.dropped += 1
-            return
-        torque = self.controller.command(m.theta, m.omega)
-        self.command_publisher.publish(make_command(m.t_ns, torque))
+    def on_sample(self, sample: Measurement) -> None:
+        """Answer the sample with the feedback torque (zero outside the region)."""
+        torque = self.controller.command(sample.theta, sample.omega)
+        self.command_publisher.publish(make_command(sample.t_ns, torque))
+
+    def needs_executor(self) -> bool:
+        """Return True until the node reported ready (the fast path serves samples after)."""
+        return not self.ready.done
 
 
 def spin_feedback(node: FeedbackNode) -> None:
-    spin_with_sample_fast_path(node, node.samples, lambda: not node.ready.done)
+    """Spin the node with its samples on the fast path."""
+    spin_with_sample_fast_path(node, node.samples.subscription, node.needs_executor)
 
 
 def main() -> int:
+    """Run the feedback node."""
     return run_node(FeedbackNode, spin_feedback, finish=finish_participant)
 
 

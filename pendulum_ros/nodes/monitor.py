@@ -24,44 +24,39 @@ built from the recorded topics by :mod:`pendulum_ros.core.graph_result`.
 from __future__ import annotations
 
 from diagnostic_msgs.msg import DiagnosticArray
-from rcl_interfaces.msg import ParameterType
+import rclpy
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from .common import (
-    declare_physical_parameters,
-    EVENTS_QOS,
-    EVENTS_TOPIC,
-    GROUND_TRUTH_QOS,
-    GROUND_TRUTH_TOPIC,
-    JOINT_STATES_TOPIC,
-    KICK_QOS,
-    plain_descriptor,
-    run_node,
-    SENSOR_QOS,
-    time_to_ns,
-)
-from .feedforward import read_firing_event
+from .commands import time_to_ns
+from .events import read_firing_event
+from .lifecycle import run_node
+from .parameters import declare_physical_parameters, string_descriptor
+from .qos import EVENTS_QOS, GROUND_TRUTH_QOS, KICK_QOS, SENSOR_QOS
 from ..core.feedback import FeedbackRegion
+from ..core.graph_result import FiredEvent, graph_result
 from ..core.plant import Kick
 from ..core.protocols import load_table
 from ..core.story import run_story
-from ..core.graph_result import FiredEvent, graph_result
-from ..core.topics import DISTURBANCE_TOPIC
+from ..core.topics import (
+    DISTURBANCE_TOPIC,
+    EVENTS_TOPIC,
+    GROUND_TRUTH_TOPIC,
+    JOINT_STATES_TOPIC,
+)
 from ..paths import default_table_file
 
 
 class MonitorNode(Node):
+    """Prints the graph's events as they come and a summary at the end."""
+
     def __init__(self):
         super().__init__('monitor')
         self.params = declare_physical_parameters(self)
         self.declare_parameter(
             'table_file',
             '',
-            plain_descriptor(
-                ParameterType.PARAMETER_STRING,
-                'the table the feedforward node uses (for the summary header)',
-            ),
+            string_descriptor('the table the feedforward node uses (for the summary header)'),
         )
         self.table_path = self.get_parameter('table_file').value or str(default_table_file())
         self.table = load_table(self.table_path)
@@ -96,7 +91,8 @@ class MonitorNode(Node):
             where = 'inside' if self.region.contains(theta, omega) else 'outside'
             self.say(
                 t,
-                f"back in view at theta = {theta:.3f} rad, theta' = {omega:+.3f} rad/s, {where} the feedback region",
+                f"back in view at theta = {theta:.3f} rad, theta' = {omega:+.3f} rad/s, "
+                f'{where} the feedback region',
             )
         self.samples[t] = (theta, omega)
         self.last_sample_ns = t
@@ -133,8 +129,7 @@ class MonitorNode(Node):
 
 
 def spin_monitor(node: MonitorNode) -> None:
-    import rclpy
-
+    """Spin until stopped, then print the summary."""
     try:
         rclpy.spin(node)
     finally:
@@ -142,6 +137,7 @@ def spin_monitor(node: MonitorNode) -> None:
 
 
 def main() -> int:
+    """Run the monitor node."""
     return run_node(MonitorNode, spin_monitor)
 
 

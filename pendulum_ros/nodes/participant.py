@@ -47,11 +47,14 @@ from typing import Callable
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
+from rclpy.subscription import Subscription
 from rosgraph_msgs.msg import Clock as ClockMessage
 
-from .common import int_descriptor, make_command, stop_requested, time_to_ns, wait_for_acks
+from .commands import make_command, time_to_ns
+from .lifecycle import stop_requested, wait_for_acks
+from .parameters import int_descriptor
+from .rclpy_adapter import SubscriptionWaitSet, take
 
 POLL_PERIOD = 0.02  # s, wall clock
 IDLE_WAIT_NS = 10_000_000  # ns (wall): with no sample for this long, the executor serves the rest
@@ -66,7 +69,8 @@ def declare_recorder_wait(node: Node) -> int:
             RECORDER_WAIT_PARAMETER,
             0,
             int_descriptor(
-                "report ready only once this many recorders (beyond the plant) subscribe the node's command and event topics",
+                'report ready only once this many recorders (beyond the plant) subscribe '
+                "the node's command and event topics",
                 0,
                 100,
             ),
@@ -76,6 +80,8 @@ def declare_recorder_wait(node: Node) -> int:
 
 class ReadyAnnouncer:
     """
+    Report a participant ready to the plant once its clock is live and its readers are there.
+
     ``first_answer(now_ns)``, if given, publishes the ready command itself (a node that
     may have a wake-up due already, e.g. a learner resumed mid-trip, announces it there);
     by default it is a zero command with no wake-up.
@@ -119,7 +125,7 @@ class ReadyAnnouncer:
         )
 
     def matched(self) -> bool:
-        """The plant and the recorders are matched to the node's publishers."""
+        """Return True once the plant and the recorders are matched to the node's publishers."""
         if self.publisher.get_subscription_count() < 1 + self.recorders:
             return False
         return all(p.get_subscription_count() >= self.recorders for p in self.recorded_publishers)
@@ -135,7 +141,8 @@ class ReadyAnnouncer:
             ):
                 self.said_waiting = True  # the plant is there: say once what else is awaited
                 self.node.get_logger().info(
-                    f'waiting for {self.recorders} recorder(s) on {self.publisher.topic_name} before reporting ready'
+                    f'waiting for {self.recorders} recorder(s) on {self.publisher.topic_name} '
+                    'before reporting ready'
                 )
             return
         self.done = True
@@ -150,8 +157,9 @@ class ReadyAnnouncer:
 
     def flush(self) -> float:
         """
-        Wait (s) until the readers have acknowledged the last commands and events;
-        only when recorders were asked for: nobody else needs the tail of a run.
+        Wait until the readers acknowledged the last commands and events; return the s waited.
+
+        Only when recorders were asked for: nobody else needs the tail of a run.
         """
         if self.recorders <= 0:
             return 0.0
@@ -167,9 +175,9 @@ def finish_participant(node: Node) -> None:
 
 def spin_with_sample_fast_path(
     node: Node,
-    samples,
+    samples: Subscription,
     needs_executor: Callable[[], bool],
-    stop: Callable[[], bool] = lambda: False,
+    stop: Callable[[], bool] | None = None,
 ) -> None:
     """
     Spin ``node``, taking the sensor samples of subscription ``samples`` on a fast path.
@@ -177,40 +185,32 @@ def spin_with_sample_fast_path(
     In lockstep the plant waits for the answer to the in-view samples (feedback and
     learner: all of them; feedforward: those it owes), and the executor's wait over
     every entity of the node (parameter services, the clock, events), rebuilt for
-    each message, is most of that round trip. So whenever
-    ``needs_executor()`` is false, samples are taken straight from their
-    subscription, waiting on one reusable wait set; the executor serves everything
-    else when samples pause (IDLE_WAIT_NS) or a service request comes, and every
-    SERVE_EVERY samples. While it
-    is true (before the node is ready; while timers or service calls are pending,
-    which only the executor serves) the executor spins as usual. Either way the
-    samples reach the same callback, in order. Returns on shutdown, on a stop signal
-    (:func:`~pendulum_ros.nodes.common.stop_requested`) or once ``stop()``.
+    each message, is most of that round trip. So whenever ``needs_executor()`` is
+    false, samples are taken straight from their subscription, waiting on one
+    reusable wait set (:mod:`.rclpy_adapter`); the executor serves everything else
+    when samples pause (IDLE_WAIT_NS) or a service request comes, and every
+    SERVE_EVERY samples. While it is true (before the node is ready; while timers
+    or service calls are pending, which only the executor serves) the executor
+    spins as usual. Either way the samples reach the same callback, in order.
+    Returns on shutdown, on a stop signal (:func:`.lifecycle.stop_requested`) or
+    once ``stop()``.
     """
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    services = list(
-        node.services
-    )  # a service request (e.g. set_parameters) wakes the wait at once
-    waiter = _rclpy.WaitSet(1, 0, 0, 0, len(services), 0, node.context.handle)
+    # A service request (e.g. set_parameters) wakes the wait at once.
+    waiter = SubscriptionWaitSet(node.context, [samples], node.services)
     served = 0
-    while rclpy.ok() and not stop() and not stop_requested():
+    while rclpy.ok() and not stop_requested() and not (stop is not None and stop()):
         if needs_executor():
             executor.spin_once(timeout_sec=IDLE_WAIT_NS * 1e-9)
             continue
-        taken = samples.handle.take_message(samples.msg_type, samples.raw)
-        if taken is not None:
-            samples.callback(taken[0])
+        message = take(samples)
+        if message is not None:
+            samples.callback(message)
             served += 1
             if served < SERVE_EVERY:
                 continue
-        else:
-            waiter.clear_entities()
-            waiter.add_subscription(samples.handle)
-            for service in services:
-                waiter.add_service(service.handle)
-            waiter.wait(IDLE_WAIT_NS)
-            if waiter.get_ready_entities('subscription'):
-                continue  # a sample came: take it first
+        elif waiter.wait(IDLE_WAIT_NS):
+            continue  # a sample came: take it first
         served = 0
         executor.spin_once(timeout_sec=0.0)

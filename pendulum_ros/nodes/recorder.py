@@ -38,66 +38,76 @@ from __future__ import annotations
 import os
 from pathlib import Path
 import re
-import signal
 import struct
-import sys
 import time
 
-import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 
-from ..paths import use_fastdds_profile
-from ..recording.bag import default_run_name, OfferedQos, RunWriter
+from .lifecycle import run_node, stop_requested
+from .recorded_topics import (
+    first_field_is_header,
+    message_class,
+    offered_profiles,
+    parse_topic_entry,
+    recording_qos,
+)
+from ..recording.bag import default_run_name, RunWriter
 from ..recording.mcap import ChunkPolicy
-from ..recording.schema import message_definition, SchemaError, split_type_name
+from ..recording.schema import message_definition, SchemaError
 
 DEFAULT_EXCLUDE = (r'^/rosout$', r'^/parameter_events$', r'/_action/', r'^/.*/transition_event$')
 HISTORY_DEPTH = 10000  # messages per topic the middleware may hold for us: 10 s at 1 kHz
 DRAIN_LIMIT = 4.0  # s spent at most taking queued messages after SIGINT/SIGTERM
-_STAMP = struct.Struct(
-    '<iI'
-)  # header.stamp in a little-endian CDR message, right after the 4-byte header
+DRAIN_SILENCE = 0.05  # s without a new message after which the drain ends
+SPIN_PERIOD = 0.05  # s: how often the recording loop looks for a stop signal
+# header.stamp in a little-endian CDR message, right after the 4-byte encapsulation header
+_STAMP = struct.Struct('<iI')
 
 
 def default_output_folder() -> Path:
+    """Return runs/run_<date-time>/ under PENDULUM_ROS_ROOT (default: the current folder)."""
     root = Path(os.environ.get('PENDULUM_ROS_ROOT', Path.cwd()))
     return root / 'runs' / default_run_name()
 
 
-def _policy_name(value) -> str:
-    return value.name.lower()
+def read_only(description: str) -> ParameterDescriptor:
+    """Return the descriptor of a read-only parameter (its type is its default's)."""
+    return ParameterDescriptor(description=description, read_only=True)
 
 
 class RecorderNode(Node):
+    """Records raw CDR of the graph's topics into one run folder."""
+
     def __init__(self):
         super().__init__('recorder')
         self.declare_parameter(
-            'output', '', _descriptor('run folder to create (default runs/run_<date-time>/)')
+            'output', '', read_only('run folder to create (default runs/run_<date-time>/)')
         )
         self.declare_parameter(
             'topics',
             [''],
-            _descriptor(
-                "topics: '/name', or '/name:pkg/msg/Type[:transient_local,best_effort]' to subscribe before the publisher exists; empty: all"
+            read_only(
+                "topics: '/name', or '/name:pkg/msg/Type[:transient_local,best_effort]' "
+                'to subscribe before the publisher exists; empty: all'
             ),
         )
         self.declare_parameter(
-            'discover', True, _descriptor('also record every topic that appears in the graph')
+            'discover', True, read_only('also record every topic that appears in the graph')
         )
         self.declare_parameter(
-            'exclude', list(DEFAULT_EXCLUDE), _descriptor('regexes of topics never recorded')
+            'exclude', list(DEFAULT_EXCLUDE), read_only('regexes of topics never recorded')
         )
-        self.declare_parameter('discovery_period', 0.1, _descriptor('s between graph scans'))
+        self.declare_parameter('discovery_period', 0.1, read_only('s between graph scans'))
         self.declare_parameter(
-            'chunk_bytes', 512 * 1024, _descriptor('uncompressed bytes per MCAP chunk')
+            'chunk_bytes', 512 * 1024, read_only('uncompressed bytes per MCAP chunk')
         )
         self.declare_parameter(
             'chunk_age',
             0.5,
-            _descriptor('s after which an open chunk is written (kill -9 loses at most this)'),
+            read_only('s after which an open chunk is written (kill -9 loses at most this)'),
         )
         output = self.get_parameter('output').value or str(default_output_folder())
         entries = [t for t in self.get_parameter('topics').value if t]
@@ -112,16 +122,15 @@ class RecorderNode(Node):
         self.wanted: dict[str, str | None] = {}
         self.flags: dict[str, set[str]] = {}
         for entry in entries:
-            name, _, rest = entry.partition(':')
-            type_name, _, flags = rest.partition(':')
-            self.wanted[name] = type_name or None
-            self.flags[name] = set(filter(None, flags.split(',')))
+            name, type_name, flags = parse_topic_entry(entry)
+            self.wanted[name], self.flags[name] = type_name, flags
         self.subscriptions_by_topic = {}
         self.has_header: dict[str, bool] = {}
         self.received = 0
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         print(
-            f'recorder: recording to {self.run.folder} ({"lockstep /clock" if self.sim_time else "realtime"} timestamps)',
+            f'recorder: recording to {self.run.folder} '
+            f'({"lockstep /clock" if self.sim_time else "realtime"} timestamps)',
             flush=True,
         )
         for name, type_name in self.wanted.items():
@@ -156,39 +165,14 @@ class RecorderNode(Node):
 
     def subscribe(self, name: str, type_name: str, publishers) -> None:
         try:
-            message_type = get_message(type_name)
-            offered = [
-                OfferedQos(
-                    _policy_name(p.qos_profile.history),
-                    int(p.qos_profile.depth),
-                    _policy_name(p.qos_profile.reliability),
-                    _policy_name(p.qos_profile.durability),
-                )
-                for p in publishers
-            ]
-            self.run.add_topic(name, type_name, offered or None)
+            message_type = message_class(type_name)
+            self.run.add_topic(name, type_name, offered_profiles(publishers) or None)
         except (SchemaError, ValueError, AttributeError, ModuleNotFoundError) as error:
             self.get_logger().warning(f'not recording {name} [{type_name}]: {error}')
             self.subscriptions_by_topic[name] = None
             return
-        reliable = all(p.qos_profile.reliability == ReliabilityPolicy.RELIABLE for p in publishers)
-        latched = bool(publishers) and all(
-            p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in publishers
-        )
-        if (
-            not publishers
-        ):  # subscribed ahead of the graph: reliable, volatile unless the entry says
-            flags = self.flags.get(name, set())
-            reliable = 'best_effort' not in flags
-            latched = 'transient_local' in flags
-        qos = QoSProfile(
-            history=HistoryPolicy.KEEP_LAST,
-            depth=HISTORY_DEPTH,
-            reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
-        )
-        definition = message_definition(type_name)
-        self.has_header[name] = _first_field_is_header(definition.text)
+        qos = recording_qos(publishers, self.flags.get(name, set()), HISTORY_DEPTH)
+        self.has_header[name] = first_field_is_header(message_definition(type_name).text)
         self.subscriptions_by_topic[name] = self.create_subscription(
             message_type, name, self._make_callback(name), qos, raw=True
         )
@@ -224,73 +208,40 @@ class RecorderNode(Node):
         )
 
 
-def get_message(type_name: str):
-    """The generated Python class of ``pkg/msg/Type`` (what rosidl_runtime_py does, minus the dependency)."""
-    import importlib
+def spin_recorder(node: RecorderNode) -> None:
+    """
+    Record until SIGINT/SIGTERM, drain what DDS still holds for us, then close the file.
 
-    package, name = split_type_name(type_name)
-    return getattr(importlib.import_module(f'{package}.msg'), name)
-
-
-def _first_field_is_header(text: str) -> bool:
-    for line in text.splitlines():
-        line = line.split('#', 1)[0].strip()
-        if line:
-            return line.split()[0] in ('std_msgs/Header', 'std_msgs/msg/Header')
-    return False
-
-
-def _descriptor(description: str):
-    from rcl_interfaces.msg import ParameterDescriptor
-
-    return ParameterDescriptor(description=description, read_only=True)
-
-
-def main() -> int:
-    # Own signal handling: on SIGINT/SIGTERM stop spinning, drain what DDS still
-    # holds for us, then close the file -- rclpy's default handler would shut the
-    # context down first and the queued messages could no longer be taken.
-    stop = []
-    signal.signal(
-        signal.SIGINT, lambda *_: stop.append(1)
-    )  # before rclpy.init: no window without them
-    signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
-    use_fastdds_profile()
-    rclpy.init(args=sys.argv, signal_handler_options=SignalHandlerOptions.NO)
-    node = None
+    The drain runs until DRAIN_SILENCE without a message, for at most DRAIN_LIMIT: a
+    recorder that lags on a loaded machine still writes what DDS holds for it
+    (start.sh allows 5 s before SIGKILL). The file is closed whatever happened.
+    """
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
     try:
-        node = RecorderNode()
-        executor = _executor()
-        executor.add_node(node)
-        while not stop:
-            executor.spin_once(timeout_sec=0.05)
+        while not stop_requested():
+            executor.spin_once(timeout_sec=SPIN_PERIOD)
         before = -1
-        # Drain until 50 ms of silence, for at most DRAIN_LIMIT: a recorder that lags on a
-        # loaded machine still writes what DDS holds for it; start.sh allows 5 s before SIGKILL.
         deadline = time.monotonic() + DRAIN_LIMIT
         while node.received != before and time.monotonic() < deadline:
             before = node.received
-            end = time.monotonic() + 0.05
+            end = time.monotonic() + DRAIN_SILENCE
             while time.monotonic() < end:
                 executor.spin_once(timeout_sec=0.01)
-        print(node.finish(), flush=True)
-    except FileExistsError as error:
-        print(f'recorder: error: {error}', file=sys.stderr)
-        return 2
     finally:
-        if node is not None:
-            if not node.run.closed:
-                print(node.finish(), flush=True)
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+        if not node.run.closed:
+            print(node.finish(), flush=True)
 
 
-def _executor():
-    from rclpy.executors import SingleThreadedExecutor
+def main() -> int:
+    """
+    Run the recorder node, with its own signal handling.
 
-    return SingleThreadedExecutor()
+    rclpy's default handler would shut the context down first, and the queued
+    messages could no longer be taken.
+    """
+    return run_node(RecorderNode, spin_recorder, own_signals=True)
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    raise SystemExit(main())

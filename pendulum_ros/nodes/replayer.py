@@ -12,64 +12,42 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The ROS side of ``pendulum-ros replay``: publishers for recorded topics, raw CDR out on schedule."""
+"""The ROS side of ``pendulum-ros replay``: recorded topics' raw CDR published on schedule."""
 
 from __future__ import annotations
 
-import importlib
-import signal
 import time
 
 import numpy as np
 import rclpy
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
-import yaml
+from rclpy.duration import Duration
 
-from ..paths import use_fastdds_profile
-from ..recording.schema import split_type_name
+from .lifecycle import init_rclpy, stop_requested
+from .recorded_topics import message_class, replay_qos
 
 REPLAY_DEPTH = 1000  # publisher history: a listener that lags a little still gets everything
 
 
-def qos_from_channel(metadata: dict) -> QoSProfile:
-    """Reliability and durability the recorded publishers offered (rosbag2's channel metadata)."""
-    reliable, latched = True, False
-    try:
-        profiles = yaml.safe_load(metadata.get('offered_qos_profiles', '')) or []
-        if profiles:
-            reliable = all(str(p.get('reliability')) in ('reliable', '1') for p in profiles)
-            latched = all(str(p.get('durability')) in ('transient_local', '1') for p in profiles)
-    except yaml.YAMLError:
-        pass
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=REPLAY_DEPTH,
-        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
-    )
-
-
 class Replayer:
+    """Publishers for the recorded topics of one run; SIGINT/SIGTERM stop a replay."""
+
     def __init__(self, mcap, topics: set[str]):
-        self.stopped = False
-        signal.signal(signal.SIGINT, self._stop)  # before rclpy.init: no window without them
-        signal.signal(signal.SIGTERM, self._stop)
-        use_fastdds_profile()
-        rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+        init_rclpy(own_signals=True)
         self.node = rclpy.create_node('replay')
         self.publishers = {}
         for channel in mcap.channels.values():
             if channel.topic not in topics or channel.id in self.publishers:
                 continue
-            package, name = split_type_name(mcap.type_of(channel))
-            message_type = getattr(importlib.import_module(f'{package}.msg'), name)
             self.publishers[channel.id] = self.node.create_publisher(
-                message_type, channel.topic, qos_from_channel(channel.metadata)
+                message_class(mcap.type_of(channel)),
+                channel.topic,
+                replay_qos(channel.metadata, REPLAY_DEPTH),
             )
 
-    def _stop(self, *_):
-        self.stopped = True
+    @property
+    def stopped(self) -> bool:
+        """Return True once SIGINT or SIGTERM arrived."""
+        return stop_requested()
 
     def wait_for_subscribers(self, count: int, timeout: float = 10.0) -> None:
         deadline = time.monotonic() + timeout
@@ -107,10 +85,8 @@ class Replayer:
         }
 
     def close(self) -> None:
-        # A reliable writer that goes away takes its undelivered samples with it: wait
-        # (bounded) until the subscribers acknowledged everything.
-        from rclpy.duration import Duration
-
+        """Let the subscribers acknowledge everything (bounded), then shut rclpy down."""
+        # A reliable writer that goes away takes its undelivered samples with it.
         for publisher in self.publishers.values():
             publisher.wait_for_all_acked(Duration(seconds=10))
         self.node.destroy_node()

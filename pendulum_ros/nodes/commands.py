@@ -1,0 +1,169 @@
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The messages a controller exchanges with the plant: samples in, commands out.
+
+The command message (one topic per controller, ``/pendulum/command/<source>``)
+is a ``trajectory_msgs/JointTrajectory``, the standard "effort plan" type:
+
+* ``header.stamp``: the time the controller answers (the sample's stamp, or the
+  timer deadline it acted on);
+* ``points[0]``: ``effort = [u]`` (N m) held from then on, time_from_start 0;
+* ``points[1]`` (only if the controller knows it will act without a sample):
+  time_from_start = its next switch time minus the stamp, ``effort = [u_next]``.
+
+The second point is the conservative lookahead of the lockstep protocol; it
+travels in the same message as the command it qualifies, so no ordering across
+topics is ever assumed (DDS gives none).
+
+* ``header.frame_id`` (optional): the source's waiting rule in lockstep.
+  Empty (the default): the plant waits for the answer to every sample.
+  :data:`AWAIT_NEAR_EDGE`: "my answer to a sample can differ from (0 N m, no
+  wake-up) only on a sample from which the pendulum may leave the window within
+  one step, or while I hold a non-zero command or a wake-up"; the plant then waits
+  for it only on such samples and on sync samples (every ``SYNC_EVERY``-th tick;
+  ``core.lockstep.CommandBook.awaited_on_sample``). The source must still process
+  every sample, in order, and answer at least those
+  (``core.lockstep.near_edge_answer_owed``); it may leave out the others.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable
+
+from builtin_interfaces.msg import Duration, Time
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from .qos import SENSOR_QOS
+from ..core.sensing import Measurement
+from ..core.topics import JOINT_NAME, JOINT_STATES_TOPIC
+
+NS_PER_S = 1_000_000_000
+# header.frame_id of an answer that declares the near-edge waiting rule (module docstring).
+AWAIT_NEAR_EDGE = 'pendulum_ros/await:near_edge'
+
+
+def ns_to_time(t_ns: int) -> Time:
+    """Return the ``builtin_interfaces/Time`` of ``t_ns`` (ns)."""
+    return Time(sec=t_ns // NS_PER_S, nanosec=t_ns % NS_PER_S)
+
+
+def time_to_ns(stamp: Time) -> int:
+    """Return a ``builtin_interfaces/Time`` in ns."""
+    return stamp.sec * NS_PER_S + stamp.nanosec
+
+
+def ns_to_duration(d_ns: int) -> Duration:
+    """Return the ``builtin_interfaces/Duration`` of ``d_ns`` (ns)."""
+    return Duration(sec=d_ns // NS_PER_S, nanosec=d_ns % NS_PER_S)
+
+
+def read_sample(message: JointState) -> Measurement | None:
+    """
+    Return the core Measurement a sensor JointState carries, or None for a malformed one.
+
+    Malformed: not exactly one position and velocity, or a non-finite value. The
+    caller drops and counts it, never acts on it.
+    """
+    if len(message.position) != 1 or len(message.velocity) != 1:
+        return None
+    theta, omega = message.position[0], message.velocity[0]
+    if not (math.isfinite(theta) and math.isfinite(omega)):
+        return None
+    return Measurement(time_to_ns(message.header.stamp), theta, omega)
+
+
+class SampleInput:
+    """
+    A controller's subscription of ``/joint_states``: well-formed samples reach ``on_measurement``.
+
+    A malformed or non-finite sample is dropped and counted in :attr:`dropped`.
+    :attr:`subscription` is what ``participant.spin_with_sample_fast_path`` takes from.
+    """
+
+    def __init__(self, node: Node, on_measurement: Callable[[Measurement], None]):
+        self.on_measurement = on_measurement
+        self.dropped = 0
+        self.subscription = node.create_subscription(
+            JointState, JOINT_STATES_TOPIC, self.on_message, SENSOR_QOS
+        )
+
+    def on_message(self, message: JointState) -> None:
+        """Pass a well-formed sample on; count a malformed one."""
+        measurement = read_sample(message)
+        if measurement is None:
+            self.dropped += 1
+            return
+        self.on_measurement(measurement)
+
+
+def make_command(
+    stamp_ns: int,
+    effort: float,
+    next_switch_ns: int | None = None,
+    next_effort: float = 0.0,
+    *,
+    near_edge_only: bool = False,
+) -> JointTrajectory:
+    """Return a controller's answer (see the module docstring)."""
+    message = JointTrajectory()
+    message.header.stamp = ns_to_time(stamp_ns)
+    if near_edge_only:
+        message.header.frame_id = AWAIT_NEAR_EDGE
+    message.joint_names = [JOINT_NAME]
+    message.points.append(JointTrajectoryPoint(effort=[float(effort)]))  # N m
+    if next_switch_ns is not None:
+        message.points.append(
+            JointTrajectoryPoint(
+                effort=[float(next_effort)],  # N m
+                time_from_start=ns_to_duration(next_switch_ns - stamp_ns),
+            )
+        )
+    return message
+
+
+def read_command(message: JointTrajectory) -> tuple[int, float, int | None]:
+    """
+    Return (stamp ns, effort N m, next switch ns or None) of a command.
+
+    Raises ValueError if it is malformed or its effort is not finite.
+    """
+    if len(message.points) not in (1, 2) or len(message.points[0].effort) != 1:
+        raise ValueError('expected 1 or 2 points with one effort each')
+    effort = float(message.points[0].effort[0])
+    if not math.isfinite(effort):
+        raise ValueError(f'non-finite effort {effort!r}')
+    stamp_ns = time_to_ns(message.header.stamp)
+    next_ns = None
+    if len(message.points) == 2:
+        offset = message.points[1].time_from_start
+        next_ns = stamp_ns + offset.sec * NS_PER_S + offset.nanosec
+    return stamp_ns, effort, next_ns
+
+
+def read_next_effort(message: JointTrajectory) -> float | None:
+    """Return the effort announced for the next switch (points[1]); None if none or not finite."""
+    if len(message.points) != 2 or len(message.points[1].effort) != 1:
+        return None
+    effort = float(message.points[1].effort[0])
+    return effort if math.isfinite(effort) else None
+
+
+def read_await_policy(message: JointTrajectory) -> bool:
+    """Return True if the answer declares its source awaited only near the window edge."""
+    return message.header.frame_id == AWAIT_NEAR_EDGE

@@ -1,0 +1,144 @@
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+A node process's life: rclpy up, the node built and spun, a clean end on SIGINT/SIGTERM.
+
+Two ways to stop. By default rclpy's own handlers turn SIGINT/SIGTERM into a
+shutdown of the context, at any point of the node's work. With its own signal
+handling (:func:`install_stop_handlers`) a signal only sets
+:func:`stop_requested`; the loop of the node looks at it and returns, and the
+context stays up until the node is destroyed. Then the node can still let its
+readers acknowledge its last messages (:func:`wait_for_acks`), which is
+impossible once rclpy has shut down, and no publish or wait of the node ever
+meets a context shut down under it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+import signal
+import sys
+import time
+from typing import Callable, Iterable, Sequence
+
+import rclpy
+from rclpy.duration import Duration
+from rclpy.exceptions import InvalidHandle, ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+
+from .rclpy_adapter import RCLError
+from ..core.errors import PendulumError
+from ..paths import use_fastdds_profile
+
+FLUSH_BUDGET = 3.5  # s (wall) for all of a node's publishers together, see wait_for_acks
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+_stop_signals: list[int] = []
+
+
+def _note_stop_signal(number: int, _frame) -> None:
+    _stop_signals.append(number)
+
+
+def install_stop_handlers() -> None:
+    """Make SIGINT and SIGTERM set :func:`stop_requested` instead of stopping the process."""
+    for number in STOP_SIGNALS:
+        signal.signal(number, _note_stop_signal)
+
+
+def stop_requested() -> bool:
+    """Return True once a SIGINT or SIGTERM arrived (with :func:`install_stop_handlers`)."""
+    return bool(_stop_signals)
+
+
+def init_rclpy(own_signals: bool, args: Sequence[str] | None = None) -> None:
+    """
+    Initialise rclpy with the package's Fast DDS profile (config/fastdds.xml) by default.
+
+    ``own_signals``: the process handles SIGINT/SIGTERM itself; the handlers are
+    installed first, so a signal during ``rclpy.init`` is kept too.
+    """
+    if own_signals:
+        install_stop_handlers()
+    use_fastdds_profile()
+    if own_signals:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    else:
+        rclpy.init(args=args)
+
+
+def wait_for_acks(publishers: Iterable, budget: float = FLUSH_BUDGET) -> float:
+    """
+    Wait until every reader has acknowledged what ``publishers`` sent; return the s waited.
+
+    A reliable writer that goes away takes its unacknowledged samples with it, so a
+    recorder could miss the last messages of a run. Readers acknowledge in answer to
+    the writer's heartbeat: every 0.1 s with config/fastdds.xml, every 3 s with Fast
+    DDS's defaults. The heartbeats of the publishers run concurrently, hence one
+    ``budget`` (s, wall) for all. Stops early, without error, once the context is gone.
+    """
+    start = time.monotonic()
+    for publisher in publishers:
+        left = budget - (time.monotonic() - start)
+        if left <= 0:
+            break
+        try:
+            if not publisher.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                break
+        except (InvalidHandle, RCLError):
+            break
+    return time.monotonic() - start
+
+
+def run_node(
+    factory: Callable[[], Node],
+    spin: Callable[[Node], None] | None = None,
+    finish: Callable[[Node], None] | None = None,
+    own_signals: bool | None = None,
+) -> int:
+    """
+    Run one node process; return its exit status.
+
+    Initialise rclpy (:func:`init_rclpy`), make the node, spin it (``rclpy.spin`` or
+    ``spin(node)``), then ``finish(node)``; always destroy it; no traceback on
+    Ctrl-C. A bad start-up value (an error of ours, a refused parameter, an output
+    that exists already) is one line on stderr and exit status 2.
+
+    With ``own_signals`` (implied by a ``finish``) ``spin`` must return or raise
+    ``ExternalShutdownException`` soon after :func:`stop_requested` (the
+    participants' loops look every 10 ms, the plant's at least every 0.1 s of
+    waiting), so that ``finish`` still has a live context.
+    """
+    if own_signals is None:
+        own_signals = finish is not None
+    init_rclpy(own_signals, sys.argv)
+    node = None
+    try:
+        node = factory()
+        (spin or rclpy.spin)(node)
+        if finish is not None:
+            finish(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (PendulumError, ParameterException, FileExistsError) as error:
+        print(f'{Path(sys.argv[0]).name}: error: {error}', file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

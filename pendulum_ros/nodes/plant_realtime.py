@@ -1,0 +1,108 @@
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The realtime plant's loop: ticks on the steady wall clock at 1 kHz, commands as they are held.
+
+Not an rclpy timer driven by the executor: the loop sleeps on one reusable wait
+set over the command topics (:mod:`.rclpy_adapter`) until the next tick is due,
+takes commands as they come and runs each tick at its time; every
+``SPIN_EVERY_TICKS`` ticks the executor serves the rest (kicks, parameter
+services, liveliness events). A command writer that loses liveliness (its process
+died) has its command zeroed (:func:`on_liveliness`). How each tick and each burn
+switch came out in time goes to the node's ``core.timing.RealtimeStats``.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import SingleThreadedExecutor
+
+from .lifecycle import stop_requested
+from .plant_lockstep import handshake, SPIN_EVERY_TICKS, take_commands
+from .qos import COMMAND_LEASE_S
+from .rclpy_adapter import SubscriptionWaitSet
+from ..core.lockstep import tick_at_or_after
+
+
+def run_realtime(node, executor: SingleThreadedExecutor) -> None:
+    """Run the plant node ``node`` (a ``plant.PlantNode``) on the wall clock."""
+    handshake(node, executor)
+    set_realtime_priority(node, node.get_parameter('realtime_priority').value)
+    dt_ns = node.params.control_period_ns
+    wall = Clock(clock_type=ClockType.STEADY_TIME)
+    now = node.now_ns()
+    node.origin_ns = tick_at_or_after(now, dt_ns) + dt_ns
+    node.started_wall = time.monotonic()
+    wall_origin = wall.now().nanoseconds + (node.origin_ns - now)
+    commands = SubscriptionWaitSet(node.context, node.command_subscriptions.values())
+    plant = node.plant
+    while rclpy.ok() and not node.done() and not stop_requested():
+        take_commands(node)
+        due = (wall.now().nanoseconds - wall_origin) // dt_ns
+        ran = False
+        while plant.tick <= due and not node.done():
+            node.timing.tick_ran(wall.now().nanoseconds - wall_origin)
+            apply_switches(node)
+            measurement, stamp = node.begin()
+            if measurement is not None:
+                node.publish_sample(measurement, stamp)
+            node.finish(stamp)
+            ran = True
+        if ran and plant.tick % SPIN_EVERY_TICKS == 0:
+            executor.spin_once(timeout_sec=0.0)
+            continue
+        wait_ns = plant.tick * dt_ns - (wall.now().nanoseconds - wall_origin)
+        if wait_ns > 0:
+            commands.wait(wait_ns)
+
+
+def apply_switches(node) -> None:
+    """At this tick let announced switches take effect, and record how each came out."""
+    tick_ns = node.origin_ns + node.plant.t_ns
+    applied = node.book.apply_announced(tick_ns)
+    node.timing.switches_applied(tick_ns, applied, node.origin_ns)
+
+
+def set_realtime_priority(node, priority: int) -> None:
+    """Put the thread running the ticks under SCHED_FIFO (the DDS threads keep theirs)."""
+    if priority <= 0:
+        return
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except (OSError, AttributeError) as error:
+        node.get_logger().warning(
+            f'realtime_priority {priority} refused ({error}); ticking with normal scheduling'
+        )
+        return
+    node.get_logger().info(f'tick loop under SCHED_FIFO priority {priority}')
+
+
+def on_liveliness(node, source: str, info) -> None:
+    """Zero the command of ``source`` once its writer lost liveliness (its process died)."""
+    state = node.book.sources[source]
+    if info.alive_count == 0 and state.ready and not state.stale:
+        held = state.command
+        node.book.mark_stale(source)
+        t = (node.now_ns() - node.origin_ns) * 1e-9  # s since tick 0
+        node.stats['stale'].append({'source': source, 't': t, 'reason': 'liveliness lost'})
+        node.get_logger().error(
+            f"command source '{source}' is stale: its command publisher lost liveliness "
+            f'(no sign of life for {COMMAND_LEASE_S:g} s); its command ({held:+g} N m) '
+            'is zeroed and the run goes on without it'
+        )
