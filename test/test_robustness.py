@@ -176,3 +176,21 @@ def test_a_bad_grid_value_is_refused_in_one_line():
     assert result.returncode == 2
     (line,) = result.stderr.strip().splitlines()
     assert "'friction'" in line and '[0, 10] N m s/rad' in line
+
+
+def test_the_compiled_single_protocol_evaluation_equals_the_batch_evaluator_bit_for_bit():
+    from pendulum_ros.core.evaluate import evaluate_protocols
+    from pendulum_ros.core.trip_kernel import evaluate_protocol
+
+    rng = np.random.default_rng(3)
+    for _ in range(60):
+        speed = rng.uniform(0.3, 6.5) * rng.choice([-1.0, 1.0])
+        t1, tau = rng.uniform(0.0, 1.2), rng.uniform(0.0, 1.0)
+        batch = evaluate_protocols(speed, t1, tau, PARAMS, horizon=6.0)
+        single = evaluate_protocol(speed, t1, tau, PARAMS, horizon=6.0)
+        for name in ('returned', 'caught', 'cost', 'return_time', 'return_theta', 'return_omega'):
+            expected, got = getattr(batch, name), getattr(single, name)
+            assert got.shape == expected.shape == ()
+            assert np.array_equal(got, expected, equal_nan=True), (name, speed, t1, tau)
+    with pytest.raises(ValueError, match='non-zero'):
+        evaluate_protocol(0.0, 0.1, 0.1, PARAMS)

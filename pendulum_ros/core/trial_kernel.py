@@ -128,10 +128,16 @@ def wrap(theta):
 @njit(cache=True)
 def rk4(theta, omega, torque, a, inertia, friction, dt):
     """One RK4 step of theta'' = a sin theta + (u - friction theta') / inertia (rad, rad/s)."""
+    return rk4_from(theta, omega, math.sin(theta), torque, a, inertia, friction, dt)
+
+
+@njit(cache=True)
+def rk4_from(theta, omega, sin_theta, torque, a, inertia, friction, dt):
+    """Return :func:`rk4` given sin(theta) already computed (the loop gets it with the cosine)."""
     b = torque / inertia
     f = friction / inertia
     k1_theta = omega
-    k1_omega = a * math.sin(theta) + (b - f * k1_theta)
+    k1_omega = a * sin_theta + (b - f * k1_theta)
     k2_theta = omega + 0.5 * dt * k1_omega
     k2_omega = a * math.sin(theta + 0.5 * dt * k1_theta) + (b - f * k2_theta)
     k3_theta = omega + 0.5 * dt * k2_omega
@@ -321,9 +327,10 @@ def run_trials(kick, randoms, stream_row, c, ic, jc, table, table_ns, reason, de
                     firing = True
             feedforward = burn_torque if firing and burn_start <= t_ns < burn_end else 0.0
             command = min(max(feedback_command + feedforward, -c[C_MAX_TORQUE]), c[C_MAX_TORQUE])
-            error = (c[C_HALF_INERTIA] * omega**2 + c[C_MGL] * math.cos(theta)) - c[
-                C_UPRIGHT_ENERGY
-            ]
+            # Side by side, LLVM turns these two into one sincos call (same bits).
+            sin_theta = math.sin(theta)
+            cos_theta = math.cos(theta)
+            error = (c[C_HALF_INERTIA] * omega**2 + c[C_MGL] * cos_theta) - c[C_UPRIGHT_ENERGY]
             total += (c[C_ENERGY_WEIGHT] * error**2 + c[C_EFFORT_WEIGHT] * command**2) * dt
             # Actuator: delay line, gain, noise; the disturbance out of view.
             if n_delay > 0:
@@ -346,7 +353,7 @@ def run_trials(kick, randoms, stream_row, c, ic, jc, table, table_ns, reason, de
                     )
                 if not visible:
                     torque = torque + disturbance
-            theta, omega = rk4(
-                theta, omega, torque, c[C_TRUE_A], c[C_TRUE_INERTIA], c[C_FRICTION], dt
+            theta, omega = rk4_from(
+                theta, omega, sin_theta, torque, c[C_TRUE_A], c[C_TRUE_INERTIA], c[C_FRICTION], dt
             )
         cost[i] = total
