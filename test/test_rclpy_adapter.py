@@ -60,7 +60,7 @@ def test_a_wait_with_nothing_queued_times_out_and_take_returns_none(node):
     subscription = node.create_subscription(Float64, TOPIC, lambda m: None, QOS)
     waiter = SubscriptionWaitSet(node.context, [subscription])
     start = time.monotonic()
-    assert waiter.wait(50_000_000) is False
+    assert waiter.wait_for_message(50_000_000) is False
     assert time.monotonic() - start >= 0.045  # it did wait (about 50 ms), not return at once
     assert take(subscription) is None
 
@@ -78,7 +78,7 @@ def test_queued_messages_wake_the_wait_and_are_taken_in_order_as_the_callback_ge
     while len(taken) < 3 and time.monotonic() < deadline:
         message = take(subscription)
         if message is None:
-            assert waiter.wait(WAIT_NS), 'the wait timed out with messages published'
+            assert waiter.wait_for_message(WAIT_NS), 'the wait timed out with messages queued'
             continue
         taken.append(message)
     assert [m.data for m in taken] == [1.5, -2.0, 3.25]
@@ -100,7 +100,9 @@ def test_a_raw_subscription_takes_the_cdr_bytes(node):
     matched(publisher, subscription)
     publisher.publish(Float64(data=0.125))
     waiter = SubscriptionWaitSet(node.context, [subscription])
-    assert waiter.wait(WAIT_NS)
+    start = time.monotonic()
+    waiter.wait(WAIT_NS)
+    assert time.monotonic() - start < WAIT_NS * 1e-9 / 2  # woken by the message
     data = take(subscription)
     assert isinstance(data, bytes)
     assert deserialize_message(data, Float64).data == 0.125
@@ -114,7 +116,7 @@ def test_a_service_request_wakes_a_wait_set_given_the_service(node):
     waiter = SubscriptionWaitSet(node.context, [subscription], [service])
     client.call_async(SetParameters.Request())
     start = time.monotonic()
-    assert waiter.wait(WAIT_NS) is False  # woken, but no message on the subscription
+    assert waiter.wait_for_message(WAIT_NS) is False  # woken, but no message for it
     assert time.monotonic() - start < WAIT_NS * 1e-9 / 2  # by the request, not the timeout
 
 

@@ -210,7 +210,7 @@ def spin_with_sample_fast_path(
             served += 1
             if served < SERVE_EVERY:
                 continue
-        elif waiter.wait(IDLE_WAIT_NS):
+        elif waiter.wait_for_message(IDLE_WAIT_NS):
             continue  # a sample came: take it first
         served = 0
         executor.spin_once(timeout_sec=0.0)

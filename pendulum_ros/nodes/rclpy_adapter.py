@@ -64,8 +64,9 @@ class SubscriptionWaitSet:
     """
     One reusable wait set over a fixed list of subscriptions (and services).
 
-    ``wait`` returns when a message is queued on one of the subscriptions, a
-    request on one of the services, or after the timeout.
+    A wait returns when a message is queued on one of the subscriptions, a
+    request on one of the services, or after the timeout; :meth:`wait_for_message`
+    also says whether a message is there (at the cost of one more call).
     """
 
     def __init__(
@@ -80,8 +81,8 @@ class SubscriptionWaitSet:
             len(self.subscriptions), 0, 0, 0, len(self.services), 0, context.handle
         )
 
-    def wait(self, timeout_ns: int) -> bool:
-        """Wait up to ``timeout_ns`` (ns); return True if a subscription has a message."""
+    def wait(self, timeout_ns: int) -> None:
+        """Wait up to ``timeout_ns`` (ns) for a message or a request."""
         wait_set = self.wait_set
         wait_set.clear_entities()
         for subscription in self.subscriptions:
@@ -89,4 +90,8 @@ class SubscriptionWaitSet:
         for service in self.services:
             wait_set.add_service(service.handle)
         wait_set.wait(timeout_ns)
-        return bool(wait_set.get_ready_entities('subscription'))
+
+    def wait_for_message(self, timeout_ns: int) -> bool:
+        """Wait as :meth:`wait`; return True if a subscription has a message."""
+        self.wait(timeout_ns)
+        return bool(self.wait_set.get_ready_entities('subscription'))
