@@ -143,6 +143,44 @@ def test_unfinished_file_recovers_every_finished_chunk(tmp_path):
     assert partial.recovery.read_bytes < len(cut)
 
 
+def test_reader_gives_every_message_the_mcap_library_gives_in_file_order(tmp_path):
+    from mcap.records import Message
+    from mcap.stream_reader import StreamReader
+
+    run = write_run(tmp_path / 'run')
+    with open(run.mcap_path, 'rb') as stream:
+        theirs = [
+            (r.channel_id, r.sequence, r.log_time, r.publish_time, r.data)
+            for r in StreamReader(stream, validate_crcs=True).records
+            if isinstance(r, Message)
+        ]
+    ours = [tuple(m) for m in open_run(run.mcap_path).messages]
+    assert len(ours) == 3030 and ours == theirs
+
+
+def test_a_cut_between_a_chunk_and_its_message_indexes_keeps_the_chunk(tmp_path):
+    import io
+
+    from mcap.exceptions import EndOfFile
+    from mcap.records import Chunk
+    from mcap.stream_reader import StreamReader
+
+    run = write_run(tmp_path / 'run', close=False)
+    data = run.mcap_path.read_bytes()
+    stream = io.BytesIO(data)
+    chunk_ends = []
+    try:
+        for record in StreamReader(stream, emit_chunks=True).records:
+            if isinstance(record, Chunk):
+                chunk_ends.append(stream.tell())
+    except EndOfFile:  # the file is unfinished: no footer
+        pass
+    run.mcap_path.write_bytes(data[: chunk_ends[-1]])  # the last chunk's indexes are gone
+    recovered = open_run(run.mcap_path)
+    assert recovered.recovery.chunks == len(chunk_ends) and recovered.recovery.messages == 3030
+    assert 'no footer' in recovered.recovery.describe()
+
+
 @pytest.mark.parametrize(
     'damage, expected',
     [
