@@ -134,3 +134,16 @@ def test_a_bad_uncertainty_option_is_refused_in_one_line_naming_the_field_and_ra
     assert result.returncode == 2
     (line,) = result.stderr.strip().splitlines()
     assert f"'{field}'" in line and 'allowed range' in line
+
+
+def test_the_parameter_files_uncertainty_group_is_used_and_an_option_overrides_it(tmp_path):
+    params = tmp_path / 'p.yaml'
+    params.write_text(
+        '/**:\n  ros__parameters:\n    uncertainty:\n      seed: 4\n      friction: 0.01\n'
+    )
+    result = run_cli('simulate', '--params', str(params), '--duration', '3', '--json')
+    assert result.returncode == 0, result.stderr
+    world = json.loads(result.stdout)['uncertainty']
+    assert (world['seed'], world['friction']) == (4, 0.01)
+    result = run_cli('simulate', '--params', str(params), '--friction', '0', '--duration', '3')
+    assert result.returncode == 0 and 'uncertainty' not in result.stdout  # seed alone is no effect

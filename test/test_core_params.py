@@ -146,3 +146,14 @@ def test_the_printed_gain_is_the_eigenvalue_gap_of_the_aligned_design_not_the_al
     assert slope == pytest.approx(-3.23, abs=0.01)
     # The formula printed in the paper, k1 sqrt(a) + 2 m l^2 sqrt(a), is a third number.
     assert 1000 * math.sqrt(10) + 2 * math.sqrt(10) == pytest.approx(3168.6, abs=0.1)
+
+
+def test_the_physics_loader_skips_the_uncertainty_group_but_still_refuses_unknown_keys(tmp_path):
+    path = tmp_path / 'p.yaml'
+    path.write_text(
+        '/**:\n  ros__parameters:\n    max_torque: 2.0\n    uncertainty:\n      friction: 0.3\n'
+    )
+    assert load_params(path) == PendulumParams(max_torque=2.0)
+    path.write_text('/**:\n  ros__parameters:\n    uncertainty: {}\n    torque: 2.0\n')
+    with pytest.raises(ParameterError, match="unknown parameter.*'torque'"):
+        load_params(path)
