@@ -26,7 +26,7 @@ wrong (the CLI turns that into exit status 2).
 
 The messages of a chunk are located with the chunk's message indexes, with
 numpy over the whole chunk at once: the library's per-message record objects
-take 2.5 times as long on a 10-minute run (docs/recording.md). A chunk that
+take twice as long on a 10-minute run (``bench/bench_recorder.py --reference``). A chunk that
 holds anything besides messages, or whose indexes are missing (a cut between a
 chunk and its indexes), is split by the library's own ``breakup_chunk``.
 """
