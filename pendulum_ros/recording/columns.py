@@ -17,7 +17,8 @@ Fast path: decode many CDR messages of one type at once, straight into numpy col
 
 The reference decoder (:mod:`.cdr`, ``mcap_ros2``) builds an object per message;
 on a 10-minute run (2 M messages) that would dominate ``inspect`` and ``plot``
-(``load_run`` 47 s that way, 9 s with this module: ``bench/bench_recorder.py --reference``). The messages of this
+(``load_run`` 47 s that way, 9 s with this module; ``bench/bench_recorder.py
+--reference``). The messages of this
 graph have a fixed layout per topic (a JointState with one joint, a
 JointTrajectory with one or two points), so their fields sit at the same byte
 offsets in every message. This module
