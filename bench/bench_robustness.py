@@ -81,9 +81,12 @@ def trials_section(params, table, scenario, trials, scalar_trials):
         )
         steps = outcomes.decided_tick.mean()
         print(f'{label}: {trials} trials, mean {steps:.0f} steps from kick to decision')
+        scalar_steps = round(scenario.duration / params.control_period) + 1
+        scalar_step_ns = scalar_cpu / scalar_trials / scalar_steps * 1e9
         print(
             f'  reference simulator: {scalar_trials / scalar_wall:10.1f} trials/s wall '
-            f'({scalar_trials / scalar_cpu:.1f} CPU)'
+            f'({scalar_trials / scalar_cpu:.1f} CPU, {scalar_step_ns:.0f} ns/step; it runs '
+            f'the whole {scenario.duration:g} s, then judges)'
         )
         print(
             f'  compiled batch:      {trials / wall:10.0f} trials/s wall '
