@@ -31,9 +31,19 @@ node="${1:?usage: scripts/live.sh plant|feedback|feedforward|monitor [--ros-args
 shift
 if [ "$node" = kick ]; then
   exec python -c '
-import sys, rclpy
+import math, sys
+try:
+    size = float(sys.argv[1])  # rad/s
+except ValueError:
+    size = math.nan
+if not math.isfinite(size):
+    print(f"live.sh: error: kick size {sys.argv[1]!r} is not a finite number of rad/s",
+          file=sys.stderr)
+    sys.exit(2)
+import rclpy
 from std_msgs.msg import Float64
-from pendulum_ros.nodes.common import KICK_QOS, KICK_TOPIC
+from pendulum_ros.core.topics import KICK_TOPIC
+from pendulum_ros.nodes.qos import KICK_QOS
 rclpy.init()
 node = rclpy.create_node("kick")
 publisher = node.create_publisher(Float64, KICK_TOPIC, KICK_QOS)
@@ -41,7 +51,7 @@ import time
 deadline = time.monotonic() + 5.0
 while publisher.get_subscription_count() == 0 and time.monotonic() < deadline:
     time.sleep(0.05)
-publisher.publish(Float64(data=float(sys.argv[1])))
+publisher.publish(Float64(data=size))
 time.sleep(0.5)
 rclpy.shutdown()
 ' "${1:?kick needs a size in rad/s}"

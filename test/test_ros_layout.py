@@ -19,9 +19,11 @@ The lookups are the ones `ros2 run` and `ros2 launch` do, done by hand (neither 
 is on PyPI), plus one real DDS exchange proving the venv's rclpy + Fast DDS works.
 """
 
+import importlib
 import importlib.metadata
 import os
 from pathlib import Path
+import re
 import runpy
 import subprocess
 import sys
@@ -96,6 +98,54 @@ def test_pendulum_ros_is_imported_from_the_built_package_not_the_source_root():
     # (the colcon build), as they do in every node process.
     installed_base = Path(importlib.metadata.distribution(PACKAGE).locate_file(''))
     assert Path(pendulum_ros.__file__).parent.parent == installed_base
+
+
+# `from pendulum_ros.x import a, b` or `import pendulum_ros.x` in a script's embedded Python.
+SCRIPT_IMPORT = re.compile(
+    r'^\s*(?:from\s+(pendulum_ros[\w.]*)\s+import\s+([\w, ]+)|import\s+(pendulum_ros[\w.]*))',
+    re.MULTILINE,
+)
+
+
+def script_imports(text: str) -> list[tuple[str, list[str]]]:
+    """Return (module, names) of every pendulum_ros import written in a shell script."""
+    found = []
+    for match in SCRIPT_IMPORT.finditer(text):
+        if match.group(3):
+            found.append((match.group(3), []))
+        else:
+            names = [name.strip() for name in match.group(2).split(',') if name.strip()]
+            found.append((match.group(1), names))
+    return found
+
+
+def test_script_imports_are_parsed_from_embedded_python():
+    text = "python -c '\nimport sys\nfrom pendulum_ros.nodes.qos import KICK_QOS, X\n'"
+    assert script_imports(text + '\n  import pendulum_ros.paths\n') == [
+        ('pendulum_ros.nodes.qos', ['KICK_QOS', 'X']),
+        ('pendulum_ros.paths', []),
+    ]
+
+
+def test_every_pendulum_ros_import_in_the_scripts_resolves():
+    scripts = sorted((SOURCE_ROOT / 'scripts').glob('*.sh'))
+    scripts += sorted((SOURCE_ROOT / 'scripts' / 'lib').glob('*'))
+    problems, checked = [], 0
+    for script in scripts:
+        for module_name, names in script_imports(script.read_text()):
+            checked += 1
+            try:
+                module = importlib.import_module(module_name)
+            except ImportError as error:
+                problems.append(f'{script.name}: {module_name}: {error}')
+                continue
+            problems += [
+                f'{script.name}: {module_name} has no {name}'
+                for name in names
+                if not hasattr(module, name)
+            ]
+    assert checked >= 2, 'no pendulum_ros import found in scripts/ (live.sh has one)'
+    assert problems == [], '\n'.join(problems)
 
 
 def test_share_directory_holds_package_xml_and_every_config_file():
