@@ -43,7 +43,10 @@ from pendulum_ros.core.robustness import (  # noqa: E402
     trial_kicks,
     TrialScenario,
 )
-from pendulum_ros.core.trip_kernel import evaluate_protocol  # noqa: E402
+from pendulum_ros.core.trip_kernel import (  # noqa: E402
+    evaluate_protocol,
+    evaluate_protocols_compiled,
+)
 from pendulum_ros.core.uncertainty import Uncertainty  # noqa: E402
 from pendulum_ros.paths import default_table_file  # noqa: E402
 
@@ -129,6 +132,16 @@ def single_section(params):
         repeats=3,
     )
     compiled, compiled_cpu = compiled / runs, compiled_cpu / runs
+    rng = np.random.default_rng(0)
+    t1s, taus = rng.uniform(0.0, 1.2, 24_000), rng.uniform(0.0, 1.0, 24_000)
+    _, batch_numpy, _ = timed(lambda: evaluate_protocols(speed, t1s, taus, params, horizon=4.0))
+    _, batch_compiled, _ = timed(
+        lambda: evaluate_protocols_compiled(speed, t1s, taus, params, horizon=4.0)
+    )
+    print(
+        f'24,000 candidates: numpy batch {batch_numpy / 24e3 * 1e6:.0f} us each, compiled '
+        f'{batch_compiled / 24e3 * 1e6:.0f} us each ({batch_numpy / batch_compiled:.1f}x)'
+    )
     print(f'one exact protocol evaluation (theta0 = {speed} rad/s, t1 = {t1} s, tau = {tau} s):')
     print(f'  paper-style per-step odeint loop: {paper * 1e3:8.3f} ms ({paper_cpu * 1e3:.3f} CPU)')
     print(

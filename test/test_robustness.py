@@ -194,3 +194,18 @@ def test_the_compiled_single_protocol_evaluation_equals_the_batch_evaluator_bit_
             assert np.array_equal(got, expected, equal_nan=True), (name, speed, t1, tau)
     with pytest.raises(ValueError, match='non-zero'):
         evaluate_protocol(0.0, 0.1, 0.1, PARAMS)
+
+
+def test_the_compiled_batch_evaluation_equals_the_numpy_one_on_a_grid_in_both_directions():
+    from pendulum_ros.core.evaluate import evaluate_protocols
+    from pendulum_ros.core.trip_kernel import evaluate_protocols_compiled
+
+    speeds = np.array([-5.5, -3.0, -1.2, 0.8, 2.6, 4.4, 6.3])[:, None, None]
+    t1, tau = np.linspace(0.0, 0.8, 9)[None, :, None], np.linspace(0.0, 0.9, 7)[None, None, :]
+    numpy_way = evaluate_protocols(speeds, t1, tau, PARAMS, horizon=5.0)
+    compiled = evaluate_protocols_compiled(speeds, t1, tau, PARAMS, horizon=5.0)
+    assert numpy_way.caught.any() and not numpy_way.caught.all()
+    for name in ('returned', 'caught', 'cost', 'return_time', 'return_theta', 'return_omega'):
+        expected, got = getattr(numpy_way, name), getattr(compiled, name)
+        assert got.shape == expected.shape == (7, 9, 7)
+        assert np.array_equal(got, expected, equal_nan=True), name

@@ -13,15 +13,16 @@
 # limitations under the License.
 
 """
-The exact evaluation of one protocol, compiled: the single-candidate fast path.
+The exact evaluation of protocols, compiled: the single-candidate fast path.
 
 :func:`~pendulum_ros.core.evaluate.evaluate_protocols` advances all candidates
 together with numpy; for one candidate its cost is numpy's per-call overhead
 (about 30 array operations per 1 ms step, ~30 us), not arithmetic.
-:func:`evaluate_protocol` runs the same trip -- same start on the boundary,
-same trigger burn schedule, same give-up rule, same RK4, same cost sum -- as
-one compiled loop, and returns the same
-:class:`~pendulum_ros.core.evaluate.ReturnOutcome` (0-d arrays) bit for bit.
+:func:`evaluate_protocols_compiled` runs the same trips -- same start on the
+boundary, same trigger burn schedule, same give-up rule, same RK4, same cost
+sum -- one compiled loop per candidate, and returns the same
+:class:`~pendulum_ros.core.evaluate.ReturnOutcome` bit for bit, for any batch
+size; :func:`evaluate_protocol` is its one-candidate form.
 """
 
 from __future__ import annotations
@@ -35,57 +36,68 @@ from .dynamics import energy_error
 from .evaluate import burn_schedule_ns, ReturnOutcome
 from .feedback import FeedbackRegion
 from .params import PendulumParams
-from .trial_kernel import njit, rk4, wrap
+from .trial_kernel import njit, rk4_from, wrap
 
 
 @njit(cache=True)
-def _trip(theta, omega, burn_start, burn_end, burn_torque, steps, c):
+def _trips(theta0, omega0, burn_start, burn_end, burn_torque, steps, c, out_tick, out_state):
     # c: dt, dt_ns, window, a, inertia, half inertia, m g l, upright energy,
-    #    edge energy error, Q, R
+    #    edge energy error, Q, R. Per candidate: the tick it came back (-1:
+    #    gave up or horizon), its cost and the state then (out_state columns).
     dt = c[0]
     dt_ns = int(c[1])
     window = c[2]
-    left_view = False
-    trip_cost = 0.0
-    for k in range(steps):
-        t_ns = k * dt_ns
-        visible = abs(wrap(theta) - math.pi) <= window
-        error = (c[5] * omega**2 + c[6] * math.cos(theta)) - c[7]
-        lost = t_ns >= burn_end and error < c[8]
-        if (left_view and visible) or lost:
-            return (left_view and visible), k, trip_cost, theta, omega
-        left_view = left_view or not visible
-        torque = burn_torque if burn_start <= t_ns < burn_end else 0.0
-        trip_cost += (c[9] * error**2 + c[10] * torque**2) * dt
-        theta, omega = rk4(theta, omega, torque, c[3], c[4], 0.0, dt)
-    return False, -1, trip_cost, theta, omega
+    for i in range(theta0.shape[0]):
+        theta, omega = theta0[i], omega0[i]
+        left_view = False
+        trip_cost = 0.0
+        out_tick[i] = -1
+        for k in range(steps):
+            t_ns = k * dt_ns
+            visible = abs(wrap(theta) - math.pi) <= window
+            sin_theta = math.sin(theta)
+            cos_theta = math.cos(theta)
+            error = (c[5] * omega**2 + c[6] * cos_theta) - c[7]
+            if left_view and visible:
+                out_tick[i] = k
+                break
+            if t_ns >= burn_end[i] and error < c[8]:
+                break
+            left_view = left_view or not visible
+            torque = burn_torque[i] if burn_start[i] <= t_ns < burn_end[i] else 0.0
+            trip_cost += (c[9] * error**2 + c[10] * torque**2) * dt
+            theta, omega = rk4_from(theta, omega, sin_theta, torque, c[3], c[4], 0.0, dt)
+        out_state[i, 0], out_state[i, 1], out_state[i, 2] = trip_cost, theta, omega
 
 
-def evaluate_protocol(
-    boundary_speed: float,
-    t1: float,
-    tau: float,
+def evaluate_protocols_compiled(
+    boundary_speed,
+    t1,
+    tau,
     params: PendulumParams,
     region: FeedbackRegion | None = None,
     horizon: float = 10.0,
 ) -> ReturnOutcome:
     """
-    Evaluate one (theta'_0 rad/s, t1 s, tau s) exactly like ``evaluate_protocols``.
+    Evaluate every (theta'_0 rad/s, t1 s, tau s) exactly like ``evaluate_protocols``.
 
-    Returns a :class:`~pendulum_ros.core.evaluate.ReturnOutcome` of 0-d arrays,
-    equal bit for bit to ``evaluate_protocols(boundary_speed, t1, tau, ...)``.
+    Same arguments, broadcasting and checks; the same
+    :class:`~pendulum_ros.core.evaluate.ReturnOutcome`, bit for bit.
     """
-    speed, t1, tau = float(boundary_speed), float(t1), float(tau)
-    if speed == 0.0 or not math.isfinite(speed):
-        raise ValueError('boundary speeds must be finite and non-zero (rad/s)')
-    if not (t1 >= 0.0 and tau >= 0.0 and math.isfinite(t1) and math.isfinite(tau)):
-        raise ValueError('t1 and tau must be finite and >= 0 (s)')
     region = region or FeedbackRegion.for_params(params)
-    start, end = (
-        int(v[0])
-        for v in burn_schedule_ns(np.array([speed]), np.array([t1]), np.array([tau]), params)
+    speed, t1, tau = np.broadcast_arrays(
+        np.asarray(boundary_speed, dtype=float),
+        np.asarray(t1, dtype=float),
+        np.asarray(tau, dtype=float),
     )
-    theta = float(np.pi + np.sign(speed) * (boundary_state(1.0, params)[0] - np.pi))
+    shape = speed.shape
+    speed, t1, tau = speed.ravel(), t1.ravel(), tau.ravel()
+    if np.any(speed == 0) or not np.all(np.isfinite(speed)):
+        raise ValueError('boundary speeds must be finite and non-zero (rad/s)')
+    if np.any(t1 < 0) or np.any(tau < 0) or not np.all(np.isfinite(t1) & np.isfinite(tau)):
+        raise ValueError('t1 and tau must be finite and >= 0 (s)')
+    start, end = burn_schedule_ns(speed, t1, tau, params)
+    theta0 = np.pi + np.sign(speed) * (boundary_state(1.0, params)[0] - np.pi)
     constants = np.array(
         [
             params.control_period,
@@ -102,17 +114,34 @@ def evaluate_protocol(
         ]
     )
     steps = int(round(horizon / params.control_period)) + 1
-    torque = float(-np.sign(speed) * params.max_torque)
-    back, tick, cost, theta, omega = _trip(theta, speed, start, end, torque, steps, constants)
-    nan = float('nan')
-    return_time = tick * params.control_period if back else nan
-    theta_back, omega_back = (theta, omega) if back else (nan, nan)
-    caught = bool(back and region.contains(theta_back, omega_back))
+    torque = -np.sign(speed) * params.max_torque
+    tick = np.empty(speed.size, dtype=np.int64)
+    state = np.empty((speed.size, 3))
+    _trips(theta0, speed.copy(), start, end, torque, steps, constants, tick, state)
+    returned = tick >= 0
+    return_time = np.where(returned, tick * params.control_period, np.nan)
+    return_theta = np.where(returned, state[:, 1], np.nan)
+    return_omega = np.where(returned, state[:, 2], np.nan)
+    caught = returned & region.contains(np.nan_to_num(return_theta), np.nan_to_num(return_omega))
     return ReturnOutcome(
-        returned=np.array(bool(back)),
-        caught=np.array(caught),
-        cost=np.array(cost),
-        return_time=np.array(return_time),
-        return_theta=np.array(theta_back),
-        return_omega=np.array(omega_back),
+        returned=returned.reshape(shape),
+        caught=caught.reshape(shape),
+        cost=state[:, 0].reshape(shape),
+        return_time=return_time.reshape(shape),
+        return_theta=return_theta.reshape(shape),
+        return_omega=return_omega.reshape(shape),
+    )
+
+
+def evaluate_protocol(
+    boundary_speed: float,
+    t1: float,
+    tau: float,
+    params: PendulumParams,
+    region: FeedbackRegion | None = None,
+    horizon: float = 10.0,
+) -> ReturnOutcome:
+    """Evaluate one protocol (0-d arrays), as ``evaluate_protocols`` would, bit for bit."""
+    return evaluate_protocols_compiled(
+        float(boundary_speed), float(t1), float(tau), params, region, horizon
     )
