@@ -17,6 +17,7 @@
 import csv
 import json
 import math
+import os
 import subprocess
 import sys
 
@@ -209,3 +210,29 @@ def test_the_compiled_batch_evaluation_equals_the_numpy_one_on_a_grid_in_both_di
         expected, got = getattr(numpy_way, name), getattr(compiled, name)
         assert got.shape == expected.shape == (7, 9, 7)
         assert np.array_equal(got, expected, equal_nan=True), name
+
+
+def test_without_the_compiler_the_kernel_runs_as_plain_python_with_the_same_results():
+    world = Uncertainty(seed=6, sensor_noise_angle=0.002, sensor_latency=0.004, friction=0.01)
+    script = (
+        'import json, sys\n'
+        'from pendulum_ros.core.params import PendulumParams\n'
+        'from pendulum_ros.core.protocols import load_table\n'
+        'from pendulum_ros.core.robustness import batch_trials, trial_kicks, TrialScenario\n'
+        'from pendulum_ros.core.uncertainty import Uncertainty\n'
+        'from pendulum_ros.paths import default_table_file\n'
+        f'world = Uncertainty(**{world.to_dict()!r})\n'
+        'kicks = trial_kicks(world.seed, 3, TrialScenario())\n'
+        'o = batch_trials(PendulumParams(), load_table(default_table_file()), world,\n'
+        '                 TrialScenario(), kicks)\n'
+        'print(json.dumps([o.reason.tolist(), o.decided_tick.tolist(), o.cost.tolist()]))\n'
+    )
+    env = {**os.environ, 'NUMBA_DISABLE_JIT': '1'}  # numba's own switch: plain Python
+    result = subprocess.run(
+        [sys.executable, '-c', script], capture_output=True, text=True, timeout=600, env=env
+    )
+    assert result.returncode == 0, result.stderr
+    reason, ticks, costs = json.loads(result.stdout)
+    compiled = batch_trials(PARAMS, TABLE, world, SCENARIO, trial_kicks(world.seed, 3, SCENARIO))
+    assert reason == compiled.reason.tolist() and ticks == compiled.decided_tick.tolist()
+    assert costs == compiled.cost.tolist()
