@@ -26,17 +26,15 @@ trials and why the others failed; ``--json`` and ``--csv`` write it all.
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 import shlex
 import sys
 import time
 
 from .common import finite_float, UsageError, writable_path
 from .simulate import add_uncertainty_arguments, uncertainty_from_arguments
-from ..core.catch_rate import parse_axis, sweep, sweep_document, write_sweep
 from ..core.params import load_params
 from ..core.protocols import load_table
-from ..core.robustness import TrialScenario
-from ..core.trial_kernel import OUTCOMES
 from ..paths import default_params_file, default_table_file
 
 
@@ -70,7 +68,7 @@ def register(subparsers) -> None:
     )
     parser.add_argument(
         '--params',
-        type=argparse.FileType('r'),
+        type=Path,
         default=None,
         metavar='FILE',
         help='parameter file (physics and the uncertainty group); default: the shipped one',
@@ -110,9 +108,11 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.params is not None:
-        args.params.close()
-        args.params = args.params.name
+    # Imported here: the compiled kernel brings numba (~0.25 s), which the other
+    # subcommands should not pay for.
+    from ..core.catch_rate import parse_axis, sweep, sweep_document, write_sweep
+    from ..core.robustness import TrialScenario
+
     params = load_params(args.params or default_params_file())
     base = uncertainty_from_arguments(args)
     axes = [parse_axis(text) for text in args.grid]
@@ -141,6 +141,8 @@ def run(args: argparse.Namespace) -> int:
 
 def point_line(point: dict) -> str:
     """One line per table and grid point: catch rate [95 % interval], cost, failures."""
+    from ..core.trial_kernel import OUTCOMES
+
     where = ' '.join(f'{name}={value:g}' for name, value in point['values'].items())
     cost = point['mean_cost_caught']
     failures = ', '.join(
