@@ -110,16 +110,18 @@ def add_output_arguments(
     parser.add_argument('--json', action='store_true', help='JSON summary on stdout')
 
 
+def add_table_argument(
+    parser: argparse.ArgumentParser,
+    what: str = 'protocol table YAML; default: the shipped config/protocols.yaml',
+) -> None:
+    """Add --table FILE, a protocol table (``what`` is its help text)."""
+    parser.add_argument('--table', type=Path, default=None, metavar='FILE', help=what)
+
+
 def add_model_arguments(parser: argparse.ArgumentParser) -> None:
     """Add --params, --table and --gain-design: what every simulating command needs."""
     add_params_argument(parser)
-    parser.add_argument(
-        '--table',
-        type=Path,
-        default=None,
-        metavar='FILE',
-        help='protocol table YAML; default: the shipped config/protocols.yaml',
-    )
+    add_table_argument(parser)
     parser.add_argument(
         '--gain-design',
         choices=('printed', 'eigenvector'),

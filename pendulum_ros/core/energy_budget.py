@@ -31,19 +31,41 @@ from .feedback import FeedbackRegion
 from .params import PendulumParams
 
 
+def catch_edge_speed(
+    params: PendulumParams, region: FeedbackRegion, on_sample_grid: bool = True
+) -> float:
+    """
+    Return the fastest speed (rad/s) at the window edge whose return the region catches.
+
+    Entering the window at its edge theta = pi -+ w toward upright, the region
+    admits speeds 0 <= |theta'| <= h there. The sensor samples on the control grid,
+    so the first sample back in view lies up to one step (|theta'| dt rad) inside
+    the edge, where the region's slanted edge has come down by h |theta'| dt / 2w:
+    ``on_sample_grid`` caps the speed at h (1 - h dt / 2w), so that a return is
+    caught wherever its first sample falls (about 0.011 J off the top of the band
+    for the paper's region; it neglects gravity slowing the pendulum within that
+    step, which would give back about half of it). Without it: h, the region's
+    bound at the edge itself.
+    """
+    h = region.edge_speed
+    if not on_sample_grid:
+        return h
+    return h * (1.0 - h * params.control_period / (2.0 * region.half_width))
+
+
 def catch_energy_band(
-    params: PendulumParams, region: FeedbackRegion, margin: float = 0.0
+    params: PendulumParams,
+    region: FeedbackRegion,
+    margin: float = 0.0,
+    on_sample_grid: bool = True,
 ) -> tuple[float, float]:
     """
     Return the energies (J) whose coast back into view is caught, ``margin`` inside.
 
-    Entering the window at its edge theta = pi -+ w, the region admits speeds
-    0 <= |theta'| <= h there. The sensor samples on the control grid, so the first
-    sample back in view lies up to one step (|theta'| dt rad) inside the edge, where
-    the region's slanted edge has come down by h |theta'| dt / 2w: a return is caught
-    wherever its first sample falls only if its edge speed is at most
-    h (1 - h dt / 2w). E_edge = m g l cos(pi + w) is the energy that just reaches
-    the edge.
+    Coasting keeps the energy, so a return is caught when it reaches the edge with
+    a speed the region admits there (:func:`catch_edge_speed`): from
+    E_edge = m g l cos(pi + w), the energy that just reaches the edge, to
+    E_edge + 1/2 m l^2 h^2.
 
     Parameters
     ----------
@@ -53,6 +75,8 @@ def catch_energy_band(
         The feedback region the return must land in.
     margin : float
         J kept inside the band on both sides.
+    on_sample_grid : bool
+        Allow for the sample grid (default), see :func:`catch_edge_speed`.
 
     Returns
     -------
@@ -61,11 +85,8 @@ def catch_energy_band(
 
     """
     edge = math.pi + region.half_width
-    h = region.edge_speed * (
-        1.0 - region.edge_speed * params.control_period / (2.0 * region.half_width)
-    )
     low = float(energy(edge, 0.0, params))
-    high = float(energy(edge, h, params))
+    high = float(energy(edge, catch_edge_speed(params, region, on_sample_grid), params))
     return low + margin, high - margin
 
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 
 from ..dynamics import energy_error
-from ..energy_budget import catch_energy_band
+from ..energy_budget import catch_edge_speed
 from ..feedback import FeedbackRegion
 from ..params import PendulumParams
 
@@ -29,17 +29,25 @@ class CatchWindow:
     Energy errors e = E - E_upright at the return that land in the feedback region (J).
 
     Returning toward upright at the window edge with speed s has
-    e = 1/2 m l^2 s^2 + e_edge, where e_edge = E(pi -+ w, 0) - E_upright < 0.
-    The band is :func:`~pendulum_ros.core.energy_budget.catch_energy_band` (the
-    optimiser's, sample grid included) in energy errors, ``margin`` J inside.
+    e = 1/2 m l^2 s^2 + e_edge, where e_edge = E(pi -+ w, 0) - E_upright < 0, and
+    the region admits 0 < s <= h: the band of
+    :func:`~pendulum_ros.core.energy_budget.catch_energy_band` in energy errors,
+    ``margin`` J inside it on both sides.
+
+    It is the band at the window edge itself, without the sample grid's allowance
+    (``on_sample_grid=False``, 0.011 J off the top): the learner's margin (0.05 J by
+    default) is several times that, and the learner judges a catch by the return
+    sample itself. Planning with the allowance as well moves the learned tables
+    (bench/bench_learning.py, 10 seeds: 63.5 instead of 66 trials for 0-5 rad/s, and
+    about one percentage point more cost over the bin optimum).
     """
 
     def __init__(self, params: PendulumParams, region: FeedbackRegion, margin: float):
         self.params = params
         self.edge = float(energy_error(math.pi + params.visible_half_width, 0.0, params))
-        low, high = catch_energy_band(params, region, margin)
-        self.low = low - params.upright_energy
-        self.high = high - params.upright_energy
+        h = catch_edge_speed(params, region, on_sample_grid=False)
+        self.low = self.edge + margin
+        self.high = self.edge + 0.5 * params.inertia * h**2 - margin
 
     def exit_energy(self, speed: float) -> float:
         """Return the energy error e0 (J) of a crossing at |theta'_0| = ``speed`` (rad/s)."""
