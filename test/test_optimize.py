@@ -19,12 +19,14 @@ import math
 import numpy as np
 from pendulum_ros.cli import main
 from pendulum_ros.core.cost_map import cost_maps
+from pendulum_ros.core.dynamics import energy, rk4_step
 from pendulum_ros.core.energy_budget import catch_energy_band
 from pendulum_ros.core.evaluate import evaluate_protocols
 from pendulum_ros.core.feedback import FeedbackRegion
 from pendulum_ros.core.optimize import optimize_speeds, OptimizeSettings
 from pendulum_ros.core.optimum_file import load_result, ResultFileError, save_result
 from pendulum_ros.core.params import PendulumParams
+from pendulum_ros.core.sensing import is_visible
 import pytest
 
 PARAMS = PendulumParams()
@@ -82,6 +84,33 @@ def test_catch_band_is_the_return_energies_of_the_feedback_region():
     low, high = catch_energy_band(PARAMS, FeedbackRegion.for_params(PARAMS))
     assert low == pytest.approx(10 * math.cos(0.3))
     assert high == pytest.approx(10 * math.cos(0.3) + 0.5 * 1.88**2, abs=0.02)
+
+
+def _first_sample_caught(total_energy: float, phase: float) -> bool:
+    """Coast into view toward upright with ``total_energy`` J; tell if its first sample is in."""
+    region = FeedbackRegion.for_params(PARAMS)
+
+    def speed(theta):
+        return math.sqrt(2.0 * (total_energy - float(energy(theta, 0.0, PARAMS))) / PARAMS.inertia)
+
+    edge = math.pi - region.half_width - 1e-9  # just out of view
+    theta = edge - phase * speed(edge) * PARAMS.control_period  # phase of the sample grid
+    omega = speed(theta)
+    while not is_visible(theta, PARAMS):
+        theta, omega = rk4_step(theta, omega, 0.0, PARAMS)
+    return bool(region.contains(theta, omega))
+
+
+def test_the_catch_band_allows_for_the_first_sample_lying_up_to_a_step_inside_the_edge():
+    region = FeedbackRegion.for_params(PARAMS)
+    top = catch_energy_band(PARAMS, region)[1]
+    top_at_edge = catch_energy_band(PARAMS, region, on_sample_grid=False)[1]
+    assert top_at_edge - top == pytest.approx(0.011, abs=5e-4)  # J
+    phases = np.linspace(0.0, 1.0, 50, endpoint=False)
+    # At the top of the band at the edge itself, the first sample is always past the
+    # region's slanted edge; at the top of the band on the sample grid, it never is.
+    assert not any(_first_sample_caught(top_at_edge - 1e-9, p) for p in phases)
+    assert all(_first_sample_caught(top - 1e-9, p) for p in phases)
 
 
 def test_same_seed_gives_identical_results():
