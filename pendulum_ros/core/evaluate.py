@@ -78,6 +78,29 @@ def burn_schedule_ns(
     return start, end
 
 
+def protocol_arrays(
+    boundary_speed, t1, tau
+) -> tuple[tuple[int, ...], np.ndarray, np.ndarray, np.ndarray]:
+    """
+    Return (shape, speeds, t1s, taus): the arguments broadcast together, then flat.
+
+    The input check of the exact evaluators: ValueError unless every boundary
+    speed is finite and non-zero (rad/s) and every t1 and tau finite and >= 0 (s).
+    """
+    speed, t1, tau = np.broadcast_arrays(
+        np.asarray(boundary_speed, dtype=float),
+        np.asarray(t1, dtype=float),
+        np.asarray(tau, dtype=float),
+    )
+    shape = speed.shape
+    speed, t1, tau = speed.ravel(), t1.ravel(), tau.ravel()
+    if np.any(speed == 0) or not np.all(np.isfinite(speed)):
+        raise ValueError('boundary speeds must be finite and non-zero (rad/s)')
+    if np.any(t1 < 0) or np.any(tau < 0) or not np.all(np.isfinite(t1) & np.isfinite(tau)):
+        raise ValueError('t1 and tau must be finite and >= 0 (s)')
+    return shape, speed, t1, tau
+
+
 def evaluate_protocols(
     boundary_speed,
     t1,
@@ -105,21 +128,7 @@ def evaluate_protocols(
 
     """
     region = region or FeedbackRegion.for_params(params)
-    speed, t1, tau = np.broadcast_arrays(
-        np.asarray(boundary_speed, dtype=float),
-        np.asarray(t1, dtype=float),
-        np.asarray(tau, dtype=float),
-    )
-    shape = speed.shape
-    speed, t1, tau = speed.ravel(), t1.ravel(), tau.ravel()
-    if np.any(speed == 0) or not np.all(np.isfinite(speed)):
-        raise ValueError('boundary speeds must be finite and non-zero (rad/s)')
-    if (
-        np.any(t1 < 0)
-        or np.any(tau < 0)
-        or not (np.all(np.isfinite(t1)) and np.all(np.isfinite(tau)))
-    ):
-        raise ValueError('t1 and tau must be finite and >= 0 (s)')
+    shape, speed, t1, tau = protocol_arrays(boundary_speed, t1, tau)
 
     burn_start, burn_end = burn_schedule_ns(speed, t1, tau, params)
     burn_torque = -np.sign(speed) * params.max_torque
