@@ -16,7 +16,13 @@
 
 import math
 
-from pendulum_ros.core.controller import boundary_state, FeedforwardTrigger, HybridController, Mode
+from pendulum_ros.core.controller import (
+    boundary_state,
+    FeedforwardTrigger,
+    Firing,
+    HybridController,
+    Mode,
+)
 from pendulum_ros.core.dynamics import rk4_step
 from pendulum_ros.core.params import PendulumParams
 from pendulum_ros.core.protocols import make_table
@@ -104,3 +110,12 @@ def test_the_feedback_command_is_held_between_samples_like_the_plant_holds_it():
     held = controller.feedback_command
     assert held == pytest.approx(-1.0)
     assert controller.update(1_000_000, None).torque == pytest.approx(held)
+
+
+def test_a_firing_names_the_switches_still_ahead_and_none_without_a_burn():
+    firing = Firing(2, 'U2', 2.0, 1, 1_000, 0.1, 0.2, 5_000, 9_000, 3.0)
+    assert firing.switches_after(1_000) == [5_000, 9_000]
+    assert firing.switches_after(5_000) == [9_000]  # at a switch: only the later one
+    assert firing.switches_after(9_000) == []
+    coast = Firing(0, 'U0', 0.5, -1, 1_000, 0.0, 0.0, 1_000, 1_000, 0.0)
+    assert not coast.burns and coast.switches_after(0) == []

@@ -83,6 +83,26 @@ class Firing:
     def burns(self) -> bool:
         return self.burn_end_ns > self.burn_start_ns
 
+    def switches_after(self, t_ns: int) -> list[int]:
+        """
+        Return the burn's switch times (its start, its end) later than ``t_ns``, in order.
+
+        Parameters
+        ----------
+        t_ns : int
+            A time (ns), e.g. the sample the firing was decided on.
+
+        Returns
+        -------
+        list of int
+            The times (ns) at which the torque changes after ``t_ns``; empty for a
+            firing that does not burn.
+
+        """
+        if not self.burns:
+            return []
+        return [t for t in (self.burn_start_ns, self.burn_end_ns) if t > t_ns]
+
 
 @dataclass(frozen=True)
 class SampleOutcome:
