@@ -37,6 +37,14 @@ def test_realtime_graph_catches_the_kick_lockstep_catches(ros_env, tmp_path):
     assert result.returns and result.returns[0]['in_feedback_region'], result.returns
     switches = run.summary['switches']
     assert {s['kind'] for s in switches} == {'onset', 'end'}
+    # Each switch took effect either as announced ahead or on its answer (core.timing);
+    # the burn ends 2 s before the run does, so every answer has arrived by then.
+    assert all(s['via'] in {'announced', 'answer'} for s in switches), switches
+    assert all(s['source'] == 'feedforward' for s in switches), switches
+    assert all(
+        s['arrival_error_us'] is not None and math.isfinite(s['arrival_error_us'])
+        for s in switches
+    ), switches
     # The timing error is a reported figure (bench/bench_realtime.py), not asserted.
     print('realtime switches:', switches, 'step period:', run.summary.get('step_period_us'))
 

@@ -32,6 +32,8 @@ LAYERS = ('core', 'recording', 'plotting', 'nodes', 'cli')  # bottom up
 FREE_MODULES = {'paths'}  # package-level helpers any layer may use (they import no layer)
 RCLPY_ADAPTER = 'pendulum_ros.nodes.rclpy_adapter'
 PRIVATE_RCLPY = ('rclpy.impl', 'rclpy._rclpy_pybind11', 'rclpy.wait_set')
+# rclpy entities' C handles and what is reached through them (Subscription.handle.take_message)
+PRIVATE_RCLPY_ATTRIBUTES = ('handle', 'take_message')
 ROS_MODULES = ('rclpy', 'rcl_interfaces', 'builtin_interfaces', 'rosgraph_msgs', 'std_msgs',
                'sensor_msgs', 'trajectory_msgs', 'diagnostic_msgs', 'visualization_msgs')
 MAX_MODULE_LINES = 400
@@ -89,6 +91,17 @@ def violations(module: str, source: str, is_package: bool = False) -> list[str]:
     return found
 
 
+def private_attribute_uses(module: str, source: str) -> list[str]:
+    """Every access to an rclpy-internal attribute (``x.handle``, ``x.take_message``)."""
+    if module == RCLPY_ADAPTER:
+        return []
+    return [
+        f'{module}:{node.lineno} uses .{node.attr} (rclpy internals) outside {RCLPY_ADAPTER}'
+        for node in ast.walk(ast.parse(source))
+        if isinstance(node, ast.Attribute) and node.attr in PRIVATE_RCLPY_ATTRIBUTES
+    ]
+
+
 def package_modules():
     for path in sorted(PACKAGE_ROOT.rglob('*.py')):
         yield path, module_name(path)
@@ -105,6 +118,31 @@ def test_every_import_runs_downward_and_stays_public():
     for path, module in package_modules():
         problems += violations(module, path.read_text(), path.name == '__init__.py')
     assert not problems, '\n'.join(problems)
+
+
+def test_no_rclpy_handle_is_reached_outside_the_adapter():
+    problems = []
+    for path, module in package_modules():
+        problems += private_attribute_uses(module, path.read_text())
+    assert not problems, '\n'.join(problems)
+
+
+@pytest.mark.parametrize(
+    'source',
+    [
+        'message = subscription.handle.take_message(kind, False)',
+        'wait_set.add_subscription(self.samples.handle)',
+        'take = getattr(x, "y").take_message',
+    ],
+)
+def test_the_attribute_check_catches_a_handle_outside_the_adapter(source):
+    found = private_attribute_uses('pendulum_ros.nodes.plant', source)
+    assert found and all('rclpy internals' in line for line in found), found
+    assert private_attribute_uses(RCLPY_ADAPTER, source) == []
+
+
+def test_the_attribute_check_passes_public_attributes():
+    assert private_attribute_uses('pendulum_ros.nodes.plant', 'x = node.handler.count') == []
 
 
 @pytest.mark.parametrize(

@@ -120,6 +120,17 @@ def test_a_service_request_wakes_a_wait_set_given_the_service(node):
     assert time.monotonic() - start < WAIT_NS * 1e-9 / 2  # by the request, not the timeout
 
 
+def test_the_public_attributes_the_fast_path_reads_are_what_was_created(node):
+    def on_message(message):
+        return message
+
+    subscription = node.create_subscription(Float64, TOPIC, on_message, QOS, raw=True)
+    service = node.create_service(SetParameters, '/adapter_test/set', lambda req, res: res)
+    assert subscription.callback is on_message
+    assert subscription.msg_type is Float64 and subscription.raw is True
+    assert service in list(node.services)
+
+
 def test_the_error_of_a_publisher_whose_context_is_gone_is_the_adapters(isolated_ros_world):
     context = rclpy.Context()
     rclpy.init(context=context)

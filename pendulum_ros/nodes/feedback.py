@@ -26,7 +26,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from .commands import make_command, SampleInput
 from .lifecycle import run_node
-from .parameters import declare_physical_parameters
+from .parameters import declare_physical_parameters, refuse_undeclared_parameters
 from .participant import finish_participant, ReadyAnnouncer, spin_with_sample_fast_path
 from .qos import COMMAND_QOS
 from ..core.feedback import FeedbackController
@@ -48,6 +48,7 @@ class FeedbackNode(Node):
         )
         self.samples = SampleInput(self, self.on_sample)
         self.ready = ReadyAnnouncer(self, self.command_publisher)
+        refuse_undeclared_parameters(self)
         params = self.params
         self.get_logger().info(
             f'feedback K = [{params.feedback_gain_angle:g}, {params.feedback_gain_rate:g}], '
@@ -71,7 +72,7 @@ def spin_feedback(node: FeedbackNode) -> None:
 
 def main() -> int:
     """Run the feedback node."""
-    return run_node(FeedbackNode, spin_feedback, finish=finish_participant)
+    return run_node(FeedbackNode, spin_feedback, finish=finish_participant, program='feedback')
 
 
 if __name__ == '__main__':

@@ -36,7 +36,12 @@ import yaml
 from .commands import make_command, SampleInput
 from .events import firing_event, status_array
 from .lifecycle import run_node
-from .parameters import add_validator, declare_physical_parameters, string_descriptor
+from .parameters import (
+    add_validator,
+    declare_physical_parameters,
+    refuse_undeclared_parameters,
+    string_descriptor,
+)
 from .participant import finish_participant, ReadyAnnouncer, spin_with_sample_fast_path
 from .qos import COMMAND_QOS, EVENTS_QOS, TABLE_QOS
 from .timers import DeadlineTimers
@@ -79,6 +84,7 @@ class FeedforwardNode(Node):
         self.ready = ReadyAnnouncer(
             self, self.command_publisher, [self.event_publisher], self.answer
         )
+        refuse_undeclared_parameters(self)
         self.get_logger().info(
             f'protocol table {table_file}: {self.describe_table(self.trigger.table)}'
         )
@@ -194,7 +200,9 @@ def spin_feedforward(node: FeedforwardNode) -> None:
 
 def main() -> int:
     """Run the feedforward node."""
-    return run_node(FeedforwardNode, spin_feedforward, finish=finish_participant)
+    return run_node(
+        FeedforwardNode, spin_feedforward, finish=finish_participant, program='feedforward'
+    )
 
 
 if __name__ == '__main__':

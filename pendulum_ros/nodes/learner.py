@@ -47,7 +47,7 @@ from .events import status_array, trial_event
 from .learner_parameters import declare_learner_parameters
 from .learner_tables import TableHandshake, write_session_files
 from .lifecycle import run_node
-from .parameters import declare_physical_parameters
+from .parameters import declare_physical_parameters, refuse_undeclared_parameters
 from .participant import (
     declare_recorder_wait,
     finish_participant,
@@ -72,6 +72,8 @@ class LearnerNode(Node):
         super().__init__('learner')
         self.params = declare_physical_parameters(self)
         settings = declare_learner_parameters(self)
+        declare_recorder_wait(self)  # read by the ready announcer, once the table is in place
+        refuse_undeclared_parameters(self)
         self.config = settings.config
         self.state_file = settings.state_file
         self.output_dir = settings.output_dir
@@ -89,7 +91,6 @@ class LearnerNode(Node):
             DiagnosticArray, LEARNER_EVENTS_TOPIC, EVENTS_QOS
         )
         self.table_publisher = self.create_publisher(String, TABLE_TOPIC, TABLE_QOS)
-        declare_recorder_wait(self)  # read by the ready announcer, once the table is in place
         self.tables = TableHandshake(self, settings.feedforward_node)
         self.samples = SampleInput(self, self.on_sample)
         # Ready only once the feedforward node uses our table: the first sample must meet it.
@@ -227,7 +228,7 @@ def spin_learner(node: LearnerNode) -> None:
 
 def main() -> int:
     """Run the learner node."""
-    return run_node(LearnerNode, spin_learner, finish=finish_participant)
+    return run_node(LearnerNode, spin_learner, finish=finish_participant, program='learner')
 
 
 if __name__ == '__main__':

@@ -29,10 +29,10 @@ from rcl_interfaces.msg import ParameterType
 from rclpy.node import Node
 
 from .parameters import (
-    add_validator,
     float_descriptor,
     int_descriptor,
     plain_descriptor,
+    refuse_invalid_values,
     string_descriptor,
 )
 from ..core.errors import PendulumError
@@ -95,14 +95,6 @@ def check_directory(value) -> str | None:
 
 def declare_learner_parameters(node: Node) -> LearnerSettings:
     """Declare the learner's parameters on ``node`` and return them checked."""
-    add_validator(
-        node,
-        {
-            'strategy': check_strategy,
-            'state_file': check_writable_file,
-            'output_dir': check_directory,
-        },
-    )
     declare = node.declare_parameter
     for name, default, text in (
         ('v_min', 0.0, 'lowest boundary speed to learn'),
@@ -161,6 +153,15 @@ def declare_learner_parameters(node: Node) -> LearnerSettings:
             ParameterType.PARAMETER_BOOL,
             'exit once every bin is learned and the pendulum is caught',
         ),
+    )
+    # Read-only: checked once, here; a value refused is this start's one line.
+    refuse_invalid_values(
+        node,
+        {
+            'strategy': check_strategy,
+            'state_file': check_writable_file,
+            'output_dir': check_directory,
+        },
     )
     return read_learner_parameters(node)
 

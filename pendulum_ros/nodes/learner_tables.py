@@ -15,13 +15,12 @@
 """
 The learner's tables: handed to the feedforward node, and written at the end of a session.
 
-The feedforward node loads the table the learner plans with
-
-through that node's standard parameter service (``<feedforward_node>/set_parameters``,
-``table_file`` = a YAML file just written); the caller goes on only once the service
-has replied, so the trigger decides the next crossing with the table the reference
-would use (docs/learning.md, "Determinism"). At the end the learned and the minimal
-table and the session's summary are written into the output folder
+The feedforward node loads the table the learner plans with through that node's
+standard parameter service (``<feedforward_node>/set_parameters``, ``table_file``
+= a YAML file just written); the caller goes on only once the service has
+replied, so the trigger decides the next crossing with the table the reference
+would use (docs/learning.md, "Determinism"). At the end the learned and the
+minimal table and the session's summary are written into the output folder
 (:func:`write_session_files`).
 """
 

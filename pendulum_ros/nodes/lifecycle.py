@@ -27,7 +27,6 @@ meets a context shut down under it.
 
 from __future__ import annotations
 
-from pathlib import Path
 import signal
 import sys
 import time
@@ -104,19 +103,30 @@ def wait_for_acks(publishers: Iterable, budget: float = FLUSH_BUDGET) -> float:
     return time.monotonic() - start
 
 
+def rcl_error_line(error: Exception) -> str:
+    """Return an rcl error as one line, without rcl's source locations (``, at /...``)."""
+    text = ' '.join(str(error).split())
+    return text.split(', at /', 1)[0].rstrip()
+
+
 def run_node(
     factory: Callable[[], Node],
     spin: Callable[[Node], None] | None = None,
     finish: Callable[[Node], None] | None = None,
     own_signals: bool | None = None,
+    *,
+    program: str,
 ) -> int:
     """
     Run one node process; return its exit status.
 
-    Initialise rclpy (:func:`init_rclpy`), make the node, spin it (``rclpy.spin`` or
-    ``spin(node)``), then ``finish(node)``; always destroy it; no traceback on
+    Initialise rclpy (:func:`init_rclpy`), make the node, spin it (``rclpy.spin``
+    or ``spin(node)``), then ``finish(node)``; always destroy it; no traceback on
     Ctrl-C. A bad start-up value (an error of ours, a refused parameter, an output
-    that exists already) is one line on stderr and exit status 2.
+    that exists already, arguments rcl cannot parse) is one line
+    ``<program>: error: ...`` on stderr and exit status 2. ``program``: the
+    executable's name (setup.py's console script), the same whether the node runs
+    as ``ros2 run pendulum_ros <program>`` or ``python -m``.
 
     With ``own_signals`` (implied by a ``finish``) ``spin`` must return or raise
     ``ExternalShutdownException`` soon after :func:`stop_requested` (the
@@ -125,7 +135,11 @@ def run_node(
     """
     if own_signals is None:
         own_signals = finish is not None
-    init_rclpy(own_signals, sys.argv)
+    try:
+        init_rclpy(own_signals, sys.argv)
+    except RCLError as error:  # rcl has logged its own line already
+        print(f'{program}: error: {rcl_error_line(error)}', file=sys.stderr)
+        return 2
     node = None
     try:
         node = factory()
@@ -135,7 +149,7 @@ def run_node(
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (PendulumError, ParameterException, FileExistsError) as error:
-        print(f'{Path(sys.argv[0]).name}: error: {error}', file=sys.stderr)
+        print(f'{program}: error: {error}', file=sys.stderr)
         return 2
     finally:
         if node is not None:

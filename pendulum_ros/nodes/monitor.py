@@ -31,7 +31,11 @@ from sensor_msgs.msg import JointState
 from .commands import time_to_ns
 from .events import read_firing_event
 from .lifecycle import run_node
-from .parameters import declare_physical_parameters, string_descriptor
+from .parameters import (
+    declare_physical_parameters,
+    refuse_undeclared_parameters,
+    string_descriptor,
+)
 from .qos import EVENTS_QOS, GROUND_TRUTH_QOS, KICK_QOS, SENSOR_QOS
 from ..core.feedback import FeedbackRegion
 from ..core.graph_result import FiredEvent, graph_result
@@ -58,6 +62,7 @@ class MonitorNode(Node):
             '',
             string_descriptor('the table the feedforward node uses (for the summary header)'),
         )
+        refuse_undeclared_parameters(self)
         self.table_path = self.get_parameter('table_file').value or str(default_table_file())
         self.table = load_table(self.table_path)
         self.region = FeedbackRegion.for_params(self.params)
@@ -138,7 +143,7 @@ def spin_monitor(node: MonitorNode) -> None:
 
 def main() -> int:
     """Run the monitor node."""
-    return run_node(MonitorNode, spin_monitor)
+    return run_node(MonitorNode, spin_monitor, program='monitor')
 
 
 if __name__ == '__main__':

@@ -242,7 +242,7 @@ def spin_plant(node: PlantNode) -> None:
 
 def main() -> int:
     """Run the plant node (its own signal handling: an interrupted run still flushes)."""
-    return run_node(PlantNode, spin_plant, own_signals=True)
+    return run_node(PlantNode, spin_plant, own_signals=True, program='plant')
 
 
 if __name__ == '__main__':

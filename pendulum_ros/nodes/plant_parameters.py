@@ -29,11 +29,11 @@ from rcl_interfaces.msg import ParameterType
 from rclpy.node import Node
 
 from .parameters import (
-    add_validator,
     declare_physical_parameters,
     float_descriptor,
     int_descriptor,
     plain_descriptor,
+    refuse_undeclared_parameters,
     string_descriptor,
 )
 from ..core.errors import ParameterError
@@ -151,7 +151,7 @@ def declare_plant_parameters(node: Node) -> PlantSettings:
             100,
         ),
     )
-    add_validator(node, {})
+    refuse_undeclared_parameters(node)
     return read_plant_parameters(node, params)
 
 

@@ -22,7 +22,11 @@ of that round trip. The nodes' fast paths instead wait on one wait set over just
 the subscriptions they need, built once, and take each message straight from its
 subscription.
 
-What it relies on (none of it public API; checked with ros-jazzy-rclpy 7.1.6):
+Checked with the wheel ros-jazzy-rclpy 7.1.6 (pinned in requirements.txt); the
+rclpy distribution that wheel installs reports 7.1.5
+(``importlib.metadata.version('rclpy')``). Both numbers name the same code.
+
+What it relies on that is not public API:
 
 * ``rclpy.impl.implementation_singleton.rclpy_implementation.WaitSet``, built
   ``WaitSet(subscriptions, guard_conditions, timers, clients, services, events,
@@ -34,6 +38,13 @@ What it relies on (none of it public API; checked with ros-jazzy-rclpy 7.1.6):
   ``(message, info)`` or None when nothing is queued (``raw``: the CDR bytes);
 * ``rclpy_implementation.RCLError``, what a publisher of a context already shut
   down raises (:data:`RCLError`).
+
+Public attributes the fast paths rely on (documented rclpy, but read here
+rather than through the executor): ``Subscription.msg_type`` and
+``Subscription.raw`` (what :func:`take` asks for), ``Subscription.callback``
+(``participant.spin_with_sample_fast_path`` calls it with each taken sample) and
+``Node.services`` (the node's services, given to the wait set so that a
+parameter request wakes it).
 
 The message taken is exactly what the executor would have passed to the
 subscription's callback; the callers call that callback themselves, so a message

@@ -41,12 +41,12 @@ import re
 import struct
 import time
 
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from .lifecycle import run_node, stop_requested
+from .parameters import read_only_descriptor, refuse_undeclared_parameters
 from .recorded_topics import (
     first_field_is_header,
     message_class,
@@ -54,6 +54,7 @@ from .recorded_topics import (
     parse_topic_entry,
     recording_qos,
 )
+from ..core.errors import ParameterError
 from ..recording.bag import default_run_name, RunWriter
 from ..recording.mcap import ChunkPolicy
 from ..recording.schema import message_definition, SchemaError
@@ -65,6 +66,20 @@ DRAIN_SILENCE = 0.05  # s without a new message after which the drain ends
 SPIN_PERIOD = 0.05  # s: how often the recording loop looks for a stop signal
 # header.stamp in a little-endian CDR message, right after the 4-byte encapsulation header
 _STAMP = struct.Struct('<iI')
+RECORDER_PARAMETERS = (  # (name, default, description); all read-only
+    ('output', '', 'run folder to create (default runs/run_<date-time>/)'),
+    (
+        'topics',
+        [''],
+        "topics: '/name', or '/name:pkg/msg/Type[:transient_local,best_effort]' "
+        'to subscribe before the publisher exists; empty: all',
+    ),
+    ('discover', True, 'also record every topic that appears in the graph'),
+    ('exclude', list(DEFAULT_EXCLUDE), 'regexes of topics never recorded'),
+    ('discovery_period', 0.1, 's between graph scans'),
+    ('chunk_bytes', 512 * 1024, 'uncompressed bytes per MCAP chunk'),
+    ('chunk_age', 0.5, 's after which an open chunk is written (kill -9 loses at most this)'),
+)
 
 
 def default_output_folder() -> Path:
@@ -73,52 +88,32 @@ def default_output_folder() -> Path:
     return root / 'runs' / default_run_name()
 
 
-def read_only(description: str) -> ParameterDescriptor:
-    """Return the descriptor of a read-only parameter (its type is its default's)."""
-    return ParameterDescriptor(description=description, read_only=True)
-
-
 class RecorderNode(Node):
     """Records raw CDR of the graph's topics into one run folder."""
 
     def __init__(self):
         super().__init__('recorder')
-        self.declare_parameter(
-            'output', '', read_only('run folder to create (default runs/run_<date-time>/)')
-        )
-        self.declare_parameter(
-            'topics',
-            [''],
-            read_only(
-                "topics: '/name', or '/name:pkg/msg/Type[:transient_local,best_effort]' "
-                'to subscribe before the publisher exists; empty: all'
-            ),
-        )
-        self.declare_parameter(
-            'discover', True, read_only('also record every topic that appears in the graph')
-        )
-        self.declare_parameter(
-            'exclude', list(DEFAULT_EXCLUDE), read_only('regexes of topics never recorded')
-        )
-        self.declare_parameter('discovery_period', 0.1, read_only('s between graph scans'))
-        self.declare_parameter(
-            'chunk_bytes', 512 * 1024, read_only('uncompressed bytes per MCAP chunk')
-        )
-        self.declare_parameter(
-            'chunk_age',
-            0.5,
-            read_only('s after which an open chunk is written (kill -9 loses at most this)'),
-        )
+        for name, default, description in RECORDER_PARAMETERS:
+            self.declare_parameter(name, default, read_only_descriptor(description))
+        # Before the run folder exists: a refused start leaves nothing half-written.
+        refuse_undeclared_parameters(self)
         output = self.get_parameter('output').value or str(default_output_folder())
         entries = [t for t in self.get_parameter('topics').value if t]
         self.discover = bool(self.get_parameter('discover').value) or not entries
-        self.exclude = [re.compile(p) for p in self.get_parameter('exclude').value if p]
+        try:
+            self.exclude = [re.compile(p) for p in self.get_parameter('exclude').value if p]
+        except re.error as error:
+            raise ParameterError(f"parameter 'exclude': bad regex {error.pattern!r}: {error}")
         self.sim_time = bool(self.get_parameter('use_sim_time').value)
         policy = ChunkPolicy(
             max_bytes=int(self.get_parameter('chunk_bytes').value),
             max_age=float(self.get_parameter('chunk_age').value),
         )
-        self.run = RunWriter(Path(output), policy)
+        try:
+            self.run = RunWriter(Path(output), policy)
+        except OSError as error:  # exists already, or cannot be created
+            reason = str(error) if isinstance(error, FileExistsError) else error.strerror
+            raise ParameterError(f"parameter 'output' = {output!r}: {reason}") from error
         self.wanted: dict[str, str | None] = {}
         self.flags: dict[str, set[str]] = {}
         for entry in entries:
@@ -240,7 +235,7 @@ def main() -> int:
     rclpy's default handler would shut the context down first, and the queued
     messages could no longer be taken.
     """
-    return run_node(RecorderNode, spin_recorder, own_signals=True)
+    return run_node(RecorderNode, spin_recorder, own_signals=True, program='recorder')
 
 
 if __name__ == '__main__':

@@ -29,7 +29,7 @@ REPLAY_DEPTH = 1000  # publisher history: a listener that lags a little still ge
 
 
 class Replayer:
-    """Publishers for the recorded topics of one run; SIGINT/SIGTERM stop a replay."""
+    """Publishers for the recorded topics of one run; SIGINT/SIGTERM stop the replay."""
 
     def __init__(self, mcap, topics: set[str]):
         init_rclpy(own_signals=True)
@@ -46,7 +46,12 @@ class Replayer:
 
     @property
     def stopped(self) -> bool:
-        """Return True once SIGINT or SIGTERM arrived."""
+        """
+        Return True once SIGINT or SIGTERM reached this process.
+
+        Per process, not per replayer: signal handlers are the process's (the CLI
+        makes one Replayer per process).
+        """
         return stop_requested()
 
     def wait_for_subscribers(self, count: int, timeout: float = 10.0) -> None:
@@ -69,9 +74,8 @@ class Replayer:
             delay = target - time.monotonic()
             if delay > 0.002:
                 time.sleep(delay - 0.001)
-            while (
-                time.monotonic() < target
-            ):  # the last millisecond spun: sleep() overshoots by ~100 us
+            # The last millisecond is spun: sleep() overshoots by about 100 us.
+            while time.monotonic() < target:
                 pass
             self.publishers[message.channel_id].publish(message.data)
             lateness.append(time.monotonic() - target)
