@@ -86,8 +86,8 @@ class Recorder:
         from pendulum_ros.core import topics
         from pendulum_ros.core.graph_result import FiredEvent
         from pendulum_ros.nodes import qos
-        from pendulum_ros.nodes.commands import time_to_ns
         from pendulum_ros.nodes.events import read_firing_event
+        from pendulum_ros.nodes.messages import time_to_ns
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from sensor_msgs.msg import JointState

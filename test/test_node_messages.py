@@ -25,7 +25,14 @@ import math
 
 from pendulum_ros.core.controller import Firing
 from pendulum_ros.core.learning import Trial
-from pendulum_ros.nodes.commands import (
+from pendulum_ros.nodes.events import (
+    firing_event,
+    read_firing_event,
+    read_trial_event,
+    status_array,
+    trial_event,
+)
+from pendulum_ros.nodes.messages import (
     AWAIT_NEAR_EDGE,
     make_command,
     ns_to_time,
@@ -34,13 +41,6 @@ from pendulum_ros.nodes.commands import (
     read_next_effort,
     read_sample,
     time_to_ns,
-)
-from pendulum_ros.nodes.events import (
-    firing_event,
-    read_firing_event,
-    read_trial_event,
-    status_array,
-    trial_event,
 )
 import pytest
 from sensor_msgs.msg import JointState

@@ -31,6 +31,7 @@ DISTURBANCE_TOPIC = '/pendulum/disturbance'  # JointState: each kick as the plan
 EVENTS_TOPIC = '/pendulum/feedforward/events'  # DiagnosticArray: one per firing
 LEARNER_EVENTS_TOPIC = '/pendulum/learner/events'  # DiagnosticArray: one per trial
 TABLE_TOPIC = '/pendulum/protocol_table'  # std_msgs/String: the table in force, as YAML
+CLOCK_TOPIC = '/clock'  # rosgraph_msgs/Clock: sim time, published by the lockstep plant
 COMMAND_PREFIX = '/pendulum/command/'  # + source: trajectory_msgs/JointTrajectory
 
 

@@ -25,13 +25,13 @@ Thin rclpy nodes over the ROS-free core; topic contract in docs/graph.md.
 | ``recorder``   | recorder    | every topic, raw CDR, to an MCAP run folder             |
 
 What they share, one module per job: ``qos`` (the QoS profiles; topic names are in
-``core.topics``), ``commands`` (samples in, the JointTrajectory command codec),
+``core.topics``), ``messages`` (samples in, the JointTrajectory command codec),
 ``events`` (firings, tables and trials as DiagnosticArray), ``parameters``
 (descriptors, validation), ``lifecycle`` (a node process's start and stop),
 ``participant`` (the controllers' start-up handshake and sample fast path),
 ``timers`` (deadline timers on ROS time) and ``rclpy_adapter``, the one module
 that uses rclpy internals. The plant's loops are ``plant_lockstep`` and
-``plant_realtime``; ``plant_parameters``, ``learner_parameters`` and
-``learner_tables`` hold the rest of those two nodes; ``recorded_topics`` and
-``replayer`` serve the recorder and ``pendulum-ros replay``.
+``plant_realtime``, their shared start ``plant_start``; ``plant_parameters``,
+``learner_parameters`` and ``learner_tables`` hold the rest of those two nodes;
+``recorded_topics`` and ``replayer`` serve the recorder and ``pendulum-ros replay``.
 """

@@ -27,9 +27,10 @@ import json
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-from .commands import ns_to_time
+from .messages import ns_to_time
 from ..core.controller import Firing
 from ..core.learning import Trial
+from ..core.topics import JOINT_NAME
 
 
 def status_array(
@@ -42,7 +43,7 @@ def status_array(
         DiagnosticStatus(
             level=level,
             name=f'pendulum/{source}',
-            hardware_id='pendulum_joint',
+            hardware_id=JOINT_NAME,
             message=message,
             values=[KeyValue(key=k, value=v) for k, v in values.items()],
         )

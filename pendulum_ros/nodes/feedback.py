@@ -24,8 +24,8 @@ from __future__ import annotations
 from rclpy.node import Node
 from trajectory_msgs.msg import JointTrajectory
 
-from .commands import make_command, SampleInput
 from .lifecycle import run_node
+from .messages import make_command, SampleInput
 from .parameters import declare_physical_parameters, refuse_undeclared_parameters
 from .participant import finish_participant, ReadyAnnouncer, spin_with_sample_fast_path
 from .qos import COMMAND_QOS

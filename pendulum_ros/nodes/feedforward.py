@@ -33,9 +33,9 @@ from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 import yaml
 
-from .commands import make_command, SampleInput
 from .events import firing_event, status_array
 from .lifecycle import run_node
+from .messages import make_command, SampleInput
 from .parameters import (
     add_validator,
     declare_physical_parameters,
@@ -44,7 +44,7 @@ from .parameters import (
 )
 from .participant import finish_participant, ReadyAnnouncer, spin_with_sample_fast_path
 from .qos import COMMAND_QOS, EVENTS_QOS, TABLE_QOS
-from .timers import DeadlineTimers
+from .timers import DeadlineTimers, node_now_ns
 from ..core.controller import FeedforwardTrigger
 from ..core.errors import TableError
 from ..core.lockstep import near_edge_answer_owed
@@ -100,7 +100,9 @@ class FeedforwardNode(Node):
 
     def table_event(self, level: bytes, message: str, values: dict[str, str]) -> None:
         """Publish a table event (accepted or refused) on the events topic."""
-        self.event_publisher.publish(status_array(self.now_ns(), SOURCE, level, message, values))
+        self.event_publisher.publish(
+            status_array(node_now_ns(self), SOURCE, level, message, values)
+        )
 
     def use_table(self, table: ProtocolTable, origin: str) -> None:
         """Use ``table`` from the next crossing on; say so."""
@@ -145,10 +147,6 @@ class FeedforwardNode(Node):
 
     # --- samples and timers --------------------------------------------------------------
 
-    def now_ns(self) -> int:
-        """Return the node's ROS time in ns."""
-        return self.get_clock().now().nanoseconds
-
     def on_sample(self, sample: Measurement) -> None:
         """Ask the trigger; at a firing publish its event and arm the burn's deadlines."""
         sample_ns = sample.t_ns
@@ -157,11 +155,9 @@ class FeedforwardNode(Node):
             self.burn_timers.cancel_all()
         if outcome.fired is not None:
             self.event_publisher.publish(firing_event(outcome.fired, 'fired', sample_ns))
-            if outcome.fired.burns:
-                now = self.now_ns()
-                for deadline in (outcome.fired.burn_start_ns, outcome.fired.burn_end_ns):
-                    if deadline > sample_ns:
-                        self.burn_timers.at(deadline, self.answer, now)
+            now = node_now_ns(self)
+            for deadline in outcome.fired.switches_after(sample_ns):
+                self.burn_timers.at(deadline, self.answer, now)
         # Answers that say "0 N m, no wake-up" on samples the plant does not wait on are
         # left out (core.lockstep.near_edge_answer_owed): one message per sample less.
         holds = self.trigger.holds_action_at(sample_ns)

@@ -42,11 +42,11 @@ from rclpy.node import Node
 from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
-from .commands import make_command, SampleInput
 from .events import status_array, trial_event
 from .learner_parameters import declare_learner_parameters
 from .learner_tables import TableHandshake, write_session_files
 from .lifecycle import run_node
+from .messages import make_command, SampleInput
 from .parameters import declare_physical_parameters, refuse_undeclared_parameters
 from .participant import (
     declare_recorder_wait,
@@ -141,7 +141,7 @@ class LearnerNode(Node):
                     'every bin is done, but the learned table has not caught the pendulum in '
                     f'{MAX_TRIPS_AFTER_DONE} trips; ending anyway'
                 )
-            self.finish(t_ns)
+            self.end_session(t_ns)
         elif learner.table_version != self.tables.pushed_version:
             self.tables.push(learner.table, learner.table_version, partial(self.answer, t_ns))
         else:
@@ -188,7 +188,7 @@ class LearnerNode(Node):
             self.get_logger().info(event.status[0].message)
         self.trials_saved += len(new_trials)
 
-    def finish(self, t_ns: int) -> None:
+    def end_session(self, t_ns: int) -> None:
         """Write and publish the learned table; answer, and exit, once the trigger has it."""
         self.done = True
         table = self.learner.learned_table()
@@ -214,7 +214,7 @@ class LearnerNode(Node):
 
         self.tables.push(table, -1, after)
 
-    def exit_when_done(self) -> bool:
+    def should_stop(self) -> bool:
         """Return True once the session ended and the node is to exit."""
         return self.exit_requested
 
@@ -222,7 +222,7 @@ class LearnerNode(Node):
 def spin_learner(node: LearnerNode) -> None:
     """Spin the node with its samples on the fast path until it is done."""
     spin_with_sample_fast_path(
-        node, node.samples.subscription, node.needs_executor, stop=node.exit_when_done
+        node, node.samples.subscription, node.needs_executor, stop=node.should_stop
     )
 
 

@@ -28,9 +28,9 @@ import rclpy
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from .commands import time_to_ns
 from .events import read_firing_event
 from .lifecycle import run_node
+from .messages import time_to_ns
 from .parameters import (
     declare_physical_parameters,
     refuse_undeclared_parameters,

@@ -51,10 +51,12 @@ from rclpy.node import Node
 from rclpy.subscription import Subscription
 from rosgraph_msgs.msg import Clock as ClockMessage
 
-from .commands import make_command, time_to_ns
 from .lifecycle import stop_requested, wait_for_acks
+from .messages import make_command, time_to_ns
 from .parameters import int_descriptor
 from .rclpy_adapter import SubscriptionWaitSet, take
+from .timers import node_now_ns
+from ..core.topics import CLOCK_TOPIC
 
 POLL_PERIOD = 0.02  # s, wall clock
 IDLE_WAIT_NS = 10_000_000  # ns (wall): with no sample for this long, the executor serves the rest
@@ -104,7 +106,7 @@ class ReadyAnnouncer:
         self.done = False
         self.said_waiting = False
         self.clock_subscription = (
-            node.create_subscription(ClockMessage, '/clock', self.on_clock, 1)
+            node.create_subscription(ClockMessage, CLOCK_TOPIC, self.on_clock, 1)
             if self.sim_time
             else None
         )
@@ -119,10 +121,7 @@ class ReadyAnnouncer:
     def clock_live(self) -> bool:
         if not self.sim_time:
             return True
-        return (
-            self.first_clock_ns is not None
-            and self.node.get_clock().now().nanoseconds >= self.first_clock_ns
-        )
+        return self.first_clock_ns is not None and node_now_ns(self.node) >= self.first_clock_ns
 
     def matched(self) -> bool:
         """Return True once the plant and the recorders are matched to the node's publishers."""
@@ -146,7 +145,7 @@ class ReadyAnnouncer:
                 )
             return
         self.done = True
-        now_ns = self.node.get_clock().now().nanoseconds
+        now_ns = node_now_ns(self.node)
         if self.first_answer is not None:
             self.first_answer(now_ns)
         else:
@@ -167,7 +166,16 @@ class ReadyAnnouncer:
 
 
 def finish_participant(node: Node) -> None:
-    """``run_node``'s ``finish`` for a participant whose announcer is ``node.ready``."""
+    """
+    Finish a participant (``run_node``'s ``finish``): its ``samples`` and its ``ready``.
+
+    Says, in one line, how many malformed samples were dropped, if any were.
+    """
+    samples = getattr(node, 'samples', None)
+    if samples is not None and samples.dropped:
+        node.get_logger().warning(
+            f'dropped {samples.dropped} malformed sample(s) on {samples.subscription.topic_name}'
+        )
     announcer = getattr(node, 'ready', None)
     if announcer is not None:
         announcer.flush()

@@ -47,16 +47,18 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Header
 from trajectory_msgs.msg import JointTrajectory
 
-from .commands import ns_to_time, read_await_policy, read_command, read_next_effort
 from .lifecycle import run_node, wait_for_acks
-from .plant_lockstep import CLOCK_PERIOD_NS, run_lockstep
+from .messages import ns_to_time, read_await_policy, read_command, read_next_effort
+from .plant_lockstep import CLOCK_PERIOD_NS, LockstepLoop
 from .plant_parameters import declare_plant_parameters
-from .plant_realtime import on_liveliness, run_realtime
+from .plant_realtime import on_liveliness, RealtimeLoop
 from .qos import CLOCK_QOS, COMMAND_QOS, GROUND_TRUTH_QOS, KICK_QOS, SENSOR_QOS
+from .timers import node_now_ns
 from ..core.lockstep import CommandBook
 from ..core.plant import Plant, steps_for
 from ..core.timing import RealtimeStats
 from ..core.topics import (
+    CLOCK_TOPIC,
     command_topic,
     DISTURBANCE_TOPIC,
     GROUND_TRUTH_TOPIC,
@@ -84,7 +86,7 @@ class PlantNode(Node):
         )
         self.disturbance_publisher = self.create_publisher(JointState, DISTURBANCE_TOPIC, KICK_QOS)
         self.clock_publisher = (
-            None if realtime else self.create_publisher(ClockMessage, '/clock', CLOCK_QOS)
+            None if realtime else self.create_publisher(ClockMessage, CLOCK_TOPIC, CLOCK_QOS)
         )
         self.command_subscriptions = {
             source: self.create_subscription(
@@ -104,16 +106,10 @@ class PlantNode(Node):
         self.truth = JointState(name=[JOINT_NAME], position=[0.0], velocity=[0.0], effort=[0.0])
         self.origin_ns = 0  # ROS time of tick 0 (0 in lockstep, system time in realtime)
         self.stats = {'samples': 0, 'stale': [], 'kicks': []}
-        self.awaited = dict.fromkeys(self.book.sources, 0)  # sample answers waited for
-        self.skipped = dict.fromkeys(self.book.sources, 0)  # samples a near-edge one was not
+        # Fed by on_command (when each answer arrived), so the node's, not the loop's.
         self.timing = RealtimeStats(self.params.control_period_ns) if realtime else None
-        self.started_wall = None
-        self.last_clock_ns = -CLOCK_PERIOD_NS
+        self.last_clock_ns = -CLOCK_PERIOD_NS  # the latest /clock published (lockstep)
         self.get_logger().info(settings.describe())
-
-    def now_ns(self) -> int:
-        """Return the node's ROS time in ns."""
-        return self.get_clock().now().nanoseconds
 
     # --- inputs -------------------------------------------------------------------------
 
@@ -126,7 +122,7 @@ class PlantNode(Node):
             return
         if self.timing is not None:
             announced = self.book.sources[source].next_wake_ns
-            self.timing.answer_arrived(source, stamp_ns, self.now_ns(), announced, effort)
+            self.timing.answer_arrived(source, stamp_ns, node_now_ns(self), announced, effort)
         event = self.book.receive(
             source,
             stamp_ns,
@@ -153,7 +149,7 @@ class PlantNode(Node):
         self.clock_publisher.publish(ClockMessage(clock=ns_to_time(t_ns)))
         self.last_clock_ns = t_ns
 
-    def begin(self):
+    def begin_tick(self):
         """Start the tick: kicks due, observe; return (measurement or None, stamp)."""
         kick, measurement = self.plant.begin_tick()
         stamp = ns_to_time(self.origin_ns + self.plant.t_ns)
@@ -176,7 +172,7 @@ class PlantNode(Node):
             )
         )
 
-    def finish(self, stamp) -> None:
+    def end_tick(self, stamp) -> None:
         """End the tick: publish the ground truth, integrate with the saturated sum held."""
         torque = self.book.torque()
         truth = self.truth
@@ -198,9 +194,14 @@ class PlantNode(Node):
             [self.truth_publisher, self.sample_publisher, self.disturbance_publisher]
         )
 
-    def summary(self) -> dict:
-        """Return the run's figures (the PLANT_SUMMARY line)."""
-        wall = time.monotonic() - self.started_wall if self.started_wall else 0.0
+    def summary(self, started_wall: float | None, loop_figures: dict) -> dict:
+        """
+        Return the run's figures (the PLANT_SUMMARY line).
+
+        ``started_wall``: time.monotonic() at tick 0 (None: no tick ran);
+        ``loop_figures``: the clock mode's loop's counts.
+        """
+        wall = time.monotonic() - started_wall if started_wall else 0.0
         simulated = self.plant.t_ns * 1e-9
         result = {
             'mode': self.mode,
@@ -211,8 +212,7 @@ class PlantNode(Node):
             'samples': self.stats['samples'],
             'kicks': self.stats['kicks'],
             'stale': self.stats['stale'],
-            'awaited_sample_answers': self.awaited,
-            'skipped_sample_answers': self.skipped,
+            **loop_figures,
             'final_state': {'theta': self.plant.theta % (2 * math.pi), 'omega': self.plant.omega},
             'final_theta_unwrapped': self.plant.theta,
             'origin_ns': self.origin_ns,
@@ -226,10 +226,11 @@ def spin_plant(node: PlantNode) -> None:
     """Run the node's clock mode; always print the summary and flush."""
     executor = SingleThreadedExecutor()
     executor.add_node(node)
+    loop = (LockstepLoop if node.mode == 'lockstep' else RealtimeLoop)(node, executor)
     try:
-        (run_lockstep if node.mode == 'lockstep' else run_realtime)(node, executor)
+        loop.run()
     finally:
-        summary = node.summary()  # the run's wall time, not the exit's
+        summary = node.summary(loop.started_wall, loop.figures())  # the run's wall time
         flushed = node.flush()
         node.get_logger().info(
             f'stopped at t = {summary["simulated_s"]:.3f} s after {summary["ticks"]} ticks, '

@@ -15,10 +15,9 @@
 """
 The lockstep plant's loop: sim time advances only once every due source answered.
 
-The start (:func:`handshake`, also the realtime loop's) waits until every source
-has seen ``/clock`` and answered, and the recorders are matched. Then per tick:
-phase 1, the wake-ups due at this tick fire on its ``/clock`` and are waited for;
-phase 2, the sample (if visible) is published and the sources due on it
+After the start-up handshake (:mod:`.plant_start`), per tick: phase 1, the
+wake-ups due at this tick fire on its ``/clock`` and are waited for; phase 2, the
+sample (if visible) is published and the sources due on it
 (``CommandBook.awaited_on_sample``) are waited for. A source that does not answer
 within ``stale_timeout`` (wall) is declared stale: its command is zeroed and the run
 goes on without it.
@@ -31,84 +30,46 @@ round trip's cost. Kicks and parameter services are served every few ticks inste
 
 from __future__ import annotations
 
-import math
 import time
+from typing import TYPE_CHECKING
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from .lifecycle import stop_requested
-from .rclpy_adapter import SubscriptionWaitSet, take
+from .plant_start import handshake, REPUBLISH_PERIOD, SPIN_EVERY_TICKS, take_commands
+from .rclpy_adapter import SubscriptionWaitSet
+
+if TYPE_CHECKING:
+    from .plant import PlantNode
 
 CLOCK_PERIOD_NS = 10_000_000  # ns of sim time between /clock messages while integrating freely
-REPUBLISH_PERIOD = 0.1  # s wall: /clock is re-sent while waiting (rclpy subscribes best-effort)
-SPIN_EVERY_TICKS = 20  # ticks: kicks and parameter services are served this often
-HANDSHAKE_POLL = 0.02  # s wall between looks at the graph during the start-up handshake
-HANDSHAKE_LOG_PERIOD = 5.0  # s wall between "waiting for" lines
-
-
-def handshake(node, executor: SingleThreadedExecutor) -> None:
-    """
-    Wait (wall clock) until every source answered and the recorders are matched.
-
-    In lockstep the plant re-sends ``/clock`` at 0 meanwhile: a source may only answer
-    once it runs on sim time (nobody may run on system time).
-    """
-    wanted_truth = node.get_parameter('wait_for_recorders').value
-    last_send = last_log = -math.inf
-    start = time.monotonic()
-    while True:
-        now = time.monotonic()
-        if node.clock_publisher is not None and now - last_send >= REPUBLISH_PERIOD:
-            node.publish_clock(0)
-            last_send = now
-        missing = node.book.not_ready()
-        sensors = node.sample_publisher.get_subscription_count()
-        truth = node.truth_publisher.get_subscription_count()
-        if (
-            not missing
-            and sensors >= len(node.book.sources) + wanted_truth
-            and truth >= wanted_truth
-        ):
-            break
-        if now - last_log >= HANDSHAKE_LOG_PERIOD:
-            node.get_logger().info(
-                f'waiting for {", ".join(missing) or "matching"} ({sensors} sensor, '
-                f'{truth}/{wanted_truth} ground-truth subscribers, {now - start:.0f} s)'
-            )
-            last_log = now
-        if stop_requested():
-            raise ExternalShutdownException()
-        executor.spin_once(timeout_sec=HANDSHAKE_POLL)
-    node.get_logger().info(f'all sources ready after {time.monotonic() - start:.2f} s: starting')
-
-
-def take_commands(node) -> None:
-    """Hand every command waiting on the command topics, in order, to ``node.on_command``."""
-    for source, subscription in node.command_subscriptions.items():
-        message = take(subscription)
-        while message is not None:
-            node.on_command(source, message)
-            message = take(subscription)
 
 
 class LockstepLoop:
-    """The plant node's lockstep run (``node``: a ``plant.PlantNode``)."""
+    """The plant node's lockstep run; it counts the sample answers it waited for."""
 
-    def __init__(self, node, executor: SingleThreadedExecutor):
+    def __init__(self, node: PlantNode, executor: SingleThreadedExecutor):
         self.node = node
         self.book = node.book
         self.executor = executor
         self.commands = SubscriptionWaitSet(node.context, node.command_subscriptions.values())
+        self.started_wall: float | None = None  # time.monotonic() at tick 0
+        self.awaited = dict.fromkeys(self.book.sources, 0)  # sample answers waited for
+        self.skipped = dict.fromkeys(self.book.sources, 0)  # samples a near-edge one was not
+
+    def figures(self) -> dict:
+        """Return the loop's counts for the plant's summary."""
+        return {'awaited_sample_answers': self.awaited, 'skipped_sample_answers': self.skipped}
 
     def run(self) -> None:
         """Tick until the duration is done, the context is gone or a stop signal came."""
         node, book = self.node, self.book
         handshake(node, self.executor)
-        node.started_wall = time.monotonic()
+        self.started_wall = time.monotonic()
         while rclpy.ok() and not node.done() and not stop_requested():
             t_ns = node.plant.t_ns
-            measurement, stamp = node.begin()
+            measurement, stamp = node.begin_tick()
             wakers = book.due_wakeups(t_ns)
             # /clock only where a timer may be due, and every 10 ms for everybody's logs:
             # answers to samples are stamped with the sample's time, not the clock's.
@@ -122,12 +83,12 @@ class LockstepLoop:
                 sample = (measurement.theta, measurement.omega)
                 awaited = book.awaited_on_sample(*sample, t_ns)
                 for source in book.live():
-                    counts = node.awaited if source in awaited else node.skipped
+                    counts = self.awaited if source in awaited else self.skipped
                     counts[source] += 1
                 self.wait_for(awaited, mark, t_ns, sample)
             if node.plant.tick % SPIN_EVERY_TICKS == 0:  # kicks, parameters, stray commands
                 self.executor.spin_once(timeout_sec=0.0)
-            node.finish(stamp)
+            node.end_tick(stamp)
         if node.done():
             node.publish_clock(node.plant.t_ns)
 
@@ -171,8 +132,3 @@ class LockstepLoop:
             f"command source '{source}' is stale: no answer for t = {t_ns * 1e-9:.3f} s within "
             f'{timeout:g} s (wall); its command is zeroed and the run goes on without it'
         )
-
-
-def run_lockstep(node, executor: SingleThreadedExecutor) -> None:
-    """Run the plant node ``node`` in lockstep."""
-    LockstepLoop(node, executor).run()

@@ -32,6 +32,11 @@ from rclpy.timer import Timer
 TIMER_SLACK_NS = 0.5
 
 
+def node_now_ns(node: Node) -> int:
+    """Return ``node``'s ROS time in ns (sim time on ``use_sim_time``)."""
+    return node.get_clock().now().nanoseconds
+
+
 class DeadlineTimers:
     """The one-shot deadline timers a node has in force."""
 
@@ -44,10 +49,6 @@ class DeadlineTimers:
         """Return True while a timer is in force (only the executor fires it)."""
         return bool(self.in_force)
 
-    def now_ns(self) -> int:
-        """Return the node's ROS time in ns."""
-        return self.node.get_clock().now().nanoseconds
-
     def at(self, deadline_ns: int, action: Callable[[int], None], now_ns: int | None = None):
         """
         Call ``action(now_ns)`` once the node's clock is at or past ``deadline_ns`` (ns).
@@ -55,13 +56,13 @@ class DeadlineTimers:
         ``now_ns``: the clock reading to plan from (default: read it now).
         """
         if now_ns is None:
-            now_ns = self.now_ns()
+            now_ns = node_now_ns(self.node)
         holder = []
 
         def fire() -> None:
             self.node.destroy_timer(holder[0])
             self.in_force.remove(holder[0])
-            now = self.now_ns()
+            now = node_now_ns(self.node)
             if now < deadline_ns:  # never seen; kept so a clock oddity cannot act early
                 self.at(deadline_ns, action, now)
                 return
