@@ -38,7 +38,9 @@ from pendulum_ros.core.learning import (
 )
 from pendulum_ros.core.learning.report import cost_against_optimum, format_bin_costs
 from pendulum_ros.core.learning.session import run_learning_session
+from pendulum_ros.core.learning.session_end import Ending, MAX_TRIPS_AFTER_DONE, SessionEnd
 from pendulum_ros.core.params import PendulumParams
+from pendulum_ros.core.sensing import Measurement
 from pendulum_ros.core.simulator import simulate_from_boundary
 import pytest
 
@@ -386,3 +388,15 @@ def test_bad_learner_settings_are_refused_by_name():
         LearnerConfig(v_min=3.0, v_max=2.0)
     with pytest.raises(Exception, match="'seed' must be a finite number"):
         LearnerConfig(seed=math.nan)
+
+
+def test_a_session_ends_at_the_first_catch_after_every_bin_is_done_or_gives_up(short_session):
+    learner = short_session.learner
+    upright = Measurement(0, math.pi, 0.0)
+    in_view_too_fast = Measurement(0, math.pi + 0.29, 1.5)  # outside the feedback region
+    assert SessionEnd().judge(learner, upright) is Ending.CAUGHT
+    end = SessionEnd()
+    assert end.judge(learner, in_view_too_fast) is None
+    end.finished_at_trial -= MAX_TRIPS_AFTER_DONE  # as if that many trials went by since
+    assert end.judge(learner, in_view_too_fast) is Ending.GIVEN_UP
+    assert SessionEnd().judge(OnlineLearner(PARAMS, SHORT), upright) is None  # bins not done

@@ -56,13 +56,12 @@ from .participant import (
 )
 from .qos import COMMAND_QOS, EVENTS_QOS, TABLE_QOS
 from .timers import DeadlineTimers
+from ..core.learning.session_end import Ending, MAX_TRIPS_AFTER_DONE, SessionEnd
 from ..core.protocols import table_to_yaml
 from ..core.sensing import Measurement
 from ..core.topics import command_topic, LEARNER_EVENTS_TOPIC, TABLE_TOPIC
 
 SOURCE = 'learner'
-# Free trips after the last trial before the session ends uncaught (in process it runs on).
-MAX_TRIPS_AFTER_DONE = 3
 
 
 class LearnerNode(Node):
@@ -82,7 +81,7 @@ class LearnerNode(Node):
         self.saved_version = self.learner.state_version
         self.done = False
         self.exit_requested = False
-        self.finished_at_trial: int | None = None  # trips stored when every bin was done
+        self.session_end = SessionEnd()
         self.wakeup = DeadlineTimers(self)
         self.command_publisher = self.create_publisher(
             JointTrajectory, command_topic(SOURCE), COMMAND_QOS
@@ -128,15 +127,9 @@ class LearnerNode(Node):
         learner = self.learner
         learner.on_sample(sample)
         self.store_state()
-        if learner.finished and self.finished_at_trial is None:
-            self.finished_at_trial = len(learner.trials)
-        caught = learner.feedback.in_region(sample.theta, sample.omega)
-        given_up = (
-            self.finished_at_trial is not None
-            and len(learner.trials) - self.finished_at_trial >= MAX_TRIPS_AFTER_DONE
-        )
-        if learner.finished and (caught or given_up):
-            if not caught:
+        ending = self.session_end.judge(learner, sample)
+        if ending is not None:
+            if ending is Ending.GIVEN_UP:
                 self.get_logger().warning(
                     'every bin is done, but the learned table has not caught the pendulum in '
                     f'{MAX_TRIPS_AFTER_DONE} trips; ending anyway'

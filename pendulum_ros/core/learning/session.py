@@ -36,6 +36,7 @@ import numpy as np
 
 from .config import LearnerConfig
 from .learner import OnlineLearner
+from .session_end import SessionEnd
 from ..controller import applied_torque, FeedforwardTrigger
 from ..feedback import FeedbackController
 from ..params import PendulumParams
@@ -88,6 +89,7 @@ def run_learning_session(
     learner_command = 0.0
     steps = int(max_sim_time / params.control_period)
     trials_seen = len(learner.trials)
+    session_end = SessionEnd()
     recorded: dict[str, list] = {key: [] for key in TRAJECTORY_KEYS}
     k = 0
     for k in range(steps):
@@ -119,7 +121,7 @@ def run_learning_session(
                 learner.save(state_path)
             if stop is not None and stop(learner):
                 break
-        if learner.finished and m is not None and feedback.in_region(m.theta, m.omega):
+        if m is not None and session_end.judge(learner, m) is not None:
             break
     trajectory = {key: np.asarray(v) for key, v in recorded.items()} if record_every else None
     return LearningSessionResult(learner, (k + 1) * params.control_period, trajectory)
