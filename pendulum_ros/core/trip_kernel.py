@@ -33,7 +33,7 @@ import numpy as np
 
 from .controller import boundary_state
 from .dynamics import energy_error
-from .evaluate import burn_schedule_ns, ReturnOutcome
+from .evaluate import burn_schedule_ns, protocol_arrays, ReturnOutcome
 from .feedback import FeedbackRegion
 from .params import PendulumParams
 from .trial_kernel import njit, rk4_from, wrap
@@ -85,17 +85,7 @@ def evaluate_protocols_compiled(
     :class:`~pendulum_ros.core.evaluate.ReturnOutcome`, bit for bit.
     """
     region = region or FeedbackRegion.for_params(params)
-    speed, t1, tau = np.broadcast_arrays(
-        np.asarray(boundary_speed, dtype=float),
-        np.asarray(t1, dtype=float),
-        np.asarray(tau, dtype=float),
-    )
-    shape = speed.shape
-    speed, t1, tau = speed.ravel(), t1.ravel(), tau.ravel()
-    if np.any(speed == 0) or not np.all(np.isfinite(speed)):
-        raise ValueError('boundary speeds must be finite and non-zero (rad/s)')
-    if np.any(t1 < 0) or np.any(tau < 0) or not np.all(np.isfinite(t1) & np.isfinite(tau)):
-        raise ValueError('t1 and tau must be finite and >= 0 (s)')
+    shape, speed, t1, tau = protocol_arrays(boundary_speed, t1, tau)
     start, end = burn_schedule_ns(speed, t1, tau, params)
     theta0 = np.pi + np.sign(speed) * (boundary_state(1.0, params)[0] - np.pi)
     constants = np.array(
