@@ -138,3 +138,16 @@ def model_from_arguments(args: argparse.Namespace) -> tuple[PendulumParams, Prot
         params = params.replace(feedback_gain_rate=eigenvector_aligned_rate_gain(params))
     table_path = args.table or default_table_file()
     return params, load_table(table_path), table_path
+
+
+def truncation_status(run, prog: str) -> int:
+    """
+    Return a command's status after it used a run (``recording.mcap_run.McapRun``).
+
+    0 if the file was complete; else one line on stderr saying what was recovered,
+    and 2.
+    """
+    if run.recovery.complete:
+        return 0
+    print(f'{prog}: error: {run.path}: {run.recovery.describe()}', file=sys.stderr)
+    return 2

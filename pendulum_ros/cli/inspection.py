@@ -30,19 +30,17 @@ from collections import Counter
 import json
 from pathlib import Path
 
-from .common import add_params_argument, add_subcommand, params_from_arguments
+from .common import add_params_argument, add_subcommand, add_table_argument
+from .common import params_from_arguments, truncation_status
 
 
 def register(subparsers) -> None:
     parser = add_subcommand(subparsers, 'inspect', 'summarise a recorded run (MCAP)', __doc__)
     parser.add_argument('path', type=Path, metavar='RUN', help='run folder or .mcap file')
     add_params_argument(parser)
-    parser.add_argument(
-        '--table',
-        type=Path,
-        default=None,
-        metavar='FILE',
-        help="table for re-derived firings (default: the run's recorded table, "
+    add_table_argument(
+        parser,
+        "table for re-derived firings (default: the run's recorded table, "
         'else config/protocols.yaml)',
     )
     parser.add_argument('--json', action='store_true', help='JSON on stdout instead of text')
@@ -51,8 +49,6 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Print what the run holds; return 2 if it was truncated, else 0."""
-    from ..recording.reader import truncation_status
-
     info = inspect_run(args.path, params_from_arguments(args), args.table)
     mcap = info.pop('_mcap')
     print(json.dumps(info, indent=2) if args.json else format_text(info), flush=True)

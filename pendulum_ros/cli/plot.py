@@ -29,7 +29,7 @@ import json
 from pathlib import Path
 
 from .common import add_params_argument, add_subcommand, params_from_arguments, UsageError
-from .common import writable_path
+from .common import truncation_status, writable_path
 from ..core.protocols import load_table
 from ..paths import default_table_file
 
@@ -167,7 +167,6 @@ def plot_recording(path: Path, args: argparse.Namespace) -> int:
     from ..plotting.run import figure_run, RUN_FIGURE_DPI
     from ..plotting.save import save_figure
     from ..recording.learning import is_learning_run
-    from ..recording.reader import truncation_status
     from ..recording.run import load_run, run_table
 
     run = load_run(path)

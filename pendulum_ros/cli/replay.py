@@ -32,7 +32,7 @@ import json
 from pathlib import Path
 
 from .common import add_params_argument, add_subcommand, finite_float, params_from_arguments
-from .common import positive_float, UsageError
+from .common import add_table_argument, positive_float, truncation_status, UsageError
 
 
 def register(subparsers) -> None:
@@ -65,12 +65,8 @@ def register(subparsers) -> None:
         '--check', action='store_true', help='check recorded commands against the core controllers'
     )
     add_params_argument(parser)
-    parser.add_argument(
-        '--table',
-        type=Path,
-        default=None,
-        metavar='FILE',
-        help="table for --check (default: the run's recorded table, else config/protocols.yaml)",
+    add_table_argument(
+        parser, "table for --check (default: the run's recorded table, else config/protocols.yaml)"
     )
     parser.add_argument('--json', action='store_true', help='JSON summary on stdout')
     parser.set_defaults(run=run)
@@ -114,8 +110,6 @@ def run_check(args: argparse.Namespace) -> int:
             print(f'  {line}')
         if len(report.differences) > 50:
             print(f'  ... and {len(report.differences) - 50} more')
-    from ..recording.reader import truncation_status
-
     return truncation_status(recorded.mcap, 'pendulum-ros replay') or (0 if report.ok else 1)
 
 
@@ -159,6 +153,4 @@ def run_replay(args: argparse.Namespace) -> int:
                 break
     finally:
         replayer.close()
-    from ..recording.reader import truncation_status
-
     return truncation_status(mcap, 'pendulum-ros replay')

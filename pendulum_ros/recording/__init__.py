@@ -23,9 +23,10 @@ docs/recording.md.
 | module            | what                                                                  |
 |-------------------|-----------------------------------------------------------------------|
 | ``schema``        | complete ros2msg definition text of a type, as rosbag2 writes it      |
-| ``mcap``          | the MCAP writer (``mcap`` library) with chunks closed by size and age |
+| ``mcap``          | our MCAP writer: chunks closed by size and age, crash safe            |
 | ``bag``           | rosbag2 folder layout: ``<run>/<run>_0.mcap`` + ``metadata.yaml``     |
 | ``reader``        | MCAP reader (``mcap`` library) with crash recovery, one clear error   |
+| ``mcap_run``      | a file as read: channels, messages, how it ended (``Recovery``)       |
 | ``cdr``           | the reference CDR decoder (``mcap_ros2``), from a file's own schema   |
 | ``columns``       | fast path: many messages of one type straight into numpy columns      |
 | ``run``           | a recorded run as arrays: samples, truth, commands, events, kicks     |

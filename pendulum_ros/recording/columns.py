@@ -53,7 +53,8 @@ import struct
 import numpy as np
 
 from .cdr import CdrError
-from .schema import field_lines, PRIMITIVE_TYPES, SchemaError, split_definition, split_type_name
+from .schema import field_lines, field_type_parts, PRIMITIVE_TYPES, SchemaError
+from .schema import split_definition, split_type_name
 
 _DTYPES = {  # type: (numpy code without byte order, size)
     'bool': ('?', 1),
@@ -71,17 +72,6 @@ _DTYPES = {  # type: (numpy code without byte order, size)
     'float64': ('f8', 8),
 }
 MAX_TEMPLATES = 256  # layouts tried per byte length before the rest is walked message by message
-
-
-def _parse_field_type(field_type: str) -> tuple[str, int | None, bool]:
-    """Return (element type, fixed length or None, is_array) of e.g. float64[], uint8[3]."""
-    if field_type.endswith(']'):
-        element, size = field_type[:-1].split('[', 1)
-        element = element.split('<=')[0]
-        if size == '' or size.startswith('<='):
-            return element, None, True
-        return element, int(size), True
-    return field_type.split('<=')[0], None, False
 
 
 # [(name, primitive type or None, nested FieldPlan or None, fixed length or None, is_array)]
@@ -110,7 +100,7 @@ def field_plans(sections: dict[str, str]) -> dict[str, FieldPlan]:
         for field_type, name, rest in field_lines(sections[key]):
             if '=' in name or rest.startswith('='):
                 continue  # a constant, not on the wire
-            element, length, is_array = _parse_field_type(field_type)
+            element, length, is_array = field_type_parts(field_type)
             if element == 'wstring':
                 raise SchemaError(f'{key}.{name}: wstring is not supported')
             if element in PRIMITIVE_TYPES:

@@ -16,133 +16,57 @@
 Read an MCAP run back, also one that was cut off (SIGKILL, full disk).
 
 :func:`open_run` accepts a ``.mcap`` file or a rosbag2 folder (the ``.mcap``
-inside it). It reads the file with the ``mcap`` library's record stream
+inside it). It reads the data section with the ``mcap`` library's record stream
 reader, which needs no summary: a file without a footer is read up to the last
 complete record, every finished chunk's messages are returned, and
 :attr:`McapRun.recovery` says what was lost. Chunks are decompressed and their
-CRC checked by the library too. A file that is empty, not MCAP, or damaged
-inside a record raises :class:`RecordingError` with one line saying what is
+CRC checked by the library too. Reading stops at DataEnd; the footer says
+whether the file was finished, and a damaged summary is ignored. A file that is
+empty, not MCAP, or damaged (bad CRC, opcode 0 where a record starts, message
+indexes with no chunk, a summary that counts other messages or chunks than the
+data section holds) raises :class:`RecordingError` with one line saying what is
 wrong (the CLI turns that into exit status 2).
 
 The messages of a chunk are located with the chunk's message indexes, with
 numpy over the whole chunk at once: the library's per-message record objects
-take twice as long on a 10-minute run (``bench/bench_recorder.py --reference``). A chunk that
-holds anything besides messages, or whose indexes are missing (a cut between a
-chunk and its indexes), is split by the library's own ``breakup_chunk``.
+take twice as long on a 10-minute run (``bench/bench_recorder.py --reference``).
+Channel and log time come from the message records, which the chunk CRC covers;
+a chunk that holds anything besides messages, whose indexes are missing (a cut
+between a chunk and its indexes) or disagree with its records, is split record
+by record with the library's record parsers.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 import io
 from pathlib import Path
 import struct
-import sys
-from typing import Iterator, NamedTuple
+from typing import Iterator
+import zlib
 
+from mcap.data_stream import ReadDataStream
 from mcap.exceptions import EndOfFile, McapError
 from mcap.opcode import Opcode
-from mcap.records import Channel, Chunk, DataEnd, Footer, Header, MessageIndex, Metadata, Schema
+from mcap.records import (
+    Channel,
+    Chunk,
+    DataEnd,
+    Footer,
+    Header,
+    MessageIndex,
+    Metadata,
+    Schema,
+    Statistics,
+)
 from mcap.records import Message as McapMessage
-from mcap.stream_reader import breakup_chunk, get_chunk_data_stream, StreamReader
+from mcap.stream_reader import CRCValidationError, get_chunk_data_stream, StreamReader
 import numpy as np
 
 from .cdr import decoder_for
-from ..core.errors import PendulumError
+from .mcap import MAGIC, MESSAGE_HEAD
+from .mcap_run import McapRun, Message, RecordingError, Recovery, resolve_run_path
 
-MAGIC = b'\x89MCAP0\r\n'
 FOOTER_BYTES = 29  # opcode, length, summary start, summary offset start, CRC
-MESSAGE_HEAD = 31  # a message record's opcode, length, channel, sequence and two times
-
-
-class RecordingError(PendulumError):
-    """A run file that cannot be read (empty, not MCAP, corrupt); one-line message."""
-
-
-class Message(NamedTuple):
-    """One message record (a tuple: a 10-minute run has millions, and tuples are cheap to make)."""
-
-    channel_id: int
-    sequence: int
-    log_time: int  # ns
-    publish_time: int  # ns
-    data: bytes
-
-
-@dataclass
-class Recovery:
-    """How the file ended. ``complete``: summary and footer present."""
-
-    complete: bool
-    file_bytes: int
-    read_bytes: int  # bytes up to the end of the last complete record
-    chunks: int  # complete chunks read
-    messages: int
-    problem: str = ''  # why reading stopped early ('' if it did not)
-
-    def describe(self) -> str:
-        """Say in one line how complete the file was."""
-        if self.complete:
-            return f'complete: {self.messages} messages in {self.chunks} chunks'
-        lost = self.file_bytes - self.read_bytes
-        return (
-            f'truncated ({self.problem}): recovered {self.messages} messages in {self.chunks} '
-            f'complete chunks, {self.read_bytes} of {self.file_bytes} bytes; '
-            f'the last {lost} bytes (an unfinished record) were lost'
-        )
-
-
-@dataclass
-class McapRun:
-    """A run's file: schemas and channels (``mcap.records``), messages in file order."""
-
-    path: Path
-    profile: str = ''
-    library: str = ''
-    schemas: dict[int, Schema] = field(default_factory=dict)
-    channels: dict[int, Channel] = field(default_factory=dict)
-    messages: list[Message] = field(default_factory=list)
-    metadata: dict[str, dict] = field(default_factory=dict)
-    recovery: Recovery | None = None
-
-    def topics(self) -> dict[str, Channel]:
-        return {channel.topic: channel for channel in self.channels.values()}
-
-    def type_of(self, channel: Channel) -> str:
-        schema = self.schemas.get(channel.schema_id)
-        return schema.name if schema else ''
-
-    def messages_on(self, topic: str) -> list[Message]:
-        ids = {c.id for c in self.channels.values() if c.topic == topic}
-        return [m for m in self.messages if m.channel_id in ids]
-
-    def in_log_time_order(self) -> list[Message]:
-        """Messages sorted by log time; ties keep file order (Python's sort is stable)."""
-        return sorted(self.messages, key=lambda m: m.log_time)
-
-    def definition_of(self, channel: Channel) -> Schema:
-        """Return the schema of ``channel``; a channel without one is a damaged file."""
-        schema = self.schemas.get(channel.schema_id)
-        if schema is None:
-            raise RecordingError(f'{self.path}: channel {channel.topic} has no schema')
-        return schema
-
-
-def resolve_run_path(path: str | Path) -> Path:
-    """Return the .mcap file of a run: the file itself, or the one .mcap of a bag folder."""
-    path = Path(path)
-    if path.is_dir():
-        files = sorted(path.glob('*.mcap'))
-        if not files:
-            raise RecordingError(f'{path}: folder holds no .mcap file (not a rosbag2 MCAP bag)')
-        if len(files) > 1:
-            raise RecordingError(
-                f'{path}: folder holds {len(files)} .mcap files; split bags are not supported'
-            )
-        return files[0]
-    if not path.exists():
-        raise RecordingError(f'{path}: no such file or folder')
-    return path
 
 
 class _WholeReads(io.BytesIO):
@@ -176,45 +100,108 @@ def open_run(path: str | Path, topics: set[str] | None = None) -> McapRun:
                 'nothing to recover'
             )
         raise RecordingError(f'{file_path}: not an MCAP file (bad magic bytes)')
-    loader = _Loader(McapRun(file_path), topics)
-    stream = _WholeReads(data)
-    position, complete, problem, summary = len(MAGIC), False, '', False
     try:
-        for record in StreamReader(stream, emit_chunks=True).records:
+        return _read(file_path, data, _Loader(McapRun(file_path), topics))
+    except RecordingError as error:
+        raise RecordingError(f'{file_path}: {error}') from None
+
+
+def _read(file_path: Path, data: bytes, loader: _Loader) -> McapRun:
+    """Read the data section record by record, then judge by the footer how the file ended."""
+    stream = _WholeReads(data)
+    records = StreamReader(stream, emit_chunks=True).records
+    position, problem, statistics, end = len(MAGIC), '', None, None
+    try:
+        _check_opcode(data, position)
+        for record in records:
             loader.take(record, position)
-            position = stream.tell()
             if isinstance(record, DataEnd):
-                summary = True
-            elif isinstance(record, Footer):
-                complete = True
+                position = stream.tell()
+                statistics, end = _summary(records, stream, data)
+                break
+            position = stream.tell()
+            _check_opcode(data, position)
         loader.finish_chunk()
     except EndOfFile:
         loader.finish_chunk()
-        if _has_footer(data):  # the file was finished: a record running past it is damage
-            raise RecordingError(
-                f'{file_path}: corrupt record at byte {position} (it runs past the end)'
-            ) from None
-        if summary:
-            problem = 'summary or footer incomplete'
-        elif position == len(data):
-            problem = 'no footer: the writer did not finish'
-        else:
-            problem = f'file ends inside a record at byte {position}'
-    except RecordingError as error:
-        raise RecordingError(f'{file_path}: {error}') from None
+        problem = _why_it_ends(data, position)
+    except RecordingError:
+        raise
     except (McapError, struct.error, ValueError, UnicodeDecodeError, IndexError) as error:
-        raise RecordingError(f'{file_path}: corrupt record at byte {position}: {error}') from None
+        raise RecordingError(f'corrupt record at byte {position}: {error}') from None
+    complete = not problem and (end is not None or _has_footer(data))
+    if not problem and not complete:
+        problem = 'summary or footer incomplete'
+    if statistics is not None and (statistics.message_count, statistics.chunk_count) != (
+        loader.seen,
+        loader.chunks,
+    ):
+        raise RecordingError(
+            f'corrupt data section: the summary counts {statistics.message_count} messages in '
+            f'{statistics.chunk_count} chunks, the data section holds {loader.seen} in '
+            f'{loader.chunks}'
+        )
     run = loader.run
-    read_bytes = len(data) if complete else position
     run.recovery = Recovery(
-        complete, len(data), read_bytes, loader.chunks, len(run.messages), problem
+        complete,
+        len(data),
+        len(data) if complete else position,
+        loader.chunks,
+        len(run.messages),
+        problem,
+        len(data) - end if end is not None else 0,
     )
     if not run.channels and not run.messages and not complete:
         raise RecordingError(
-            f'{file_path}: truncated after {position} of {len(data)} bytes; '
+            f'truncated after {position} of {len(data)} bytes; '
             'no channel or message was recorded before the cut'
         )
     return run
+
+
+def _check_opcode(data: bytes, position: int) -> None:
+    """Refuse opcode 0 where a record starts: never written, so damage (the library skips it)."""
+    if position < len(data) and data[position] == 0:
+        raise RecordingError(f'corrupt data at byte {position} (opcode 0x00)')
+
+
+def _why_it_ends(data: bytes, position: int) -> str:
+    """Say why the data section stops at ``position``; a finished file cut short is damage."""
+    if position == len(data):
+        return 'no footer: the writer did not finish'
+    if position + 9 > len(data):
+        return 'file ends inside a record header'
+    opcode, length = struct.unpack_from('<BQ', data, position)
+    if _has_footer(data):  # the file was finished: a record running past it is damage
+        raise RecordingError(
+            f'corrupt record at byte {position} (length {length} runs past the end)'
+        )
+    return f'file ends inside a record (opcode 0x{opcode:02x}) at byte {position}'
+
+
+def _summary(records, stream: io.BytesIO, data: bytes) -> tuple[Statistics | None, int | None]:
+    """
+    Read the summary after DataEnd: (its statistics, where the file's closing magic ends).
+
+    A damaged summary is ignored, as readers that scan the data section may:
+    (None, None). Statistics whose CRC does not match are not used.
+    """
+    statistics, footer_at, record = None, stream.tell(), None
+    try:
+        for record in records:
+            if isinstance(record, Statistics):
+                statistics = record
+            elif isinstance(record, Footer):
+                break
+            footer_at = stream.tell()
+    except (EndOfFile, McapError, struct.error, ValueError, UnicodeDecodeError, IndexError):
+        return None, None
+    if not isinstance(record, Footer):
+        return None, None
+    covered = data[record.summary_start:footer_at + FOOTER_BYTES - 4]
+    if record.summary_crc and zlib.crc32(covered) != record.summary_crc:
+        statistics = None
+    return statistics, stream.tell()
 
 
 def _has_footer(data: bytes) -> bool:
@@ -230,15 +217,21 @@ class _Loader:
 
     def __init__(self, run: McapRun, topics: set[str] | None):
         self.run = run
+        self.keep_all = topics is None  # then also messages on channels never defined
         self.topics = topics
         self.wanted: set[int] = set()  # channel ids to keep
         self.chunks = 0
+        self.seen = 0  # messages read, kept or not
         self.chunk: Chunk | None = None
         self.chunk_at = 0
         self.indexes: list[MessageIndex] = []
 
     def take(self, record, position: int) -> None:
-        if isinstance(record, MessageIndex) and self.chunk is not None:
+        if isinstance(record, MessageIndex):
+            if self.chunk is None:
+                raise RecordingError(
+                    f'corrupt data at byte {position} (a message index with no chunk before it)'
+                )
             self.indexes.append(record)
             return
         self.finish_chunk()
@@ -262,7 +255,8 @@ class _Loader:
                 self.wanted.add(record.id)
 
     def keep_message(self, record: McapMessage) -> None:
-        if record.channel_id in self.wanted:
+        self.seen += 1
+        if self.keep_all or record.channel_id in self.wanted:
             self.run.messages.append(
                 Message(
                     record.channel_id,
@@ -280,15 +274,39 @@ class _Loader:
         try:
             stream, size = get_chunk_data_stream(chunk, validate_crc=True)
             records = stream.read(size)
-            if not self.messages_from_indexes(records):
-                for record in breakup_chunk(chunk):
-                    if isinstance(record, McapMessage):
-                        self.keep_message(record)
-                    else:
-                        self.define(record)
-        except Exception as error:  # zstd, lz4 and the CRC check say "corrupt" in many ways
+        except CRCValidationError:
+            raise RecordingError(
+                f'corrupt chunk at byte {self.chunk_at}: CRC or size mismatch'
+            ) from None
+        except Exception as error:  # zstd and lz4 say "corrupt" in many ways
             raise RecordingError(f'corrupt chunk at byte {self.chunk_at}: {error}') from None
+        if len(records) != chunk.uncompressed_size:
+            raise RecordingError(f'corrupt chunk at byte {self.chunk_at}: CRC or size mismatch')
+        if not self.messages_from_indexes(records):
+            try:
+                self.split(records)
+            except Exception as error:
+                raise RecordingError(
+                    f'corrupt chunk at byte {self.chunk_at}: {error or type(error).__name__}'
+                ) from None
         self.chunks += 1
+
+    def split(self, records: bytes) -> None:
+        """Read the chunk's records one by one (anything besides messages, or no indexes)."""
+        stream = ReadDataStream(_WholeReads(records))
+        while stream.count < len(records):
+            opcode, length = stream.read1(), stream.read8()
+            start = stream.count
+            if opcode == Opcode.MESSAGE:
+                self.keep_message(McapMessage.read(stream, length))
+            elif opcode == Opcode.SCHEMA:
+                self.define(Schema.read(stream))
+            elif opcode == Opcode.CHANNEL:
+                self.define(Channel.read(stream))
+            rest = length - (stream.count - start)
+            if rest < 0:
+                raise ValueError(f'a record at byte {start - 9} of the chunk runs past its length')
+            stream.read(rest)
 
     def messages_from_indexes(self, records: bytes) -> bool:
         """Take the chunk's messages at its indexed offsets; False if it holds more than those."""
@@ -299,7 +317,7 @@ class _Loader:
         table = table[np.argsort(table[:, 2], kind='stable')]  # file order
         offsets = table[:, 2]
         raw = np.frombuffer(records, dtype=np.uint8)
-        if offsets[0] < 0 or offsets[-1] + MESSAGE_HEAD > len(raw):
+        if offsets[0] < 0 or offsets[-1] + MESSAGE_HEAD.size > len(raw):
             return False
 
         def field_at(start: int, dtype: str) -> np.ndarray:
@@ -309,35 +327,34 @@ class _Loader:
 
         lengths = field_at(1, '<u8')
         ends = offsets + 9 + lengths
+        # The indexes lie outside the chunk's CRC: channel and log time are taken from the
+        # message records, and an index that disagrees with them sends the chunk to split().
+        channel, log_time = field_at(9, '<u2'), field_at(15, '<u8')
         if (
             np.any(raw[offsets] != Opcode.MESSAGE)
-            or np.any(lengths < MESSAGE_HEAD - 9)
+            or np.any(lengths < MESSAGE_HEAD.size - 9)
             or int((ends - offsets).sum()) != len(records)  # nothing but these messages
             or np.any(ends[:-1] != offsets[1:])
+            or np.any(channel != table[:, 0])
+            or np.any(log_time != table[:, 1])
         ):
             return False
-        channel = table[:, 0].tolist()
+        self.seen += len(table)
         sequence = field_at(11, '<u4').tolist()
         publish = field_at(23, '<u8').tolist()
-        starts = (offsets + MESSAGE_HEAD).tolist()
-        keep = self.wanted
+        starts = (offsets + MESSAGE_HEAD.size).tolist()
         make = tuple.__new__  # Message(...) without the Python-level __new__ of a NamedTuple
-        self.run.messages.extend(
-            make(Message, (c, s, t, p, records[a:b]))
-            for c, s, t, p, a, b in zip(
-                channel, sequence, table[:, 1].tolist(), publish, starts, ends.tolist()
+        rows = zip(channel.tolist(), sequence, log_time.tolist(), publish, starts, ends.tolist())
+        if self.keep_all:
+            self.run.messages.extend(
+                make(Message, (c, s, t, p, records[a:b])) for c, s, t, p, a, b in rows
             )
-            if c in keep
-        )
+        else:
+            keep = self.wanted
+            self.run.messages.extend(
+                make(Message, (c, s, t, p, records[a:b])) for c, s, t, p, a, b in rows if c in keep
+            )
         return True
-
-
-def truncation_status(run: McapRun, prog: str) -> int:
-    """After a command used a run: 0 if it was complete, else one line on stderr and 2."""
-    if run.recovery.complete:
-        return 0
-    print(f'{prog}: error: {run.path}: {run.recovery.describe()}', file=sys.stderr)
-    return 2
 
 
 def iter_decoded(

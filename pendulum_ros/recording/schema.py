@@ -86,9 +86,20 @@ def split_type_name(type_name: str) -> tuple[str, str]:
     return match.group(1), match.group(2)
 
 
+def field_type_parts(field_type: str) -> tuple[str, int | None, bool]:
+    """Return (element type, fixed length or None, is_array) of e.g. float64[], uint8[3]."""
+    if field_type.endswith(']'):
+        element, size = field_type[:-1].split('[', 1)
+        element = element.split('<=')[0]
+        if size == '' or size.startswith('<='):
+            return element, None, True
+        return element, int(size), True
+    return field_type.split('<=')[0], None, False
+
+
 def base_type(field_type: str) -> str:
     """Return the element type of a field type: drops ``[]``, ``[N]``, ``[<=N]``, ``<=N``."""
-    return re.sub(r'\[[^\]]*\]$', '', field_type).split('<=')[0]
+    return field_type_parts(field_type)[0]
 
 
 def field_lines(text: str):
