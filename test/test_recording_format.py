@@ -14,59 +14,14 @@
 
 """The recording format, without DDS: schemas, the writer read by independent readers, damage."""
 
-from pathlib import Path
-
 from pendulum_ros.cli import main
 from pendulum_ros.recording.bag import RunWriter
 from pendulum_ros.recording.cdr import decoder_for
-from pendulum_ros.recording.mcap import ChunkPolicy
 from pendulum_ros.recording.reader import open_run
 from pendulum_ros.recording.schema import DELIMITER, message_definition
 import pytest
+from recording_samples import joint_state_bytes, record_positions, TYPESTORE, write_run
 from rosbags.highlevel import AnyReader
-from rosbags.typesys import get_typestore, Stores
-
-TYPESTORE = get_typestore(Stores.ROS2_JAZZY)  # only to make test bytes, independently of rclpy
-
-
-def joint_state_bytes(k: int) -> bytes:
-    JointState = TYPESTORE.types['sensor_msgs/msg/JointState']
-    Header = TYPESTORE.types['std_msgs/msg/Header']
-    Time = TYPESTORE.types['builtin_interfaces/msg/Time']
-    import numpy as np
-
-    message = JointState(
-        Header(Time(k // 1000, (k % 1000) * 1_000_000), ''),
-        ['pendulum_joint'],
-        np.array([float(k)]),
-        np.array([k * 1e-3]),
-        np.array([], dtype=float),
-    )
-    return bytes(TYPESTORE.serialize_cdr(message, 'sensor_msgs/msg/JointState'))
-
-
-def string_bytes(text: str) -> bytes:
-    return bytes(
-        TYPESTORE.serialize_cdr(
-            TYPESTORE.types['std_msgs/msg/String'](text), 'std_msgs/msg/String'
-        )
-    )
-
-
-def write_run(folder: Path, samples: int = 3000, close: bool = True) -> RunWriter:
-    run = RunWriter(folder, ChunkPolicy(max_bytes=16 * 1024))
-    run.add_topic('/joint_states', 'sensor_msgs/msg/JointState')
-    run.add_topic('/chatter', 'std_msgs/msg/String')
-    for k in range(samples):
-        t = 1_000_000_000 + k * 1_000_000
-        run.write('/joint_states', joint_state_bytes(k), t, t)
-        if k % 100 == 0:
-            run.write('/chatter', string_bytes(f'sample {k}'), t, t)
-    if close:
-        run.close()
-    else:
-        run.writer.flush_chunk()
-    return run
 
 
 def test_schema_text_is_what_rosbag2_writes_for_joint_state():
@@ -201,10 +156,8 @@ def test_damaged_files_give_one_line_and_exit_2(tmp_path, capsys, damage, expect
     elif damage == 'inside magic':
         data = data[:5]
     else:
-        first_chunk = data.index(
-            b'\x06', 8 + 9
-        )  # first chunk record after the header, schemas, channels
-        data[first_chunk + 100:first_chunk + 140] = b'\xff' * 40
+        first_chunk = next(at for opcode, at, _ in record_positions(data) if opcode == 0x06)
+        data[first_chunk + 100:first_chunk + 140] = b'\xff' * 40  # inside the zstd frame
     path.write_bytes(bytes(data))
     assert main(['inspect', str(path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
