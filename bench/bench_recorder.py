@@ -246,9 +246,10 @@ def long_run_bench(minutes: float, folder: Path, reference: bool = False) -> Non
     else:
         write_long_run(minutes, folder)
     t0 = time.monotonic()
-    open_run(folder)
+    run = open_run(folder)
     read_s = time.monotonic() - t0
     print(f'reading the file alone (recording.reader.open_run): {read_s:.1f} s')
+    rewrite_bench(run, folder.parent / 'rewritten')
     if reference:
         from mcap.stream_reader import StreamReader
         from pendulum_ros.recording.reader import resolve_run_path
@@ -286,6 +287,30 @@ def long_run_bench(minutes: float, folder: Path, reference: bool = False) -> Non
             f'baseline: reading the file alone {read_s:.1f} s '
             f'-> ratio {elapsed / read_s:.1f}'
         )
+
+
+def rewrite_bench(run, folder: Path) -> None:
+    """Time the writer alone: the run's messages, already serialized, through a RunWriter."""
+    import shutil
+
+    from pendulum_ros.recording.bag import RunWriter
+
+    shutil.rmtree(folder, ignore_errors=True)
+    writer = RunWriter(folder)
+    topics = {}
+    for channel in run.channels.values():
+        writer.add_topic(channel.topic, run.type_of(channel))
+        topics[channel.id] = channel.topic
+    t0 = time.perf_counter()
+    for message in run.messages:
+        writer.write(topics[message.channel_id], message.data, message.log_time, message.log_time)
+    writer.close()
+    elapsed = time.perf_counter() - t0
+    print(
+        f'writer alone (recording.bag.RunWriter, {len(run.messages)} serialized messages): '
+        f'{elapsed:.2f} s = {elapsed / len(run.messages) * 1e6:.2f} us per message'
+    )
+    shutil.rmtree(folder)
 
 
 def write_long_run(minutes: float, folder: Path) -> None:

@@ -28,10 +28,12 @@ in the file; only the open chunk, at most ``max_age`` of data, is lost.
 This writer is our own, not the ``mcap`` library's ``Writer`` (reading is on the
 library), for two measured reasons. The library's ``Writer`` keeps schema and
 channel records inside the open chunk, so a recorder killed before its first
-chunk closed left a 0-byte file (this writer leaves the 839 bytes of header,
-schemas and channels, and the reader says "recovered 0 messages"). And it costs
-5-7x as much per message: 4.5-5.2 us against 0.8-1.1 us for this writer (100-byte
-messages, ``McapWriter.add_message`` in a loop), which is on the recorder's path.
+chunk closed left a 0-byte file, where this one leaves header, schemas and
+channels (the reader then says "recovered 0 messages"). And it costs 3-5x as
+much per message on the recorder's path: 3.8-4.0 us against 1.1-1.2 us through
+:class:`~pendulum_ros.recording.bag.RunWriter` (``bench/bench_recorder.py
+--skip-realtime --long-minutes 0.5``, "writer alone"), 4.5-5.2 us against
+0.8-1.1 us for ``add_message`` alone with 100-byte messages.
 """
 
 from __future__ import annotations
