@@ -196,12 +196,13 @@ def _summary(records, stream: io.BytesIO, data: bytes) -> tuple[Statistics | Non
             footer_at = stream.tell()
     except (EndOfFile, McapError, struct.error, ValueError, UnicodeDecodeError, IndexError):
         return None, None
-    if not isinstance(record, Footer):
+    end = stream.tell() + len(MAGIC)
+    if not isinstance(record, Footer) or data[end - len(MAGIC):end] != MAGIC:
         return None, None
     covered = data[record.summary_start:footer_at + FOOTER_BYTES - 4]
     if record.summary_crc and zlib.crc32(covered) != record.summary_crc:
         statistics = None
-    return statistics, stream.tell()
+    return statistics, end
 
 
 def _has_footer(data: bytes) -> bool:
