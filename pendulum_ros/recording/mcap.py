@@ -28,7 +28,7 @@ in the file; only the open chunk, at most ``max_age`` of data, is lost.
 This writer is our own, not the ``mcap`` library's ``Writer`` (reading is on the
 library), for two measured reasons. The library's ``Writer`` keeps schema and
 channel records inside the open chunk, so a recorder killed before its first
-chunk closed left a 0-byte file, where this one leaves header, schemas and
+chunk closes leaves a 0-byte file, where this one leaves header, schemas and
 channels (the reader then says "recovered 0 messages"). And it costs 3-5x as
 much per message on the recorder's path: 3.8-4.0 us against 1.1-1.2 us through
 :class:`~pendulum_ros.recording.bag.RunWriter` (``bench/bench_recorder.py
