@@ -46,7 +46,10 @@ def test_observation_wraps_the_angle_so_revolutions_do_not_hide_the_pendulum():
 
 def _true_crossing_time(theta0, omega0):
     edge = math.pi + math.copysign(W, omega0)
-    event = lambda t, x: x[0] - edge  # noqa: E731
+
+    def event(t, x):
+        return x[0] - edge
+
     event.terminal = True
     solution = solve_ivp(
         lambda t, x: [x[1], -10.0 * math.sin(x[0])],
