@@ -32,6 +32,7 @@ EVENTS_TOPIC = '/pendulum/feedforward/events'  # DiagnosticArray: one per firing
 LEARNER_EVENTS_TOPIC = '/pendulum/learner/events'  # DiagnosticArray: one per trial
 TABLE_TOPIC = '/pendulum/protocol_table'  # std_msgs/String: the table in force, as YAML
 CLOCK_TOPIC = '/clock'  # rosgraph_msgs/Clock: sim time, published by the lockstep plant
+WORLD_TOPIC = '/pendulum/world'  # std_msgs/String: the plant's uncertainty settings, as YAML
 COMMAND_PREFIX = '/pendulum/command/'  # + source: trajectory_msgs/JointTrajectory
 
 
