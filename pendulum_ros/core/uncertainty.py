@@ -63,6 +63,14 @@ each drawn once per control tick, in blocks of :data:`BLOCK_TICKS`. So enabling
 one effect never changes another's numbers, trial ``i`` of a Monte Carlo run
 (``trial = (i,)``) is reproducible alone, and a plant node can draw the same
 numbers in the same tick order.
+
+The world topic's text (``/pendulum/world``, what the plant announces and a
+recording carries): :func:`uncertainty_to_yaml` writes a YAML mapping of the
+seed and every field that differs from its default (so ``{seed: 0}`` is the
+world with nothing on; ``disturbance_correlation_time`` appears when it is not
+0.1 s); :func:`uncertainty_from_yaml` reads it back, missing fields at their
+defaults, unknown fields refused. Floats are written exactly (repr), so the
+round trip is bit for bit.
 """
 
 from __future__ import annotations
@@ -73,6 +81,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
+import yaml
 
 from .errors import ParameterError
 from .params import checked_number, ParameterSpec, read_parameter_document
@@ -233,6 +242,36 @@ def uncertainty_from_mapping(
             f'known: {", ".join(sorted(known))}'
         )
     return Uncertainty(**dict(values))
+
+
+def uncertainty_to_yaml(uncertainty: Uncertainty) -> str:
+    """Return the world topic's YAML: the seed and every field that is not at its default."""
+    default = Uncertainty()
+    document = {'seed': uncertainty.seed}
+    for field in fields(Uncertainty):
+        value = getattr(uncertainty, field.name)
+        if field.name != 'seed' and value != getattr(default, field.name):
+            document[field.name] = value
+    return yaml.safe_dump(document, sort_keys=False)
+
+
+def uncertainty_from_yaml(text: str, source: str = 'world topic') -> Uncertainty:
+    """
+    Read the world topic's YAML back (:func:`uncertainty_to_yaml`'s format).
+
+    Missing fields take their defaults; unknown fields, a document that is not
+    a mapping and out-of-range values raise :class:`ParameterError` naming
+    ``source``.
+    """
+    try:
+        document = yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        raise ParameterError(f"{source}: not YAML ({' '.join(str(error).split())})") from None
+    if document is None:
+        document = {}
+    if not isinstance(document, dict):
+        raise ParameterError(f'{source}: uncertainty settings must be a mapping of fields')
+    return uncertainty_from_mapping(document, source=source)
 
 
 def load_uncertainty(path: str | Path) -> Uncertainty:
