@@ -19,7 +19,9 @@ FIGURE is fig1 (DP policy map with the two Fig. 1 runs; from --dp FILE.npz or
 a fresh DP), fig3 (trips from the boundary, t1 and tau against the boundary
 speed, the minimal set; from --sweep FILE.csv or a fresh optimisation, and
 --table), or a recorded run (bag folder or .mcap): Fig. 4 of a run, Fig. 5 of
-a learning session.
+a learning session, or a catch-rate sweep (the JSON of ``pendulum-ros
+robustness --json``, recognised by its format field): catch rate and failure
+reasons against each swept axis.
 """
 
 from __future__ import annotations
@@ -28,8 +30,14 @@ import argparse
 import json
 from pathlib import Path
 
-from .common import add_params_argument, add_subcommand, params_from_arguments, UsageError
-from .common import truncation_status, writable_path
+from .common import (
+    add_params_argument,
+    add_subcommand,
+    params_from_arguments,
+    truncation_status,
+    UsageError,
+    writable_path,
+)
 from ..core.protocols import load_table
 from ..paths import default_table_file
 
@@ -44,6 +52,8 @@ TARGETS = {
     **FIGURES,
     'RUN': 'a recorded run (bag folder or .mcap): Fig. 4 + phase portrait; '
     'a learning session: Fig. 5',
+    'SWEEP.json': 'a catch-rate sweep from `pendulum-ros robustness --json`: catch rate '
+    'with Wilson bands and failure reasons against each swept axis',
 }
 
 
@@ -98,6 +108,8 @@ def run(args: argparse.Namespace) -> int:
     """Draw the figure ``args.figure`` names into ``args.out``; return the exit status."""
     if args.figure.endswith('.mcap') or Path(args.figure).is_dir():
         return plot_recording(Path(args.figure), args)
+    if args.figure.lower().endswith('.json'):
+        return plot_sweep(Path(args.figure), args)
     if args.figure not in FIGURES:
         raise UsageError(
             f'pendulum-ros plot: error: unknown figure {args.figure!r}; '
@@ -156,6 +168,26 @@ def protocols_figure(args: argparse.Namespace, params, info: dict):
     trips = [simulate_from_boundary(params, table, float(v), duration=3.0) for v in shown]
     info['protocols'] = len(table)
     return figure_protocols(speeds, t1, tau, caught.astype(bool), table, trips, params)
+
+
+def plot_sweep(path: Path, args: argparse.Namespace) -> int:
+    """Draw a catch-rate sweep's JSON (refused in one line if it is not one); return 0."""
+    from ..core.catch_rate import load_sweep
+    from ..plotting.catch_rate import figure_catch_rate
+    from ..plotting.save import save_figure
+
+    document = load_sweep(path)
+    save_figure(figure_catch_rate(document), args.out)
+    info = {
+        'figure': 'catch_rate',
+        'sweep': str(path),
+        'out': str(args.out),
+        'axes': list(document['axes']),
+        'tables': document['tables'],
+        'points': len(document['points']),
+    }
+    print(json.dumps(info, indent=2) if args.json else f'wrote {args.out}')
+    return 0
 
 
 def plot_recording(path: Path, args: argparse.Namespace) -> int:

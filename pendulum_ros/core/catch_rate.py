@@ -51,6 +51,16 @@ from .trial_kernel import OUTCOMES
 from .uncertainty import Uncertainty, UNCERTAINTY_SPECS
 
 SWEEP_FORMAT = 'pendulum_ros/catch_rate_sweep/1'
+SWEEP_KEYS = ('axes', 'tables', 'trials', 'seed', 'scenario', 'confidence', 'points')
+POINT_KEYS = (
+    'table',
+    'values',
+    'trials',
+    'catch_rate',
+    'catch_rate_low',
+    'catch_rate_high',
+    'outcomes',
+)
 GRID_FIELDS = tuple(field.name for field in fields(Uncertainty) if field.name != 'seed')
 
 
@@ -162,8 +172,39 @@ def write_sweep(document: dict, json_path: Path | None, csv_path: Path | None) -
 
 
 def load_sweep(path: str | Path) -> dict:
-    """Read a sweep's JSON document, refusing another format."""
-    document = json.loads(Path(path).read_text())
+    """
+    Read a sweep's JSON document; refuse in one line a file that is not one.
+
+    Refused: an unreadable file, text that is not JSON, another format, and a
+    sweep document without the keys a reader needs (``axes``, ``tables``,
+    ``points``, each point's ``table``, ``values``, rates and counts).
+    """
+    try:
+        document = json.loads(Path(path).read_text())
+    except OSError as error:
+        raise ParameterError(f'{path}: cannot read the sweep: {error.strerror}') from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ParameterError(f'{path}: not JSON ({error})') from None
     if not isinstance(document, dict) or document.get('format') != SWEEP_FORMAT:
         raise ParameterError(f'{path}: not a catch-rate sweep ({SWEEP_FORMAT})')
+    missing = [key for key in SWEEP_KEYS if key not in document]
+    if missing:
+        raise ParameterError(f'{path}: sweep lacks {", ".join(missing)}')
+    axes, points = document['axes'], document['points']
+    if not isinstance(axes, dict) or not axes or not isinstance(points, list):
+        raise ParameterError(f'{path}: sweep needs a non-empty axes mapping and a points list')
+    unknown = [name for name in axes if name not in GRID_FIELDS]
+    if unknown:
+        raise ParameterError(f'{path}: sweep axes {", ".join(unknown)} are not uncertainty fields')
+    for index, point in enumerate(points):
+        if (
+            not isinstance(point, dict)
+            or any(key not in point for key in POINT_KEYS)
+            or not isinstance(point['values'], dict)
+            or set(point['values']) != set(axes)
+        ):
+            raise ParameterError(
+                f'{path}: sweep point {index} needs {", ".join(POINT_KEYS)} '
+                f'and a value for each axis ({", ".join(axes)})'
+            )
     return document

@@ -15,12 +15,13 @@
 """
 Figures of the paper, drawn headless with matplotlib (Agg), one module per family.
 
-| module       | what                                                              |
-|--------------|-------------------------------------------------------------------|
-| ``save``     | :func:`~.save.save_figure`: every figure written atomically       |
-| ``paper``    | Fig. 1 (DP policy map) and Fig. 3 (protocols), from core results  |
-| ``run``      | Fig. 4 and the phase portrait of a recorded run                   |
-| ``learning`` | Fig. 5 of a recorded learning session                             |
+| module         | what                                                             |
+|----------------|------------------------------------------------------------------|
+| ``save``       | :func:`~.save.save_figure`: every figure written atomically      |
+| ``paper``      | Fig. 1 (DP policy map) and Fig. 3 (protocols), from core results |
+| ``run``        | Fig. 4 and the phase portrait of a recorded run                  |
+| ``learning``   | Fig. 5 of a recorded learning session                            |
+| ``catch_rate`` | catch rate and failure reasons of a sweep, against each axis     |
 
 Each figure is a function ``figure_...(...) -> matplotlib.figure.Figure``
 taking computed results (core objects or a recorded run from
