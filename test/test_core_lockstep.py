@@ -288,3 +288,105 @@ def test_a_source_that_does_not_declare_itself_is_awaited_on_every_sample():
     assert all(
         book.awaited_on_sample(math.pi, 0.0, k * MS) == ['learner'] for k in range(3 * SYNC_EVERY)
     )
+
+
+@pytest.mark.parametrize(
+    'world',
+    [
+        {
+            'sensor_latency': 0.02,
+            'sensor_noise_angle': 0.002,
+            'sensor_noise_rate': 0.02,
+            'friction': 0.01,
+        },
+        {
+            'sensor_latency': 0.03,
+            'sensor_jitter': 0.01,
+            'sensor_dropout': 0.05,
+            'mass_ratio': 1.05,
+        },
+    ],
+)
+def test_with_late_samples_the_book_holds_the_reference_torque_every_tick(world):
+    """
+    Check the lockstep rules when samples are delivered after their stamps.
+
+    The plant's loop in process: wake-ups due at the tick, then every sample delivered
+    at it (stamped earlier, waited for with its stamp), then every wake-up due by the
+    tick (answered on the clock at the tick). The feedforward source answers only what
+    it owes; the book must hold the reference simulator's torque every tick, the plant
+    must never wait for an answer the source leaves out, and a burn must start at a
+    switch announced for an instant already past.
+    """
+    import dataclasses
+
+    from graph_harness import CATCHING_TABLE
+    from pendulum_ros.core.controller import FeedforwardTrigger
+    from pendulum_ros.core.feedback import FeedbackController
+    from pendulum_ros.core.protocols import load_table
+    from pendulum_ros.core.simulator import simulate
+    from pendulum_ros.core.uncertainty import Uncertainty
+
+    shipped = load_table(CATCHING_TABLE)  # burns start at the crossing: before the news of it
+    rows = tuple(dataclasses.replace(row, t1=0.0) for row in shipped.protocols)
+    table = dataclasses.replace(shipped, protocols=rows)
+    uncertainty = Uncertainty(seed=3, **world)
+    kicks = [Kick(0.5 + 2.5 * i, size) for i, size in enumerate([3.0, -2.2, 3.8, -4.4])]
+    reference = simulate(PARAMS, table, (math.pi, 0.0), 11.0, kicks, uncertainty=uncertainty)
+    plant = Plant(PARAMS, (math.pi, 0.0), kicks, uncertainty)
+    trigger, feedback = FeedforwardTrigger(PARAMS, table), FeedbackController(PARAMS)
+    book = CommandBook(['feedback', 'feedforward'], PARAMS, late_samples=True)
+    book.receive('feedback', 0, 0.0, None)
+    book.receive('feedforward', 0, 0.0, None, near_edge_only=True)
+    in_flight = []
+    held = False
+    late_switches = 0
+
+    def send(t_ns):
+        nonlocal held
+        in_flight.append((t_ns, trigger.torque_at(t_ns), trigger.next_switch_ns(t_ns)))
+        held = trigger.holds_action_at(t_ns)
+
+    def deliver():
+        for stamp, torque, switch in in_flight:
+            book.receive('feedforward', stamp, torque, switch, near_edge_only=True)
+        in_flight.clear()
+
+    torques = reference.trajectory.torque
+    for k in range(len(torques)):
+        t_ns = plant.t_ns
+        plant.begin_tick()
+        if 'feedforward' in book.due_wakeups(t_ns):
+            send(t_ns)
+            deliver()
+        for m in plant.delivered:
+            assert m.t_ns <= t_ns
+            awaited = book.awaited_on_sample(m.theta, m.omega, m.t_ns)
+            trigger.on_sample(m)
+            owed = near_edge_answer_owed(
+                m.theta, m.omega, m.t_ns, PARAMS, trigger.holds_action_at(m.t_ns), held
+            )
+            if 'feedforward' in awaited:
+                assert owed, f'the plant waits at t = {t_ns * 1e-9:.3f} s for an answer left out'
+            if owed:
+                send(m.t_ns)
+            if 'feedforward' in awaited:
+                deliver()
+            book.receive('feedback', m.t_ns, feedback.command(m.theta, m.omega), None)
+        while book.wakeups_due_by(t_ns):
+            late_switches += any(tick < t_ns for _, tick in book.wakeups_due_by(t_ns))
+            send(t_ns)
+            deliver()
+        assert book.torque() == torques[k], f'torque differs at t = {t_ns * 1e-9:.3f} s'
+        plant.advance(book.torque())
+    assert len(reference.firings) >= 2
+    assert late_switches > 0  # some burn switched at an instant already past when announced
+
+
+def test_late_samples_are_taken_in_arrival_order():
+    book = CommandBook(['feedforward'], PARAMS, late_samples=True)
+    book.receive('feedforward', 10 * MS, -3.0, None)
+    book.receive('feedforward', 9 * MS, 0.0, 12 * MS)
+    assert book.torque() == 0.0
+    assert book.wakeups_due_by(11 * MS) == []
+    assert book.wakeups_due_by(12 * MS) == [('feedforward', 12 * MS)]

@@ -53,6 +53,21 @@ are unit-testable:
   speaks again.
 * The plant applies the saturated sum of the held commands in source order
   (:func:`~pendulum_ros.core.controller.applied_torque`).
+
+Late samples (sensor latency or jitter: a sample delivered at tick t is stamped
+s < t, the instant it describes). The rules above hold with the sample's stamp in
+place of the tick: the plant waits for answers stamped >= s, and the near-edge and
+sync rules are functions of the sample (values and stamp), which plant and source
+both know. Two things change, and the book is built with ``late_samples=True``:
+
+* Answers are taken in arrival order, whatever their stamps: a source answers a
+  timer wake-up stamped with the clock (t) and then a later-delivered sample
+  stamped s < t; the second is its newer state (one topic delivers in order).
+* An answer to a sample stamped s reports the torque at s and its next switch,
+  which may lie in (s, t]: a wake-up already due. The reference applies the
+  torque in force at t, so after the samples the plant waits, source by source,
+  for the answer to every wake-up due by t (:meth:`CommandBook.wakeups_due_by`),
+  which the source gives on the clock at t, until none is due.
 """
 
 from __future__ import annotations
@@ -144,11 +159,18 @@ def tick_at_or_after(t_ns: int, dt_ns: int) -> int:
 class CommandBook:
     """The plant's ledger of command sources (see the module docstring)."""
 
-    def __init__(self, sources: list[str], params: PendulumParams):
+    def __init__(self, sources: list[str], params: PendulumParams, late_samples: bool = False):
+        """
+        Start a ledger of ``sources`` (names, in summing order).
+
+        ``late_samples``: the plant delivers samples after their stamps (module
+        docstring); answers are then taken in arrival order.
+        """
         if len(set(sources)) != len(sources) or not sources:
             raise ValueError(f'command sources must be distinct and non-empty, got {sources!r}')
         self.params = params
         self.dt_ns = params.control_period_ns
+        self.late_samples = late_samples
         self.sources = {name: SourceState(name) for name in sources}
 
     def receive(
@@ -163,7 +185,8 @@ class CommandBook:
         """
         Record an answer; return 'ready' (a first answer), 'revived' (a stale source) or None.
 
-        An answer older than the held one is ignored. ``near_edge_only``: the
+        An answer older than the held one is ignored, unless the book takes late
+        samples (then the newest arrival is the source's state). ``near_edge_only``: the
         source's declared waiting rule (module docstring).
         """
         state = self.sources[source]
@@ -174,7 +197,7 @@ class CommandBook:
             event = 'revived'
         state.stale = False
         state.received += 1
-        if state.stamp_ns is not None and stamp_ns < state.stamp_ns:
+        if not self.late_samples and state.stamp_ns is not None and stamp_ns < state.stamp_ns:
             return event
         state.stamp_ns = stamp_ns
         state.command = float(command)
@@ -263,6 +286,20 @@ class CommandBook:
     def due_wakeups(self, t_ns: int) -> list[str]:
         """Live sources whose announced wake-up falls on tick ``t_ns``."""
         return [name for name in self.live() if self.wake_tick_ns(name) == t_ns]
+
+    def wakeups_due_by(self, t_ns: int) -> list[tuple[str, int]]:
+        """
+        Return [(source, wake-up tick ns)] of the live sources with a wake-up due by ``t_ns``.
+
+        With late samples an answer can announce a switch at or before the tick the
+        plant is at (module docstring); without, every wake-up lies ahead.
+        """
+        due = []
+        for name in self.live():
+            tick = self.wake_tick_ns(name)
+            if tick is not None and tick <= t_ns:
+                due.append((name, tick))
+        return due
 
     def next_wake_tick_ns(self) -> int | None:
         """
