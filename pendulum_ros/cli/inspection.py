@@ -18,7 +18,9 @@
 RUN is a bag folder (``runs/<name>/``) or its ``.mcap`` file. Prints topics,
 types, message counts, the time span, and the run's protocol firings and
 catches (recorded firing events if the run has them, else re-derived from
-``/joint_states`` with the core trigger and --table). A truncated file is read
+``/joint_states`` with the core trigger and --table), and the uncertainty
+settings the plant announced on ``/pendulum/world`` ('off' when nothing was on
+or the run has no world topic: the model's world). A truncated file is read
 up to its last finished chunk and says how much was recovered; an empty or
 corrupt one is one line on stderr and exit status 2.
 """
@@ -117,7 +119,27 @@ def inspect_run(path: Path, params, table_path: Path | None) -> dict:
         'returns': returns,
         'catches': [r for r in returns if r['caught']],
         'kicks': [{'t': (t - origin) * 1e-9, 'delta_omega': v} for t, v in recorded.kicks],
+        'uncertainty': uncertainty_summary(recorded.uncertainty),
         '_mcap': mcap,
+    }
+
+
+def uncertainty_summary(uncertainty) -> dict:
+    """
+    Return the run's world: recorded or not, the fields that are on, the seed, one line.
+
+    ``uncertainty`` is :attr:`RecordedRun.uncertainty` (None: no world topic).
+    """
+    if uncertainty is None:
+        return {'recorded': False, 'on': {}, 'seed': None, 'text': 'off'}
+    on = uncertainty.enabled()
+    if on and uncertainty.disturbance_torque > 0.0:
+        on['disturbance_correlation_time'] = uncertainty.disturbance_correlation_time
+    return {
+        'recorded': True,
+        'on': on,
+        'seed': uncertainty.seed,
+        'text': uncertainty.describe() if on else 'off',
     }
 
 
@@ -125,6 +147,7 @@ def format_text(info: dict) -> str:
     """Return :func:`inspect_run`'s summary as the command's text."""
     lines = [f'run: {info["run"]} (profile {info["profile"]}; {info["recovery"]})']
     lines.append(f'time span: {info["duration_s"]:.3f} s of log time, {info["messages"]} messages')
+    lines.append(f'uncertainty: {info["uncertainty"]["text"]}')
     width = max([len(t['topic']) for t in info['topics']] + [5])
     type_width = max([len(t['type']) for t in info['topics']] + [4])
     for t in info['topics']:

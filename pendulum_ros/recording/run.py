@@ -21,6 +21,12 @@ optional, so a run with only ``/joint_states`` still yields samples, firings
 integer ns of the messages' own ``header.stamp`` (the plant's time: sim time in
 lockstep, system time in realtime); :attr:`RecordedRun.origin_ns` is the first
 plant tick, so ``(t_ns - origin_ns) * 1e-9`` is run time in s.
+
+The plant's uncertainty settings come from the world topic (``/pendulum/world``,
+:func:`pendulum_ros.core.uncertainty.uncertainty_to_yaml`'s text):
+:attr:`RecordedRun.uncertainty` is the first announced world, or None for a
+run without the topic (the model's world: every run recorded before the topic
+existed). A world text the core refuses makes the run unreadable (one line).
 """
 
 from __future__ import annotations
@@ -32,7 +38,9 @@ from pathlib import Path
 import numpy as np
 
 from .columns import column_decoder_for, stamps_ns
+from .mcap_run import RecordingError
 from .reader import iter_decoded, McapRun, open_run
+from ..core.errors import ParameterError
 from ..core.protocols import load_table, ProtocolTable, table_from_dict
 from ..core.topics import (
     COMMAND_PREFIX,
@@ -41,7 +49,9 @@ from ..core.topics import (
     GROUND_TRUTH_TOPIC,
     JOINT_STATES_TOPIC,
     TABLE_TOPIC,
+    WORLD_TOPIC,
 )
+from ..core.uncertainty import Uncertainty, uncertainty_from_yaml
 from ..paths import default_table_file
 
 ANALYSED_TOPICS = {
@@ -50,6 +60,7 @@ ANALYSED_TOPICS = {
     EVENTS_TOPIC,
     TABLE_TOPIC,
     DISTURBANCE_TOPIC,
+    WORLD_TOPIC,
 }
 
 
@@ -82,6 +93,8 @@ class RecordedRun:
     events: list[dict] = field(default_factory=list)  # decoded event key/values, in order
     tables: list[tuple[int, str]] = field(default_factory=list)  # (log time, YAML text)
     kicks: list[tuple[int, float]] = field(default_factory=list)  # (stamp ns, delta omega)
+    worlds: list[tuple[int, str]] = field(default_factory=list)  # (log time, YAML text)
+    uncertainty: Uncertainty | None = None  # the first announced world; None: no world topic
 
     @property
     def origin_ns(self) -> int:
@@ -148,7 +161,7 @@ def load_run(path: str | Path, fast: bool = True) -> RecordedRun:
         bucket = by_channel.get(message.channel_id)
         if bucket is not None:
             bucket.append(message)
-    samples, truth, kicks, events, tables = [], [], [], [], []
+    samples, truth, kicks, events, tables, worlds = [], [], [], [], [], []
     commands: dict[str, list] = {}
     slow: set[str] = set()
     for channel_id, messages in by_channel.items():
@@ -174,9 +187,13 @@ def load_run(path: str | Path, fast: bool = True) -> RecordedRun:
                 commands.setdefault(name, []).append(part)
     if slow:
         for message, channel, value in iter_decoded(mcap, slow):
+            if channel.topic == WORLD_TOPIC:
+                worlds.append((message.log_time, value.data))
+                continue
             _decoded_row(
                 channel.topic, message, value, samples, truth, kicks, events, tables, commands
             )
+    worlds.sort(key=operator.itemgetter(0))
     sample_ns, theta, omega = _sorted(samples, 2)
     truth_ns, truth_theta, truth_omega, truth_torque = _sorted(truth, 3)
     return RecordedRun(
@@ -192,7 +209,21 @@ def load_run(path: str | Path, fast: bool = True) -> RecordedRun:
         events=events,
         tables=tables,
         kicks=kicks,
+        worlds=worlds,
+        uncertainty=recorded_uncertainty(mcap, worlds),
     )
+
+
+def recorded_uncertainty(mcap: McapRun, worlds: list[tuple[int, str]]) -> Uncertainty | None:
+    """Return the first world the run announces, None if it has none; refuse a bad one."""
+    if not worlds:
+        return None
+    source = f'{mcap.path}: {WORLD_TOPIC}'
+    try:
+        return uncertainty_from_yaml(worlds[0][1], source=source)
+    except ParameterError as error:  # a range error does not name the source: add it
+        message = str(error)
+        raise RecordingError(message if source in message else f'{source}: {message}') from None
 
 
 def _columns(mcap: McapRun, channel, messages):
