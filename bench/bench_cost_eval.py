@@ -30,6 +30,7 @@ from pendulum_ros.core.cost_map import cost_maps  # noqa: E402
 from pendulum_ros.core.evaluate import evaluate_protocols  # noqa: E402
 from pendulum_ros.core.optimize import OptimizeSettings  # noqa: E402
 from pendulum_ros.core.params import PendulumParams  # noqa: E402
+from pendulum_ros.core.trip_kernel import evaluate_protocol  # noqa: E402
 
 
 def main():
@@ -79,6 +80,44 @@ def main():
     print(
         f'cost-map lookup (the basin-hopping objective): {lookup_rate:10.0f} calls/s  '
         f'ratio {lookup_rate / base_rate:8.0f}x'
+    )
+
+    single(params)
+
+
+def best_of(call, repeats: int) -> float:
+    """Return the shortest wall time (s) of ``repeats`` calls of ``call``."""
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        call()
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def single(params):
+    """One protocol exactly: the paper's odeint loop, numpy on a batch of one, compiled."""
+    speed, t1, tau = 3.5, 0.4, 0.2  # rad/s, s, s
+    start = time.perf_counter()
+    compiled_result = evaluate_protocol(speed, t1, tau, params, horizon=6.0)
+    first_call = time.perf_counter() - start  # compile, or load numba's on-disk cache
+    numpy_result = evaluate_protocols(speed, t1, tau, params, horizon=6.0)
+    same = compiled_result.cost == numpy_result.cost and bool(
+        compiled_result.caught == numpy_result.caught
+    )
+    paper = best_of(lambda: odeint_trip(speed, t1, tau, params), 3)
+    numpy_one = best_of(lambda: evaluate_protocols(speed, t1, tau, params, horizon=6.0), 3)
+    runs = 200
+    compiled = best_of(
+        lambda: [evaluate_protocol(speed, t1, tau, params, horizon=6.0) for _ in range(runs)], 3
+    )
+    compiled /= runs
+    print(
+        f'one protocol: paper odeint loop {paper * 1e3:.2f} ms, numpy evaluate_protocols '
+        f'(batch of one) {numpy_one * 1e3:.2f} ms ({paper / numpy_one:.2f}x the paper), '
+        f'compiled evaluate_protocol {compiled * 1e3:.3f} ms ({paper / compiled:.0f}x the '
+        f'paper, {numpy_one / compiled:.0f}x numpy); bit for bit numpy: {same}; '
+        f'first compiled call {first_call:.2f} s'
     )
 
 

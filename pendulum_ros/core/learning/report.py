@@ -17,7 +17,9 @@ How good a learned table is: its true cost per bin against the offline optima.
 
 Ground truth is fine here: this judges a finished table, it never feeds the
 learner. All costs are true costs from the exact batch evaluator
-(``evaluate_protocols``), J over one trip out of view, averaged over the
+(``evaluate_protocols``; a table's few speeds go through its compiled twin
+``trip_kernel.evaluate_protocols_compiled``, bit for bit the same), J over one
+trip out of view, averaged over the
 ``BIN_SPEEDS`` speeds of a bin (its edges inset by 0.02 rad/s, and between).
 A bin is one of the learner's configured bins (the paper's 0.4 rad/s); the
 learned table may cover it with one row or, where the learner split the bin,
@@ -42,6 +44,7 @@ from ..evaluate import evaluate_protocols
 from ..optimize import optimize_speeds
 from ..params import PendulumParams
 from ..protocols import ProtocolTable
+from ..trip_kernel import evaluate_protocols_compiled
 
 BIN_SPEEDS = 5  # speeds per row at which the bin optimum is judged
 COARSE_T1 = np.arange(0.0, 1.0001, 0.02)  # s
@@ -95,7 +98,9 @@ def table_cost(
         return float('nan'), False, sorted({r for r in rows if r is not None})
     t1 = np.array([table[r].t1 for r in rows])
     tau = np.array([table[r].tau for r in rows])
-    outcome = evaluate_protocols(speeds, t1, tau, params, horizon=6.0)
+    # A handful of candidates: the compiled trips (bit for bit evaluate_protocols, about
+    # 0.2 ms each against 40 ms for numpy's per-step overhead on a batch this small).
+    outcome = evaluate_protocols_compiled(speeds, t1, tau, params, horizon=6.0)
     return float(outcome.cost.mean()), bool(outcome.caught.all()), sorted(set(rows))
 
 
