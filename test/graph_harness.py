@@ -76,6 +76,7 @@ class Record:
     sample_list: list = field(default_factory=list)  # (stamp ns, theta, omega) in arrival order
     fired: list = field(default_factory=list)  # FiredEvent
     events: list = field(default_factory=list)  # every DiagnosticArray's status message
+    world: list = field(default_factory=list)  # every /pendulum/world text (the plant's once)
 
 
 class Recorder:
@@ -91,6 +92,7 @@ class Recorder:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from sensor_msgs.msg import JointState
+        from std_msgs.msg import String
         from trajectory_msgs.msg import JointTrajectory
 
         self.record = Record()
@@ -124,6 +126,9 @@ class Recorder:
             )
         self.events = self.node.create_subscription(
             DiagnosticArray, topics.EVENTS_TOPIC, on_event, qos.EVENTS_QOS
+        )
+        self.node.create_subscription(
+            String, topics.WORLD_TOPIC, lambda m: record.world.append(m.data), qos.WORLD_QOS
         )
         # The controllers count this recorder on their command topics before they report
         # ready, so it subscribes them too, but on a node of its own that is never spun:
@@ -234,11 +239,14 @@ def run_graph(
 
 
 def graph_result(run: Run):
+    """Rebuild the run's result, in the world the plant announced (its last world text)."""
     from pendulum_ros.core.graph_result import graph_result as build
     from pendulum_ros.core.params import load_params
+    from pendulum_ros.core.uncertainty import uncertainty_from_yaml
     from pendulum_ros.paths import default_params_file
 
     params = load_params(default_params_file())
+    world = uncertainty_from_yaml(run.record.world[-1]) if run.record.world else None
     return build(
         params,
         run.record.truth,
@@ -246,6 +254,7 @@ def graph_result(run: Run):
         run.record.fired,
         (run.summary['final_theta_unwrapped'], run.summary['final_state']['omega']),
         origin_ns=run.summary.get('origin_ns', 0),
+        uncertainty=world,
     )
 
 

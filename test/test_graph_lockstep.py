@@ -91,3 +91,67 @@ def test_two_lockstep_runs_are_identical(ros_env, tmp_path):
     assert first.truth == second.truth  # bit-identical states and torques
     assert first.sample_list == second.sample_list
     assert [e.firing for e in first.fired] == [e.firing for e in second.fired]
+
+
+# Sensor noise, latency (every sample 20 ms late, stamped with its instant), friction and a
+# heavier pendulum than the controllers' model, seeded: the graph still equals the reference.
+WORLD = {
+    'seed': 3,
+    'sensor_noise_angle': 0.002,
+    'sensor_noise_rate': 0.02,
+    'sensor_latency': 0.02,
+    'friction': 0.01,
+    'mass_ratio': 1.02,
+}
+
+
+@pytest.mark.parametrize('kick', [3.0, -2.2], ids=['kick+3-U4', 'kick-2.2-U2'])
+def test_lockstep_graph_equals_the_reference_in_an_uncertain_world(kick, ros_env, tmp_path):
+    from pendulum_ros.core.uncertainty import Uncertainty, uncertainty_from_yaml
+
+    world = Uncertainty(**WORLD)
+    extra = {f'uncertainty.{name}': value for name, value in WORLD.items()}
+    run = run_graph(ros_env, tmp_path, kicks=[(0.5, kick)], duration=DURATION, plant_extra=extra)
+    assert run.summary.get('ticks') == 3000, run.logs['plant'][-2000:]
+    assert run.summary['stale'] == []
+    assert [uncertainty_from_yaml(text) for text in run.record.world] == [world]
+    params = load_params(default_params_file())
+    ref = simulate(
+        params,
+        load_table(CATCHING_TABLE),
+        (np.pi, 0.0),
+        DURATION,
+        [Kick(0.5, kick)],
+        uncertainty=world,
+    )
+    assert ref.firings, 'the case should fire a protocol'
+    graph = graph_result(run)
+    # The samples are the reference's, noise and all, each stamped with its instant.
+    ref_samples = sorted(
+        (m.t_ns, m.theta, m.omega) for m in delivered_samples(params, kick, world)
+    )
+    assert sorted(run.record.sample_list) == ref_samples
+    assert_equivalent(graph, ref)
+    assert graph.uncertainty == world
+    assert all(code == 0 for code in run.returncodes.values()), run.returncodes
+
+
+def delivered_samples(params, kick, world):
+    """Return every sample the reference's plant delivers, in order (fed its torques)."""
+    from pendulum_ros.core.plant import Plant
+
+    ref = simulate(
+        params,
+        load_table(CATCHING_TABLE),
+        (np.pi, 0.0),
+        DURATION,
+        [Kick(0.5, kick)],
+        uncertainty=world,
+    )
+    plant = Plant(params, (np.pi, 0.0), [Kick(0.5, kick)], world)
+    samples = []
+    for torque in ref.trajectory.torque:
+        plant.begin_tick()
+        samples.extend(plant.delivered)
+        plant.advance(float(torque))
+    return samples

@@ -22,6 +22,11 @@ as the graph's controllers had it, and a
 :class:`~pendulum_ros.core.simulator.SimulationResult` comparable field by field
 with the reference simulator's (the tests do exactly that; the monitor node
 prints it with the same words as ``pendulum-ros simulate``).
+
+With an uncertain world (the plant's ``/pendulum/world`` settings, read with
+:func:`~pendulum_ros.core.uncertainty.uncertainty_from_yaml`) a sample is keyed by
+its stamp, the instant it describes, and counts at the tick it was delivered
+(:func:`~pendulum_ros.core.uncertainty.delivery_due_ns`), as in the reference.
 """
 
 from __future__ import annotations
@@ -32,8 +37,10 @@ import numpy as np
 
 from .controller import Firing, Mode
 from .feedback import FeedbackRegion
+from .lockstep import tick_at_or_after
 from .params import PendulumParams
 from .simulator import SimulationResult, summarise_run, Trajectory
+from .uncertainty import delivery_due_ns, Uncertainty
 
 
 @dataclass(frozen=True)
@@ -49,18 +56,24 @@ def graph_modes(
     samples: dict[int, tuple[float, float]],
     fired: list[FiredEvent],
     region: FeedbackRegion,
+    delivered: dict[int, int] | None = None,
 ) -> np.ndarray:
     """
     Per tick: FEEDBACK / COAST_IN_VIEW from the sample, else the announced burn's phase.
 
     A firing is in force out of view only if it came from the last visible sample
-    (any later sample cancels or replaces it, as the trigger does).
+    (any later sample cancels or replaces it, as the trigger does). ``delivered``:
+    {tick ns: stamp of the newest sample delivered then} (default: each sample at
+    its stamp).
     """
     by_sample = {event.sample_ns: event.firing for event in fired}
+    if delivered is None:
+        delivered = {t: t for t in samples}
     modes = np.empty(len(t_ns), dtype=np.int8)
     last_visible = None
     for k, t in enumerate(int(v) for v in t_ns):
-        if t in samples:
+        if t in delivered:
+            t = delivered[t]
             theta, omega = samples[t]
             modes[k] = Mode.FEEDBACK if region.contains(theta, omega) else Mode.COAST_IN_VIEW
             last_visible = t
@@ -83,6 +96,7 @@ def graph_result(
     final_state: tuple[float, float],
     origin_ns: int = 0,
     region: FeedbackRegion | None = None,
+    uncertainty: Uncertainty | None = None,
 ) -> SimulationResult:
     """
     Rebuild the graph's run as a :class:`SimulationResult`.
@@ -90,11 +104,13 @@ def graph_result(
     ``truth``: (stamp ns, theta rad unwrapped, theta' rad/s, torque N m) per tick,
     in tick order; ``samples``: {stamp ns: (theta, theta')}; ``final_state``: the
     plant's state after its last step (theta unwrapped); ``origin_ns``: ROS time of
-    tick 0 (0 in lockstep), subtracted from every time.
+    tick 0 (0 in lockstep), subtracted from every time; ``uncertainty``: the
+    plant's world (None: the model), set on the result as ``simulate`` does.
     """
     region = region or FeedbackRegion.for_params(params)
     t_ns = np.array([row[0] - origin_ns for row in truth], dtype=np.int64)
     shifted = {t - origin_ns: state for t, state in samples.items()}
+    delivered = delivery_ticks(sorted(shifted), uncertainty, params.control_period_ns)
     shifted_fired = [
         FiredEvent(e.sample_ns - origin_ns, _shift(e.firing, origin_ns)) for e in fired
     ]
@@ -103,13 +119,26 @@ def graph_result(
         theta=np.array([row[1] for row in truth], dtype=float),
         omega=np.array([row[2] for row in truth], dtype=float),
         torque=np.array([row[3] for row in truth], dtype=float),
-        mode=graph_modes(t_ns, shifted, shifted_fired, region),
-        visible=np.array([int(t) in shifted for t in t_ns], dtype=bool),
+        mode=graph_modes(t_ns, shifted, shifted_fired, region, delivered),
+        visible=np.array([int(t) in delivered for t in t_ns], dtype=bool),
     )
     duration = len(truth) * params.control_period
-    return summarise_run(
+    result = summarise_run(
         trajectory, [e.firing for e in shifted_fired], final_state, duration, params, region
     )
+    if uncertainty is not None and uncertainty.active:
+        result.uncertainty = uncertainty
+    return result
+
+
+def delivery_ticks(
+    stamps_ns: list[int], uncertainty: Uncertainty | None, dt_ns: int
+) -> dict[int, int]:
+    """Return {tick ns: stamp of the newest sample delivered at it} (stamps in order)."""
+    if uncertainty is None or not uncertainty.active:
+        return {t: t for t in stamps_ns}
+    due = delivery_due_ns(stamps_ns, uncertainty, dt_ns)
+    return {tick_at_or_after(d, dt_ns): stamp for stamp, d in zip(stamps_ns, due)}
 
 
 def _shift(firing: Firing, origin_ns: int) -> Firing:

@@ -266,7 +266,7 @@ def uncertainty_from_yaml(text: str, source: str = 'world topic') -> Uncertainty
     try:
         document = yaml.safe_load(text)
     except yaml.YAMLError as error:
-        raise ParameterError(f"{source}: not YAML ({' '.join(str(error).split())})") from None
+        raise ParameterError(f'{source}: not YAML ({" ".join(str(error).split())})') from None
     if document is None:
         document = {}
     if not isinstance(document, dict):
@@ -321,6 +321,27 @@ class TickStream:
         while tick >= len(self.values):
             self.values = np.concatenate([self.values, draw_block(self.generator, self.stream)])
         return float(self.values[tick])
+
+
+def delivery_due_ns(stamps_ns, uncertainty: Uncertainty, dt_ns: int) -> list[int]:
+    """
+    Return when each sample (stamps in ns, in order, the lost ones left out) was due.
+
+    The channel's rule (:class:`~pendulum_ros.core.world.UncertainWorld`): stamp +
+    latency + jitter drawn at the sample's tick, never before the sample before it;
+    a sample is delivered at the first tick at or after it. For readers of a run
+    (the graph's record) that know the stamps and the settings, not the world.
+    """
+    latency_ns = int(round(uncertainty.sensor_latency * 1e9))
+    jitter = TickStream(uncertainty.seed, (), 'sensor_jitter')
+    due, last_due = [], -1
+    for stamp in stamps_ns:
+        due_ns = int(stamp) + latency_ns
+        if uncertainty.sensor_jitter > 0.0:
+            due_ns += int(round(jitter.at(int(stamp) // dt_ns) * uncertainty.sensor_jitter * 1e9))
+        last_due = max(due_ns, last_due)
+        due.append(last_due)
+    return due
 
 
 def true_model(params, uncertainty: Uncertainty) -> tuple[float, float, float]:

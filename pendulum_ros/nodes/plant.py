@@ -30,6 +30,9 @@ of the held commands. Two clock modes (parameter ``clock_mode``):
 Publishes ``/joint_states`` only while visible, ground truth every tick on
 ``/pendulum/ground_truth`` (recording only) and the applied kicks on
 ``/pendulum/disturbance``; a final one-line ``PLANT_SUMMARY {json}`` on stdout.
+The uncertain world (:mod:`.plant_world`: parameters, the ``/pendulum/world`` text)
+applies in both modes: each sample ``Plant.delivered`` at a tick goes out then,
+stamped with the instant it describes (in realtime, latency delays publication).
 """
 
 from __future__ import annotations
@@ -37,7 +40,6 @@ from __future__ import annotations
 from functools import partial
 import json
 import math
-import time
 
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import SingleThreadedExecutor
@@ -52,6 +54,8 @@ from .messages import ns_to_time, read_await_policy, read_command, read_next_eff
 from .plant_lockstep import CLOCK_PERIOD_NS, LockstepLoop
 from .plant_parameters import declare_plant_parameters
 from .plant_realtime import on_liveliness, RealtimeLoop
+from .plant_summary import plant_summary
+from .plant_world import announce_world
 from .qos import CLOCK_QOS, COMMAND_QOS, GROUND_TRUTH_QOS, KICK_QOS, SENSOR_QOS
 from .timers import node_now_ns
 from ..core.lockstep import CommandBook
@@ -77,9 +81,12 @@ class PlantNode(Node):
         self.params = settings.params
         self.mode = settings.mode
         realtime = self.mode == 'realtime'
-        self.plant = Plant(self.params, settings.initial_state, settings.kicks)
+        world = settings.uncertainty
+        self.plant = Plant(self.params, settings.initial_state, settings.kicks, world)
         self.steps = steps_for(settings.duration, self.params) if settings.duration > 0 else None
-        self.book = CommandBook(settings.command_sources, self.params)
+        late = world.sensor_latency > 0.0 or world.sensor_jitter > 0.0
+        self.book = CommandBook(settings.command_sources, self.params, late_samples=late)
+        self.world_publisher = announce_world(self, world)
         self.sample_publisher = self.create_publisher(JointState, JOINT_STATES_TOPIC, SENSOR_QOS)
         self.truth_publisher = self.create_publisher(
             JointState, GROUND_TRUTH_TOPIC, GROUND_TRUTH_QOS
@@ -150,22 +157,22 @@ class PlantNode(Node):
         self.last_clock_ns = t_ns
 
     def begin_tick(self):
-        """Start the tick: kicks due, observe; return (measurement or None, stamp)."""
-        kick, measurement = self.plant.begin_tick()
+        """Start the tick: kicks due, observe; return the tick's stamp (the samples: plant)."""
+        kick, _ = self.plant.begin_tick()
         stamp = ns_to_time(self.origin_ns + self.plant.t_ns)
         if kick:
             self.stats['kicks'].append({'t': self.plant.t_ns * 1e-9, 'delta_omega': kick})
             self.disturbance_publisher.publish(
                 JointState(header=Header(stamp=stamp), name=[JOINT_NAME], velocity=[kick])
             )
-        return measurement, stamp
+        return stamp
 
-    def publish_sample(self, measurement, stamp) -> None:
-        """Publish the sensor's measurement on ``/joint_states``."""
+    def publish_sample(self, measurement) -> None:
+        """Publish a delivered sample on ``/joint_states``, stamped with its instant."""
         self.stats['samples'] += 1
         self.sample_publisher.publish(
             JointState(
-                header=Header(stamp=stamp),
+                header=Header(stamp=ns_to_time(self.origin_ns + measurement.t_ns)),
                 name=[JOINT_NAME],
                 position=[measurement.theta],
                 velocity=[measurement.omega],
@@ -194,33 +201,6 @@ class PlantNode(Node):
             [self.truth_publisher, self.sample_publisher, self.disturbance_publisher]
         )
 
-    def summary(self, started_wall: float | None, loop_figures: dict) -> dict:
-        """
-        Return the run's figures (the PLANT_SUMMARY line).
-
-        ``started_wall``: time.monotonic() at tick 0 (None: no tick ran);
-        ``loop_figures``: the clock mode's loop's counts.
-        """
-        wall = time.monotonic() - started_wall if started_wall else 0.0
-        simulated = self.plant.t_ns * 1e-9
-        result = {
-            'mode': self.mode,
-            'ticks': self.plant.tick,
-            'simulated_s': simulated,
-            'wall_s': wall,
-            'speed_ratio': simulated / wall if wall > 0 else None,
-            'samples': self.stats['samples'],
-            'kicks': self.stats['kicks'],
-            'stale': self.stats['stale'],
-            **loop_figures,
-            'final_state': {'theta': self.plant.theta % (2 * math.pi), 'omega': self.plant.omega},
-            'final_theta_unwrapped': self.plant.theta,
-            'origin_ns': self.origin_ns,
-        }
-        if self.timing is not None:
-            result.update(self.timing.summary())
-        return result
-
 
 def spin_plant(node: PlantNode) -> None:
     """Run the node's clock mode; always print the summary and flush."""
@@ -230,7 +210,7 @@ def spin_plant(node: PlantNode) -> None:
     try:
         loop.run()
     finally:
-        summary = node.summary(loop.started_wall, loop.figures())  # the run's wall time
+        summary = plant_summary(node, loop.started_wall, loop.figures())  # the run's wall time
         flushed = node.flush()
         node.get_logger().info(
             f'stopped at t = {summary["simulated_s"]:.3f} s after {summary["ticks"]} ticks, '

@@ -69,7 +69,7 @@ class LockstepLoop:
         self.started_wall = time.monotonic()
         while rclpy.ok() and not node.done() and not stop_requested():
             t_ns = node.plant.t_ns
-            measurement, stamp = node.begin_tick()
+            stamp = node.begin_tick()
             wakers = book.due_wakeups(t_ns)
             # /clock only where a timer may be due, and every 10 ms for everybody's logs:
             # answers to samples are stamped with the sample's time, not the clock's.
@@ -77,15 +77,16 @@ class LockstepLoop:
                 node.publish_clock(t_ns)
             if wakers:  # phase 1: timers due at this tick fire on this /clock
                 self.wait_for(wakers, book.mark(), t_ns)
-            if measurement is not None:  # phase 2: the sources due on this sample answer it
+            for measurement in node.plant.delivered:  # phase 2: the sources due on it answer
                 mark = book.mark()
-                node.publish_sample(measurement, stamp)
-                sample = (measurement.theta, measurement.omega)
-                awaited = book.awaited_on_sample(*sample, t_ns)
+                node.publish_sample(measurement)
+                sample, stamp_ns = (measurement.theta, measurement.omega), measurement.t_ns
+                awaited = book.awaited_on_sample(*sample, stamp_ns)
                 for source in book.live():
                     counts = self.awaited if source in awaited else self.skipped
                     counts[source] += 1
-                self.wait_for(awaited, mark, t_ns, sample)
+                self.wait_for(awaited, mark, stamp_ns, sample)
+            self.wait_for_passed_switches(t_ns)
             if node.plant.tick % SPIN_EVERY_TICKS == 0:  # kicks, parameters, stray commands
                 self.executor.spin_once(timeout_sec=0.0)
             node.end_tick(stamp)
@@ -118,11 +119,26 @@ class LockstepLoop:
                 for source in missing:
                     self.declare_stale(source, t_ns, timeout)
                 return
-            if now - last_send >= REPUBLISH_PERIOD:
-                node.publish_clock(t_ns)
+            if now - last_send >= REPUBLISH_PERIOD:  # never back: a late sample's t < clock
+                node.publish_clock(max(t_ns, node.last_clock_ns))
                 last_send = now
             left = min(REPUBLISH_PERIOD, max(timeout - (now - start), 0.0))  # s
             self.commands.wait(int(left * 1e9) + 1)
+
+    def wait_for_passed_switches(self, t_ns: int) -> None:
+        """
+        Wait for the answer to every wake-up due by tick ``t_ns`` (late samples only).
+
+        An answer to a late sample can announce a switch at or before this tick
+        (``CommandBook.wakeups_due_by``); its source answers it on the clock at
+        ``t_ns``, so the torque held is the one in force at ``t_ns``, as in the reference.
+        """
+        book = self.book
+        while due := book.wakeups_due_by(t_ns):
+            if self.node.last_clock_ns < t_ns:
+                self.node.publish_clock(t_ns)
+            for source, wake_ns in due:
+                self.wait_for([source], book.mark(), wake_ns)
 
     def declare_stale(self, source: str, t_ns: int, timeout: float) -> None:
         """Zero a source that did not answer tick ``t_ns`` within ``timeout`` s (wall)."""

@@ -36,9 +36,11 @@ from .parameters import (
     refuse_undeclared_parameters,
     string_descriptor,
 )
+from .plant_world import declare_uncertainty
 from ..core.errors import ParameterError
 from ..core.params import PendulumParams
 from ..core.plant import Kick
+from ..core.uncertainty import Uncertainty
 
 CLOCK_MODES = ('lockstep', 'realtime')
 
@@ -53,6 +55,7 @@ class PlantSettings:
     kicks: list[Kick]
     duration: float  # s of sim time; 0: until stopped
     command_sources: list[str]
+    uncertainty: Uncertainty  # how the world differs from params (all off by default)
 
     def describe(self) -> str:
         """Return the plant's start-up line."""
@@ -62,7 +65,8 @@ class PlantSettings:
             f'{self.mode} plant, dt = {self.params.control_period * 1e3:g} ms, '
             f'start (theta, omega) = ({theta:.4f} rad, {omega:+.4f} rad/s), '
             f'{len(self.kicks)} kick(s), duration {duration}, '
-            f'sources: {", ".join(self.command_sources)}'
+            f'sources: {", ".join(self.command_sources)}; '
+            f'uncertainty: {self.uncertainty.describe()}'
         )
 
 
@@ -151,11 +155,14 @@ def declare_plant_parameters(node: Node) -> PlantSettings:
             100,
         ),
     )
+    uncertainty = declare_uncertainty(node)
     refuse_undeclared_parameters(node)
-    return read_plant_parameters(node, params)
+    return read_plant_parameters(node, params, uncertainty)
 
 
-def read_plant_parameters(node: Node, params: PendulumParams) -> PlantSettings:
+def read_plant_parameters(
+    node: Node, params: PendulumParams, uncertainty: Uncertainty
+) -> PlantSettings:
     """Return the declared start-up parameters of ``node``; ParameterError if they clash."""
 
     def value(name: str):
@@ -177,4 +184,5 @@ def read_plant_parameters(node: Node, params: PendulumParams) -> PlantSettings:
         kicks=[Kick(t, dv) for t, dv in zip(times, sizes) if dv != 0.0],
         duration=value('duration'),
         command_sources=list(value('command_sources')),
+        uncertainty=uncertainty,
     )

@@ -82,9 +82,9 @@ class RealtimeLoop:
             while plant.tick <= due and not node.done():
                 node.timing.tick_ran(wall.now().nanoseconds - wall_origin)
                 apply_switches(node)
-                measurement, stamp = node.begin_tick()
-                if measurement is not None:
-                    node.publish_sample(measurement, stamp)
+                stamp = node.begin_tick()
+                for sample in plant.delivered:  # late ones only now: a real delay
+                    node.publish_sample(sample)
                 node.end_tick(stamp)
                 ran = True
             if ran and plant.tick % SPIN_EVERY_TICKS == 0:

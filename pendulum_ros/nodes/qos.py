@@ -74,3 +74,4 @@ CLOCK_QOS = reliable(1)
 EVENTS_QOS = reliable(100, transient_local=True)  # a late monitor still sees recent firings
 TABLE_QOS = reliable(1, transient_local=True)  # the latest table, also for a late node
 KICK_QOS = reliable(10)
+WORLD_QOS = reliable(1, transient_local=True)  # the plant's uncertainty settings, once
