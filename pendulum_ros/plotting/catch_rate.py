@@ -21,7 +21,8 @@ on top the catch rate against that axis's values, one curve per protocol
 table (and, with more than one axis, per value of the other axes), each with
 its 95 % Wilson interval as a shaded band; below, why the other trials failed,
 as the share of trials per failure reason stacked in one bar per grid point
-and curve. Axis labels carry the fields' units
+and curve (one curve: a colour per reason; several: the curve's colour and a
+hatch per reason). Axis labels carry the fields' units
 (:data:`pendulum_ros.core.uncertainty.UNCERTAINTY_SPECS`).
 
 Every curve's line has the gid ``catch:<curve>`` and its band ``band:<curve>``,
@@ -49,6 +50,15 @@ FAILURE_COLOURS = {
     'fell_out': 'tab:orange',
     'settled_late': 'tab:olive',
     'undecided': '0.6',
+}
+# With several curves a bar takes its curve's colour and the reasons their hatches.
+FAILURE_HATCHES = {
+    'too_fast': '',
+    'too_slow': '..',
+    'not_returned': '//',
+    'fell_out': 'xx',
+    'settled_late': '\\\\',
+    'undecided': 'oo',
 }
 # A positive axis spanning this factor or more is drawn on a log scale (noise sigmas).
 LOG_SPAN = 20.0
@@ -127,7 +137,7 @@ def draw_failures(ax, document: dict, axis: str, curves) -> None:
     if any(point.get('undecided') for point in document['points']):
         reasons.append('undecided')
     drawn = set()
-    outline = len(curves) > 1
+    by_curve = len(curves) > 1  # colour = curve, hatch = reason; else colour = reason
     for index, (_, points) in enumerate(curves):
         offset = (index - (len(curves) - 1) / 2) * width
         for point in points:
@@ -142,22 +152,25 @@ def draw_failures(ax, document: dict, axis: str, curves) -> None:
                         share,
                         width * 0.9,
                         bottom=bottom,
-                        color=FAILURE_COLOURS[reason],
-                        edgecolor=f'C{index % 10}' if outline else 'none',
-                        linewidth=1.5 if outline else 0,
+                        color=f'C{index % 10}' if by_curve else FAILURE_COLOURS[reason],
+                        hatch=FAILURE_HATCHES[reason] if by_curve else None,
+                        edgecolor='white' if by_curve else 'none',
+                        linewidth=0.6 if by_curve else 0,
                     )
                     drawn.add(reason)
                     bottom += share
     ax.set_xticks(range(len(values)), [f'{value:g}' for value in values])
     ax.set_xlim(-0.6, len(values) - 0.4)
     ax.yaxis.set_major_formatter(PercentFormatter(xmax=1.0))
-    ax.set_xlabel(axis_label(axis) + (', one bar per curve in its colour' if outline else ''))
+    ax.set_xlabel(axis_label(axis) + (', one bar per curve in its colour' if by_curve else ''))
     ax.set_ylabel('failed, by reason')
     ax.set_ylim(0, 1.0)
     ax.grid(alpha=0.3, axis='y')
     if drawn:
         handles = [
-            Patch(color=FAILURE_COLOURS[reason], label=reason)
+            Patch(facecolor='0.45', edgecolor='white', hatch=FAILURE_HATCHES[reason], label=reason)
+            if by_curve
+            else Patch(color=FAILURE_COLOURS[reason], label=reason)
             for reason in reasons
             if reason in drawn
         ]
@@ -180,7 +193,6 @@ def figure_catch_rate(document: dict):
     matplotlib.figure.Figure
         One column per axis; the catch-rate panel on top (lines ``catch:<curve>``,
         bands ``band:<curve>``), the failure panel below.
-
     """
     axes = list(document['axes'])
     figure, panels = plt.subplots(
