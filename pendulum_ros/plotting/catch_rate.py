@@ -193,6 +193,7 @@ def figure_catch_rate(document: dict):
     matplotlib.figure.Figure
         One column per axis; the catch-rate panel on top (lines ``catch:<curve>``,
         bands ``band:<curve>``), the failure panel below.
+
     """
     axes = list(document['axes'])
     figure, panels = plt.subplots(
