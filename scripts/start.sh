@@ -28,7 +28,8 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 usage() {
   cat <<USAGE
 Usage: scripts/start.sh [--realtime] [--kick RAD_S] [--kick-time S] [--duration S]
-                        [--table FILE] [--no-record] [--record-dir DIR] [--name NAME] [--help]
+                        [--table FILE] [--no-record] [--record-dir DIR] [--name NAME]
+                        [uncertain world options] [--help]
 
 Starts the sensor-denied pendulum as a ROS 2 graph and prints the story of the run
 (kick, boundary crossing, protocol fired with t1 and tau, return, caught or not).
@@ -39,12 +40,19 @@ Starts the sensor-denied pendulum as a ROS 2 graph and prints the story of the r
   --no-record    do not record the run (default: record every topic of the graph)
   --record-dir DIR  folder for recorded runs (default: runs/ in the checkout)
   --name NAME    the run's folder name (default: run_<date-time>); must not exist yet
+The uncertain world (off by default; the same options as pendulum-ros simulate, each
+over config/pendulum.yaml's uncertainty group; ranges in core/uncertainty.py):
+  --seed N  --sensor-noise RAD[,RAD_S]  --noise-growth PER_RAD  --latency S  --jitter S
+  --dropout P  --actuator-delay S  --actuator-gain G  --torque-noise NM  --disturbance NM
+  --disturbance-time S  --mass-ratio R  --length-ratio R  --gravity-ratio R
+  --friction NMS_RAD      e.g. --sensor-noise 0.01,0.1 --latency 0.02 --friction 0.02 --seed 3
 The in-process reference of the same scenario: pendulum-ros simulate.
 Environment: ROS_DOMAIN_ID (default: from the PID, 1..101), ROS_LOG_DIR (log/ros).
 USAGE
 }
 
 mode=lockstep kick=3.0 kick_time=0.5 duration=4.0 table="" record=1 record_dir="" name=""
+world=()  # option=value of the uncertain world, checked by world_settings (lib/world.sh)
 while [ "$#" -gt 0 ]; do
   case "$1" in
     -h|--help) usage; exit 0 ;;
@@ -57,6 +65,10 @@ while [ "$#" -gt 0 ]; do
     --no-record) record=0; shift ;;
     --record-dir) record_dir="${2:?--record-dir needs a folder}"; shift 2 ;;
     --name) name="${2:?--name needs a value}"; shift 2 ;;
+    --seed) world+=("seed=${2:?--seed needs a value}"); shift 2 ;;
+    --sensor-noise|--noise-growth|--latency|--jitter|--dropout|--actuator-delay|--actuator-gain|--torque-noise|\
+    --disturbance|--disturbance-time|--mass-ratio|--length-ratio|--gravity-ratio|--friction)
+      world+=("${1#--}=${2:?$1 needs a value}"); shift 2 ;;
     *) echo "start: unknown option $1 (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -74,6 +86,11 @@ kick="$(as_double "$kick")" kick_time="$(as_double "$kick_time")" duration="$(as
 "$root/scripts/setup.sh"
 # shellcheck source=scripts/env.sh
 source "$root/scripts/env.sh"
+# shellcheck source=scripts/lib/world.sh
+source "$root/scripts/lib/world.sh"
+settings="$(world_settings "${world[@]}")" || exit 2  # one line on stderr, nothing started
+world_story="${settings%%$'\n'*}"
+mapfile -t world_parameters < <(printf '%s\n' "$settings" | tail -n +2)
 bin="$PENDULUM_ROS_PREFIX/lib/pendulum_ros"
 table="${table:-$root/config/protocols.yaml}"
 sim=false
@@ -96,6 +113,7 @@ topics+=",'/pendulum/command/feedback:trajectory_msgs/msg/JointTrajectory'"
 topics+=",'/pendulum/command/feedforward:trajectory_msgs/msg/JointTrajectory'"
 topics+=",'/pendulum/feedforward/events:diagnostic_msgs/msg/DiagnosticArray:transient_local'"
 topics+=",'/pendulum/protocol_table:std_msgs/msg/String:transient_local'"
+topics+=",'/pendulum/world:std_msgs/msg/String:transient_local'"
 topics+=",'/pendulum/disturbance:sensor_msgs/msg/JointState','/pendulum/kick:std_msgs/msg/Float64'"
 [ "$mode" = lockstep ] && topics+=",'/clock:rosgraph_msgs/msg/Clock'"
 
@@ -124,6 +142,7 @@ trap 'cleanup; exit 143' TERM
 trap cleanup EXIT
 
 echo "start: $mode graph, kick ${kick} rad/s at ${kick_time} s, ${duration} s, table $table (ROS_DOMAIN_ID=$ROS_DOMAIN_ID)"
+echo "start: uncertainty: $world_story"
 logs="$ROS_LOG_DIR/start-$$"
 mkdir -p "$logs"
 recorders=1  # the monitor subscribes the sensor and ground truth too
@@ -144,7 +163,8 @@ pids+=($!)
     >"$logs/feedforward.log" 2>&1 &
 pids+=($!)
 "$bin/plant" --ros-args -p clock_mode:=$mode -p duration:="$duration" -p wait_for_recorders:=$recorders \
-    -p "kick_times:=[$kick_time]" -p "kick_sizes:=[$kick]" >"$logs/plant.log" 2>&1 &
+    -p "kick_times:=[$kick_time]" -p "kick_sizes:=[$kick]" "${world_parameters[@]}" \
+    >"$logs/plant.log" 2>&1 &
 plant=$!; pids+=("$plant")
 
 status=0

@@ -77,6 +77,7 @@ class Record:
     fired: list = field(default_factory=list)  # FiredEvent
     events: list = field(default_factory=list)  # every DiagnosticArray's status message
     world: list = field(default_factory=list)  # every /pendulum/world text (the plant's once)
+    arrival_ns: dict = field(default_factory=dict)  # sample stamp ns -> system time it came
 
 
 class Recorder:
@@ -104,6 +105,7 @@ class Recorder:
         def on_sample(m):
             t = time_to_ns(m.header.stamp)
             record.samples[t] = (m.position[0], m.velocity[0])
+            record.arrival_ns[t] = time.time_ns()
             record.sample_list.append((t, m.position[0], m.velocity[0]))
 
         def on_truth(m):

@@ -155,3 +155,42 @@ def delivered_samples(params, kick, world):
         samples.extend(plant.delivered)
         plant.advance(float(torque))
     return samples
+
+
+def test_lockstep_graph_equals_the_reference_when_burns_start_before_the_news(ros_env, tmp_path):
+    """
+    Check a burn whose start lies before the sample announcing it is delivered.
+
+    Every protocol's t1 set to 0: the burn starts at the crossing, which the last
+    sample in view predicts but reaches the controllers 20 ms late. The plant must
+    wait for the switch the feedforward node answers on the clock at the tick.
+    """
+    import dataclasses
+
+    from pendulum_ros.core.protocols import save_table
+    from pendulum_ros.core.uncertainty import Uncertainty
+
+    shipped = load_table(CATCHING_TABLE)
+    table = dataclasses.replace(
+        shipped, protocols=tuple(dataclasses.replace(p, t1=0.0) for p in shipped.protocols)
+    )
+    save_table(table, tmp_path / 'burn_at_crossing.yaml')
+    world = {'seed': 1, 'sensor_latency': 0.02, 'sensor_noise_rate': 0.01}
+    extra = {f'uncertainty.{name}': value for name, value in world.items()}
+    run = run_graph(
+        ros_env,
+        tmp_path,
+        kicks=[(0.5, 3.0)],
+        duration=DURATION,
+        table=tmp_path / 'burn_at_crossing.yaml',
+        plant_extra=extra,
+    )
+    assert run.summary.get('ticks') == 3000, run.logs['plant'][-2000:]
+    assert run.summary['stale'] == []
+    params = load_params(default_params_file())
+    ref = simulate(
+        params, table, (np.pi, 0.0), DURATION, [Kick(0.5, 3.0)], uncertainty=Uncertainty(**world)
+    )
+    late = [f for f in ref.firings if f.burns and f.burn_start_ns < f.crossing_time_ns + 20e6]
+    assert late, 'some burn should start before its firing sample is delivered'
+    assert_equivalent(graph_result(run), ref)

@@ -18,7 +18,8 @@ Monitor node: prints what the graph did, as it happens and in a final summary.
 Not part of the control loop, so it may read the ground truth (to say whether
 the pendulum was caught). Live lines: kicks, firings, returns into view; on
 shutdown (SIGINT/SIGTERM) the same summary text as ``pendulum-ros simulate``,
-built from the recorded topics by :mod:`pendulum_ros.core.graph_result`.
+built from the recorded topics by :mod:`pendulum_ros.core.graph_result`, in the
+world the plant announced on ``/pendulum/world`` (its ``uncertainty:`` line included).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 import rclpy
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 
 from .events import read_firing_event
 from .lifecycle import run_node
@@ -36,7 +38,8 @@ from .parameters import (
     refuse_undeclared_parameters,
     string_descriptor,
 )
-from .qos import EVENTS_QOS, GROUND_TRUTH_QOS, KICK_QOS, SENSOR_QOS
+from .qos import EVENTS_QOS, GROUND_TRUTH_QOS, KICK_QOS, SENSOR_QOS, WORLD_QOS
+from ..core.errors import ParameterError
 from ..core.feedback import FeedbackRegion
 from ..core.graph_result import FiredEvent, graph_result
 from ..core.plant import Kick
@@ -47,7 +50,9 @@ from ..core.topics import (
     EVENTS_TOPIC,
     GROUND_TRUTH_TOPIC,
     JOINT_STATES_TOPIC,
+    WORLD_TOPIC,
 )
+from ..core.uncertainty import uncertainty_from_yaml
 from ..paths import default_table_file
 
 
@@ -73,6 +78,8 @@ class MonitorNode(Node):
         self.create_subscription(JointState, JOINT_STATES_TOPIC, self.on_sample, SENSOR_QOS)
         self.create_subscription(DiagnosticArray, EVENTS_TOPIC, self.on_event, EVENTS_QOS)
         self.create_subscription(JointState, DISTURBANCE_TOPIC, self.on_kick, KICK_QOS)
+        self.world = None  # the plant's Uncertainty, once announced
+        self.create_subscription(String, WORLD_TOPIC, self.on_world, WORLD_QOS)
 
     def seconds(self, t_ns: int) -> float:
         return (t_ns - (self.origin_ns or 0)) * 1e-9
@@ -111,6 +118,14 @@ class MonitorNode(Node):
         self.fired.append(FiredEvent(sample_ns, firing))
         self.say(firing.crossing_time_ns, f'left view; {m.status[0].message}')
 
+    def on_world(self, m: String) -> None:
+        try:
+            self.world = uncertainty_from_yaml(m.data, source=WORLD_TOPIC)
+        except ParameterError as error:
+            print(f'  monitor: ignored the world settings: {error}', flush=True)
+            return
+        print(f'  uncertainty: {self.world.describe()}', flush=True)
+
     def on_kick(self, m: JointState) -> None:
         t = time_to_ns(m.header.stamp)
         self.kicks.append(Kick(self.seconds(t), m.velocity[0]))
@@ -128,6 +143,7 @@ class MonitorNode(Node):
             (theta, omega),
             origin_ns=self.origin_ns,
             region=self.region,
+            uncertainty=self.world,
         )
         text = run_story(result, self.kicks, self.table, self.table_path, label='graph run')
         return "summary, from the graph's topics:\n" + text

@@ -1,0 +1,98 @@
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The uncertain world in the node graph: realtime latency, start.sh's options."""
+
+from pathlib import Path
+import subprocess
+
+from graph_harness import graph_result, run_graph
+import numpy as np
+from pendulum_ros.core.uncertainty import Uncertainty, uncertainty_from_yaml
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+LATENCY = 0.02  # s
+
+
+def test_realtime_latency_delays_publication_and_the_kick_is_still_caught(ros_env, tmp_path):
+    world = {'seed': 5, 'sensor_latency': LATENCY, 'sensor_noise_angle': 0.001}
+    extra = {f'uncertainty.{name}': value for name, value in world.items()}
+    run = run_graph(
+        ros_env, tmp_path, mode='realtime', kicks=[(0.5, 3.0)], duration=3.0, plant_extra=extra
+    )
+    assert run.summary.get('ticks') == 3000, run.logs['plant'][-2000:]
+    assert [uncertainty_from_yaml(text) for text in run.record.world] == [Uncertainty(**world)]
+    # A sample goes out the latency after the instant it describes (its stamp): a real
+    # delay on the wall clock (the plant never runs a tick early). Only the lower bound
+    # is asserted: this Python recorder lags behind 2000 messages/s on a loaded machine.
+    delays = np.array([run.record.arrival_ns[t] - t for t in run.record.samples]) * 1e-9
+    assert len(delays) > 1000
+    assert delays.min() >= LATENCY - 0.001, np.percentile(delays, [0, 5, 50])
+    result = graph_result(run)
+    assert result.uncertainty == Uncertainty(**world)
+    assert 'U4' in [f.protocol_name for f in result.firings]
+    assert result.returns and result.returns[0]['in_feedback_region'], result.returns
+    assert result.caught, result.returns
+
+
+@pytest.mark.parametrize(
+    'option, value, words',
+    [
+        ('--latency', '5', "'sensor_latency' = 5.0 is outside the allowed range [0, 1] s"),
+        ('--friction', 'abc', "--friction 'abc': not a number"),
+        ('--sensor-noise', '0.1,x', "--sensor-noise '0.1,x'"),
+        ('--seed', '-1', "--seed '-1': expected a whole number"),
+    ],
+)
+def test_start_script_refuses_a_bad_world_before_anything_starts(
+    option, value, words, ros_env, tmp_path
+):
+    env = {**ros_env, 'ROS_LOG_DIR': str(tmp_path)}
+    done = subprocess.run(
+        [str(ROOT / 'scripts' / 'start.sh'), '--no-record', option, value],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 2, done.stdout + done.stderr
+    errors = [line for line in done.stderr.splitlines() if line.startswith('start:')]
+    assert len(errors) == 1 and words in errors[0], done.stderr
+    assert 'graph' not in done.stdout  # nothing was started
+    assert not list(tmp_path.glob('start-*'))
+
+
+@pytest.mark.parametrize(
+    'parameter, named',
+    [
+        ('uncertainty.sensor_latency:=5.0', 'uncertainty.sensor_latency out of range Min: 0.0'),
+        ('uncertainty.seed:=-3', 'uncertainty.seed out of range'),
+        ('uncertainty.wind:=1.0', "'uncertainty.wind'"),
+    ],
+)
+def test_the_plant_refuses_a_bad_world_in_one_line(parameter, named, ros_env):
+    from graph_harness import EXECUTABLES
+
+    done = subprocess.run(
+        [str(EXECUTABLES / 'plant'), '--ros-args', '-p', parameter],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    lines = done.stderr.splitlines()
+    assert done.returncode == 2, done.stdout + done.stderr
+    assert len(lines) == 1 and 'Traceback' not in done.stderr, lines
+    assert lines[0].startswith('plant: error:') and named in lines[0], lines
