@@ -96,3 +96,42 @@ def test_the_plant_refuses_a_bad_world_in_one_line(parameter, named, ros_env):
     assert done.returncode == 2, done.stdout + done.stderr
     assert len(lines) == 1 and 'Traceback' not in done.stderr, lines
     assert lines[0].startswith('plant: error:') and named in lines[0], lines
+
+
+def test_a_recorded_start_script_run_carries_its_world(ros_env, tmp_path):
+    from pendulum_ros.recording.run import load_run
+
+    env = {**ros_env, 'ROS_LOG_DIR': str(tmp_path)}
+    done = subprocess.run(
+        [
+            str(ROOT / 'scripts' / 'start.sh'),
+            '--duration',
+            '1.5',
+            '--record-dir',
+            str(tmp_path / 'runs'),
+            '--name',
+            'noisy',
+            '--sensor-noise',
+            '0.01,0.1',
+            '--latency',
+            '0.02',
+            '--friction',
+            '0.02',
+            '--seed',
+            '3',
+        ],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+    world = Uncertainty(
+        seed=3, sensor_noise_angle=0.01, sensor_noise_rate=0.1, sensor_latency=0.02, friction=0.02
+    )
+    story = f'uncertainty: {world.describe()}'
+    assert f'start: {story}' in done.stdout  # the script's story...
+    assert (
+        f'  {story}' in done.stdout.split("summary, from the graph's topics:")[1]
+    )  # ...the monitor's
+    assert load_run(tmp_path / 'runs' / 'noisy').uncertainty == world  # ...and the recording's
