@@ -103,14 +103,31 @@ WORLD = {
     'friction': 0.01,
     'mass_ratio': 1.02,
 }
+# ...and every other effect: jitter (samples bunch up, several delivered at one tick),
+# dropouts, actuator delay and gain, torque noise, the disturbance out of view.
+EVERYTHING = {
+    **WORLD,
+    'sensor_jitter': 0.004,
+    'sensor_dropout': 0.02,
+    'actuator_delay': 0.003,
+    'actuator_gain': 0.97,
+    'torque_noise': 0.01,
+    'disturbance_torque': 0.05,
+}
 
 
-@pytest.mark.parametrize('kick', [3.0, -2.2], ids=['kick+3-U4', 'kick-2.2-U2'])
-def test_lockstep_graph_equals_the_reference_in_an_uncertain_world(kick, ros_env, tmp_path):
+@pytest.mark.parametrize(
+    'kick, settings',
+    [(3.0, WORLD), (-2.2, WORLD), (3.8, EVERYTHING)],
+    ids=['kick+3-U4', 'kick-2.2-U2', 'kick+3.8-everything'],
+)
+def test_lockstep_graph_equals_the_reference_in_an_uncertain_world(
+    kick, settings, ros_env, tmp_path
+):
     from pendulum_ros.core.uncertainty import Uncertainty, uncertainty_from_yaml
 
-    world = Uncertainty(**WORLD)
-    extra = {f'uncertainty.{name}': value for name, value in WORLD.items()}
+    world = Uncertainty(**settings)
+    extra = {f'uncertainty.{name}': value for name, value in settings.items()}
     run = run_graph(ros_env, tmp_path, kicks=[(0.5, kick)], duration=DURATION, plant_extra=extra)
     assert run.summary.get('ticks') == 3000, run.logs['plant'][-2000:]
     assert run.summary['stale'] == []
@@ -131,6 +148,8 @@ def test_lockstep_graph_equals_the_reference_in_an_uncertain_world(kick, ros_env
         (m.t_ns, m.theta, m.omega) for m in delivered_samples(params, kick, world)
     )
     assert sorted(run.record.sample_list) == ref_samples
+    if world.sensor_jitter:  # some ticks delivered several samples, handed over in order
+        assert len(ref_samples) > ref.trajectory.visible.sum()
     assert_equivalent(graph, ref)
     assert graph.uncertainty == world
     assert all(code == 0 for code in run.returncodes.values()), run.returncodes
