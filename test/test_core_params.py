@@ -106,8 +106,9 @@ def test_an_unreadable_or_malformed_parameter_file_gives_a_clear_error(tmp_path)
         load_params(tmp_path / 'missing.yaml')
     bad = tmp_path / 'bad.yaml'
     bad.write_text('mass: [1.0\n')
-    with pytest.raises(ParameterError, match='not valid YAML'):
+    with pytest.raises(ParameterError, match=r'bad.yaml:\d+:\d+: not valid YAML') as caught:
         load_params(bad)
+    assert '\n' not in str(caught.value)
 
 
 def test_replace_validates_like_construction():

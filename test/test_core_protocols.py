@@ -120,8 +120,9 @@ def test_unreadable_and_malformed_files_give_one_clear_error(tmp_path):
         load_table(tmp_path / 'none.yaml')
     bad = tmp_path / 'bad.yaml'
     bad.write_text('protocols: [\n')
-    with pytest.raises(TableError, match='not valid YAML'):
+    with pytest.raises(TableError, match=r'bad.yaml:\d+:\d+: not valid YAML') as caught:
         load_table(bad)
+    assert '\n' not in str(caught.value)
     bad.write_text('- 1\n- 2\n')
     with pytest.raises(TableError, match='expected a mapping'):
         load_table(bad)

@@ -44,9 +44,8 @@ import math
 from pathlib import Path
 from typing import Any, Mapping
 
-import yaml
-
 from .errors import ParameterError
+from .yaml_files import load_yaml_file
 
 
 @dataclass(frozen=True)
@@ -222,12 +221,7 @@ def read_parameter_document(path: str | Path) -> dict[str, Any]:
     (:data:`PARAMETER_GROUPS`) stay nested mappings in the result.
     """
     path = Path(path)
-    try:
-        document = yaml.safe_load(path.read_text())
-    except OSError as error:
-        raise ParameterError(f'{path}: cannot read parameter file ({error.strerror})') from None
-    except yaml.YAMLError as error:
-        raise ParameterError(f'{path}: not valid YAML ({error})') from None
+    document = load_yaml_file(path, ParameterError, what='parameter file')
     if not isinstance(document, dict):
         raise ParameterError(f'{path}: expected a YAML mapping of parameters')
     if len(document) == 1:

@@ -46,6 +46,7 @@ import yaml
 
 from .errors import TableError
 from .files import atomic_write_text
+from .yaml_files import load_yaml_file
 
 TABLE_FORMAT = 'pendulum_ros/protocol_table/1'
 
@@ -218,14 +219,7 @@ def table_from_dict(document: Any, source_name: str = 'table') -> ProtocolTable:
 def load_table(path: str | Path) -> ProtocolTable:
     """Read and validate a protocol table file (YAML; JSON is valid YAML too)."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as error:
-        raise TableError(f'{path}: cannot read protocol table ({error.strerror})') from None
-    try:
-        document = yaml.safe_load(text)
-    except yaml.YAMLError as error:
-        raise TableError(f'{path}: not valid YAML ({error})') from None
+    document = load_yaml_file(path, TableError, what='protocol table')
     return table_from_dict(document, source_name=str(path))
 
 

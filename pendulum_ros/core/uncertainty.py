@@ -85,6 +85,7 @@ import yaml
 
 from .errors import ParameterError
 from .params import checked_number, ParameterSpec, read_parameter_document
+from .yaml_files import load_yaml_text, YamlError
 
 MAX_SEED = 2**31 - 1
 
@@ -264,9 +265,9 @@ def uncertainty_from_yaml(text: str, source: str = 'world topic') -> Uncertainty
     ``source``.
     """
     try:
-        document = yaml.safe_load(text)
-    except yaml.YAMLError as error:
-        raise ParameterError(f'{source}: not YAML ({" ".join(str(error).split())})') from None
+        document = load_yaml_text(text, source)
+    except YamlError as error:
+        raise ParameterError(f'uncertainty settings are not YAML: {error}') from None
     if document is None:
         document = {}
     if not isinstance(document, dict):

@@ -31,7 +31,6 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.node import Node
 from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
-import yaml
 
 from .events import firing_event, status_array
 from .lifecycle import run_node
@@ -51,6 +50,7 @@ from ..core.lockstep import near_edge_answer_owed
 from ..core.protocols import load_table, ProtocolTable, table_from_dict
 from ..core.sensing import Measurement
 from ..core.topics import command_topic, EVENTS_TOPIC, TABLE_TOPIC
+from ..core.yaml_files import load_yaml_text
 from ..paths import default_table_file
 
 SOURCE = 'feedforward'
@@ -136,10 +136,8 @@ class FeedforwardNode(Node):
     def on_table_message(self, message: String) -> None:
         """Use a table published as YAML, or refuse it."""
         try:
-            table = table_from_dict(yaml.safe_load(message.data), source_name=TABLE_TOPIC)
-        except yaml.YAMLError as error:
-            self.refuse_table(f'not valid YAML ({error})', TABLE_TOPIC)
-            return
+            document = load_yaml_text(message.data, TABLE_TOPIC, TableError)
+            table = table_from_dict(document, source_name=TABLE_TOPIC)
         except TableError as error:
             self.refuse_table(str(error), TABLE_TOPIC)
             return
