@@ -28,12 +28,13 @@ from dataclasses import dataclass, field
 import json
 
 import numpy as np
-import yaml
 
 from .reader import iter_decoded
 from .run import recorded_table, RecordedRun, status_entries
+from ..core.errors import TableError
 from ..core.protocols import ProtocolTable, table_from_dict
 from ..core.topics import command_topic, LEARNER_EVENTS_TOPIC
+from ..core.yaml_files import load_yaml_text
 
 LEARNER_COMMAND_TOPIC = command_topic('learner')
 
@@ -80,9 +81,9 @@ def learner_record(run: RecordedRun) -> LearnerRecord:
             elif kind == 'finished':
                 record.summary = json.loads(values.get('summary', 'null'))
                 if values.get('table_yaml'):
-                    record.table = table_from_dict(
-                        yaml.safe_load(values['table_yaml']), 'learned table (finished event)'
-                    )
+                    source = 'learned table (finished event)'
+                    document = load_yaml_text(values['table_yaml'], source, TableError)
+                    record.table = table_from_dict(document, source)
     seen, unique = set(), []
     for trip in record.trips:  # a restarted learner may republish nothing twice, but be safe
         if trip.get('index') not in seen:

@@ -40,7 +40,7 @@ import numpy as np
 from .columns import column_decoder_for, stamps_ns
 from .mcap_run import RecordingError
 from .reader import iter_decoded, McapRun, open_run
-from ..core.errors import ParameterError
+from ..core.errors import ParameterError, TableError
 from ..core.protocols import load_table, ProtocolTable, table_from_dict
 from ..core.topics import (
     COMMAND_PREFIX,
@@ -52,6 +52,7 @@ from ..core.topics import (
     WORLD_TOPIC,
 )
 from ..core.uncertainty import Uncertainty, uncertainty_from_yaml
+from ..core.yaml_files import load_yaml_text
 from ..paths import default_table_file
 
 ANALYSED_TOPICS = {
@@ -353,11 +354,10 @@ def run_table(run: RecordedRun, table_path: Path | None = None) -> tuple[Protoco
 
 def recorded_table(run: RecordedRun) -> ProtocolTable | None:
     """Return the first protocol table the run carries on its table topic, if any."""
-    import yaml
-
     for _, text in run.tables:
         try:
-            return table_from_dict(yaml.safe_load(text), 'recorded table')
-        except Exception:  # a refused table is part of the record, not a table to use
+            document = load_yaml_text(text, 'recorded table', TableError)
+            return table_from_dict(document, 'recorded table')
+        except TableError:  # a refused table is part of the record, not a table to use
             continue
     return None
