@@ -25,16 +25,24 @@ import numpy as np
 from pendulum_ros.core.catch_rate import load_sweep, parse_axis
 from pendulum_ros.core.errors import ParameterError
 from pendulum_ros.core.params import PendulumParams
-from pendulum_ros.core.protocols import load_table
+from pendulum_ros.core.protocols import load_table, make_table
 from pendulum_ros.core.robustness import (
     batch_trials,
+    judge_constants,
     reference_trial,
     summarise_trials,
     trial_kicks,
     TrialScenario,
     wilson_interval,
 )
-from pendulum_ros.core.trial_kernel import CAUGHT, NOT_RETURNED, OUTCOMES, wrap
+from pendulum_ros.core.trial_kernel import (
+    CAUGHT,
+    judge_tick,
+    NOT_RETURNED,
+    OUTCOMES,
+    TOO_FAST,
+    wrap,
+)
 from pendulum_ros.core.uncertainty import Uncertainty
 from pendulum_ros.paths import default_table_file
 import pytest
@@ -236,3 +244,38 @@ def test_without_the_compiler_the_kernel_runs_as_plain_python_with_the_same_resu
     compiled = batch_trials(PARAMS, TABLE, world, SCENARIO, trial_kicks(world.seed, 3, SCENARIO))
     assert reason == compiled.reason.tolist() and ticks == compiled.decided_tick.tolist()
     assert costs == compiled.cost.tolist()
+
+
+def _judge(path):
+    """Feed (angle from upright rad, rate rad/s) tick by tick to the judge: (reason, tick)."""
+    constants = judge_constants(PARAMS, SCENARIO)
+    state = np.zeros(3, dtype=np.int64)
+    for k, (offset, omega) in enumerate(path):
+        reason = judge_tick(state, k, offset, omega, constants)
+        if reason >= 0:
+            return OUTCOMES[reason], k
+    return None, len(path)
+
+
+def test_each_failure_reason_is_given_for_the_state_sequence_that_defines_it():
+    # The feedback region at the window edge (theta - pi = -0.3 rad) spans theta' in
+    # [0, 1.88] rad/s toward upright; 1 ms ticks; settle window 2 s (2000 ticks).
+    out = [(-0.5, 3.0)]  # kicked out of view
+    assert _judge(out + [(-0.299, 2.5)]) == ('too_fast', 1)  # back, faster than the band
+    assert _judge(out + [(-0.299, -0.5)]) == ('too_slow', 1)  # back, but moving away
+    entered = out + [(-0.299, 1.0)]  # back inside the region: entered
+    assert _judge(entered + [(-0.31, 1.0)]) == ('fell_out', 2)  # out of view again
+    hovering = entered + [(0.05, -0.1)] * 2001  # in the region, never within tolerance
+    assert _judge(hovering) == ('settled_late', 2001)
+    assert _judge(entered + [(0.005, 0.01)]) == ('caught', 2)
+    assert _judge(out + [(-0.5, 3.0)] * 4001) == ('not_returned', 4000)
+
+
+def test_without_a_burn_every_fast_exit_comes_back_too_fast():
+    # Energy is conserved out of view, so a pendulum that left faster than the region's
+    # edge speed (1.88 rad/s) returns as fast: no burn, no catch, reason too_fast.
+    no_burn = make_table([(0.0, 6.06, 0.0, 0.0)], prefix='N')
+    scenario = TrialScenario(kick_min=2.5, kick_max=5.9)
+    kicks = trial_kicks(0, 200, scenario)
+    outcomes = batch_trials(PARAMS, no_burn, Uncertainty(), scenario, kicks)
+    assert np.all(outcomes.reason == TOO_FAST)
