@@ -30,7 +30,7 @@ library), for two measured reasons. The library's ``Writer`` keeps schema and
 channel records inside the open chunk, so a recorder killed before its first
 chunk closes leaves a 0-byte file, where this one leaves header, schemas and
 channels (the reader then says "recovered 0 messages"). And it costs 3-5x as
-much per message on the recorder's path: 3.8-4.0 us against 1.1-1.2 us through
+much per message on the recorder's path: 3.8-4.0 us against 1.1-1.3 us through
 :class:`~pendulum_ros.recording.bag.RunWriter` (``bench/bench_recorder.py
 --skip-realtime --long-minutes 0.5``, "writer alone"), 4.5-5.2 us against
 0.8-1.1 us for ``add_message`` alone with 100-byte messages.
