@@ -196,14 +196,19 @@ def params_from_mapping(values: Mapping[str, Any], source: str = 'parameters') -
     Missing keys take the paper's defaults. ``source`` names where the mapping
     came from in error messages.
     """
-    known = {field.name for field in fields(PendulumParams)}
+    return dataclass_from_mapping(PendulumParams, values, source, 'parameter(s)')
+
+
+def dataclass_from_mapping(kind: type, values: Mapping[str, Any], source: str, noun: str):
+    """Build the dataclass ``kind`` from ``values``, refusing a key that names no field."""
+    known = {field.name for field in fields(kind)}
     unknown = sorted(set(values) - known)
     if unknown:
         raise ParameterError(
-            f'{source}: unknown parameter(s) {", ".join(map(repr, unknown))}; '
+            f'{source}: unknown {noun} {", ".join(map(repr, unknown))}; '
             f'known: {", ".join(sorted(known))}'
         )
-    return PendulumParams(**dict(values))
+    return kind(**dict(values))
 
 
 #: Parameter groups that share the file but are not physics; :func:`load_params`

@@ -84,7 +84,12 @@ import numpy as np
 import yaml
 
 from .errors import ParameterError
-from .params import checked_number, ParameterSpec, read_parameter_document
+from .params import (
+    checked_number,
+    dataclass_from_mapping,
+    ParameterSpec,
+    read_parameter_document,
+)
 from .yaml_files import load_yaml_text, YamlError
 
 MAX_SEED = 2**31 - 1
@@ -235,14 +240,7 @@ def uncertainty_from_mapping(
     values: Mapping[str, Any], source: str = 'uncertainty'
 ) -> Uncertainty:
     """Build :class:`Uncertainty` from a mapping, refusing unknown keys (defaults: all off)."""
-    known = {field.name for field in fields(Uncertainty)}
-    unknown = sorted(set(values) - known)
-    if unknown:
-        raise ParameterError(
-            f'{source}: unknown uncertainty field(s) {", ".join(map(repr, unknown))}; '
-            f'known: {", ".join(sorted(known))}'
-        )
-    return Uncertainty(**dict(values))
+    return dataclass_from_mapping(Uncertainty, values, source, 'uncertainty field(s)')
 
 
 def uncertainty_to_yaml(uncertainty: Uncertainty) -> str:
