@@ -34,6 +34,7 @@ NODE_EXECUTABLES = [
     'feedforward = pendulum_ros.nodes.feedforward:main',
     'monitor = pendulum_ros.nodes.monitor:main',
     'learner = pendulum_ros.nodes.learner:main',
+    'markers = pendulum_ros.nodes.markers:main',
 ]
 
 setup(

@@ -115,6 +115,7 @@ topics+=",'/pendulum/feedforward/events:diagnostic_msgs/msg/DiagnosticArray:tran
 topics+=",'/pendulum/protocol_table:std_msgs/msg/String:transient_local'"
 topics+=",'/pendulum/world:std_msgs/msg/String:transient_local'"
 topics+=",'/pendulum/disturbance:sensor_msgs/msg/JointState','/pendulum/kick:std_msgs/msg/Float64'"
+topics+=",'/pendulum/markers:visualization_msgs/msg/MarkerArray'"
 [ "$mode" = lockstep ] && topics+=",'/clock:rosgraph_msgs/msg/Clock'"
 
 # shellcheck source=scripts/lib/processes.sh
@@ -145,18 +146,21 @@ echo "start: $mode graph, kick ${kick} rad/s at ${kick_time} s, ${duration} s, t
 echo "start: uncertainty: $world_story"
 logs="$ROS_LOG_DIR/start-$$"
 mkdir -p "$logs"
-recorders=1  # the monitor subscribes the sensor and ground truth too
+recorders=2  # the monitor and the markers node subscribe the sensor and ground truth too
 recorded=0   # recorders the controllers wait for on their command and event topics
 if [ "$record" = 1 ]; then
   echo "start: recording to $run_dir"
   "$bin/recorder" --ros-args -p use_sim_time:=$sim -p output:="$run_dir" -p "topics:=[$topics]" \
       >"$logs/recorder.log" 2>&1 &
   recorder=$!; pids+=("$recorder")
-  recorders=2
+  recorders=3
   recorded=1
 fi
 "$bin/monitor" --ros-args -p use_sim_time:=$sim -p table_file:="$table" 2>"$logs/monitor.err" &
 monitor=$!; pids+=("$monitor")
+# The pendulum for RViz and Foxglove (/pendulum/markers, 50 Hz of sim time); docs/viewing.md.
+"$bin/markers" --ros-args -p use_sim_time:=$sim >"$logs/markers.log" 2>&1 &
+pids+=($!)
 "$bin/feedback" --ros-args -p use_sim_time:=$sim -p wait_for_recorders:=$recorded >"$logs/feedback.log" 2>&1 &
 pids+=($!)
 "$bin/feedforward" --ros-args -p use_sim_time:=$sim -p table_file:="$table" -p wait_for_recorders:=$recorded \

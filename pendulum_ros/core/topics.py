@@ -33,6 +33,7 @@ LEARNER_EVENTS_TOPIC = '/pendulum/learner/events'  # DiagnosticArray: one per tr
 TABLE_TOPIC = '/pendulum/protocol_table'  # std_msgs/String: the table in force, as YAML
 CLOCK_TOPIC = '/clock'  # rosgraph_msgs/Clock: sim time, published by the lockstep plant
 WORLD_TOPIC = '/pendulum/world'  # std_msgs/String: the plant's uncertainty settings, as YAML
+MARKERS_TOPIC = '/pendulum/markers'  # visualization_msgs/MarkerArray: the picture, 50 Hz
 COMMAND_PREFIX = '/pendulum/command/'  # + source: trajectory_msgs/JointTrajectory
 
 
