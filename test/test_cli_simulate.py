@@ -71,9 +71,9 @@ def test_the_trajectory_csv_has_one_row_per_control_step(tmp_path):
     'args, says',
     [
         (['--kick', 'nan'], "--kick: 'nan' is not a finite number"),
-        (['--duration', '-1'], "--duration: '-1' must be > 0"),
+        (['--duration', '-1'], "--duration: '-1' is out of range: allowed (0, 3600] s"),
         (['--boundary-speed', '0'], '--boundary-speed must be non-zero'),
-        (['--table', '/nonexistent/table.yaml'], 'cannot read protocol table'),
+        (['--table', '/nonexistent/table.yaml'], "cannot read '/nonexistent/table.yaml'"),
         (['--out', '/nonexistent/dir/run.csv'], 'does not exist'),
         (['--gain-design', 'lqr'], 'invalid choice'),
         (['--theta'], 'expected one argument'),

@@ -23,10 +23,13 @@ that every subcommand spells them alike.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 from pathlib import Path
+import stat
 import sys
+import tempfile
 
 from ..core.params import eigenvector_aligned_rate_gain, load_params, PendulumParams
 from ..core.protocols import load_table, ProtocolTable
@@ -56,17 +59,116 @@ def positive_float(text: str) -> float:
     return value
 
 
+def whole_number(text: str) -> int:
+    """Argparse type: an integer written in decimal digits (an optional sign)."""
+    try:
+        return int(text, 10)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'{text!r} is not a whole number') from None
+
+
+def in_range(low: float, high: float, unit: str = '', integer: bool = False, above: bool = False):
+    """
+    Return an argparse type: a finite number within a declared range.
+
+    ``low <= value <= high`` (``low < value`` with ``above``); ``integer`` for a
+    whole number. A value outside is refused with the allowed interval and unit,
+    e.g. ``'1e9' is out of range: allowed (0, 3600] s``.
+    """
+    low_text, high_text = (str(v) if isinstance(v, int) else f'{v:g}' for v in (low, high))
+    shown = f'{"(" if above else "["}{low_text}, {high_text}]{" " + unit if unit else ""}'
+
+    def parse(text: str):
+        value = whole_number(text) if integer else finite_float(text)
+        if value < low or (above and value == low) or value > high:
+            raise argparse.ArgumentTypeError(f'{text!r} is out of range: allowed {shown}')
+        return value
+
+    parse.__name__ = 'integer' if integer else 'number'
+    parse.allowed = shown
+    return parse
+
+
+#: Ranges of the numeric options every subcommand spells alike.
+SEED = in_range(0, 2**31 - 1, integer=True)
+DURATION = in_range(0.0, 3600.0, 's', above=True)  # simulated seconds
+SPEED = in_range(-50.0, 50.0, 'rad/s')  # any angular velocity of the pendulum, rad/s
+
+
 def writable_path(text: str) -> Path:
-    """Argparse type: a file path whose folder exists and is writable."""
+    """
+    Argparse type: a file path that can be written, checked before any work starts.
+
+    Refused: an empty name; a path that exists and is not a regular file (a
+    directory, device, FIFO, socket, or a symlink, which would be replaced); a
+    folder that does not exist or in which no file can be created (tried with a
+    temporary file, removed at once: ``os.access`` says yes to root everywhere).
+    """
+    if not text:
+        raise argparse.ArgumentTypeError('empty file name')
     path = Path(text)
-    folder = path.parent if str(path.parent) else Path('.')
-    if path.is_dir():
+    try:
+        mode = os.lstat(path).st_mode
+    except FileNotFoundError:
+        mode = None
+    except OSError as error:
+        raise argparse.ArgumentTypeError(f'{text!r}: {error.strerror}') from None
+    if mode is not None and stat.S_ISDIR(mode):
         raise argparse.ArgumentTypeError(f'{text!r} is a directory, expected a file path')
+    if mode is not None and not stat.S_ISREG(mode):
+        kind = 'a symlink' if stat.S_ISLNK(mode) else 'not a regular file'
+        raise argparse.ArgumentTypeError(f'{text!r} exists and is {kind}; refusing to replace it')
+    folder = path.parent if str(path.parent) else Path('.')
     if not folder.is_dir():
         raise argparse.ArgumentTypeError(f'folder {str(folder)!r} does not exist')
-    if not os.access(folder, os.W_OK):
-        raise argparse.ArgumentTypeError(f'folder {str(folder)!r} is not writable')
+    try:
+        handle, probe = tempfile.mkstemp(prefix='.probe.', dir=folder)
+    except OSError as error:
+        raise argparse.ArgumentTypeError(
+            f'folder {str(folder)!r}: cannot create a file there ({error.strerror})'
+        ) from None
+    os.close(handle)
+    os.unlink(probe)
     return path
+
+
+def input_file(text: str) -> Path:
+    """
+    Argparse type: a file to read, checked before any work starts.
+
+    It must exist and be a regular file (a directory, FIFO or device is refused:
+    reading a FIFO would wait forever). What it holds is judged by its loader.
+    """
+    if not text:
+        raise argparse.ArgumentTypeError('empty file name')
+    try:
+        mode = os.stat(text).st_mode
+    except OSError as error:
+        raise argparse.ArgumentTypeError(f'cannot read {text!r} ({error.strerror})') from None
+    if stat.S_ISDIR(mode):
+        raise argparse.ArgumentTypeError(f'{text!r} is a directory, expected a file')
+    if not stat.S_ISREG(mode):
+        raise argparse.ArgumentTypeError(f'{text!r} is not a regular file')
+    return Path(text)
+
+
+def json_text(document, indent: int | None = 2) -> str:
+    """
+    Return ``document`` as JSON text; a non-finite float (inf, nan) becomes ``null``.
+
+    ``json.dumps`` would write ``Infinity`` and ``NaN``, which are not JSON.
+    """
+
+    def finite(value):
+        if isinstance(value, float) and not math.isfinite(value):
+            return None
+        if isinstance(value, dict):
+            return {key: finite(item) for key, item in value.items()}
+        if isinstance(value, (list, tuple)):
+            return [finite(item) for item in value]
+        return value
+
+    return json.dumps(finite(document), indent=indent, allow_nan=False)
 
 
 def stderr_progress(message: str) -> None:
@@ -88,7 +190,7 @@ def add_params_argument(parser: argparse.ArgumentParser) -> None:
     """Add --params FILE, the parameter file (default: the shipped one)."""
     parser.add_argument(
         '--params',
-        type=Path,
+        type=input_file,
         default=None,
         metavar='FILE',
         help='parameter file (ROS 2 params YAML); default: the shipped config/pendulum.yaml',
@@ -115,7 +217,7 @@ def add_table_argument(
     what: str = 'protocol table YAML; default: the shipped config/protocols.yaml',
 ) -> None:
     """Add --table FILE, a protocol table (``what`` is its help text)."""
-    parser.add_argument('--table', type=Path, default=None, metavar='FILE', help=what)
+    parser.add_argument('--table', type=input_file, default=None, metavar='FILE', help=what)
 
 
 def add_model_arguments(parser: argparse.ArgumentParser) -> None:

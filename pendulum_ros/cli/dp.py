@@ -23,18 +23,24 @@ policy as NPZ and simulates the two Fig. 1 starts under the policy.
 from __future__ import annotations
 
 import argparse
-import json
 
 from .common import (
     add_output_arguments,
     add_params_argument,
     add_subcommand,
+    DURATION,
+    in_range,
+    json_text,
     params_from_arguments,
-    positive_float,
     stderr_progress,
-    UsageError,
 )
 from ..core.dp import DPSettings, FIG1_STARTS, save_npz, simulate_policy, solve
+
+#: Declared ranges (1001 x 1001 nodes take about 0.3 GB; refused before any work).
+N_THETA = in_range(8, 1001, 'grid points', integer=True)
+N_OMEGA = in_range(5, 1001, 'grid points', integer=True)
+OMEGA_MAX = in_range(0.0, 100.0, 'rad/s', above=True)
+DP_STEP = in_range(1e-3, 0.5, 's')
 
 
 def register(subparsers) -> None:
@@ -42,33 +48,33 @@ def register(subparsers) -> None:
     parser = add_subcommand(subparsers, 'dp', 'dynamic-programming benchmark policy', __doc__)
     parser.add_argument(
         '--n-theta',
-        type=int,
+        type=N_THETA,
         default=DPSettings.n_theta,
         help='grid points in theta (default %(default)s)',
     )
     parser.add_argument(
         '--n-omega',
-        type=int,
+        type=N_OMEGA,
         default=DPSettings.n_omega,
         help="grid points in theta' (default %(default)s)",
     )
     parser.add_argument(
         '--omega-max',
-        type=positive_float,
+        type=OMEGA_MAX,
         default=DPSettings.omega_max,
         metavar='RAD_S',
         help="grid covers |theta'| <= this (default %(default)s)",
     )
     parser.add_argument(
         '--dt',
-        type=positive_float,
+        type=DP_STEP,
         default=DPSettings.dt,
         metavar='S',
         help='DP time step (default %(default)s s)',
     )
     parser.add_argument(
         '--duration',
-        type=positive_float,
+        type=DURATION,
         default=20.0,
         metavar='S',
         help='length of the Fig. 1 runs (default 20 s)',
@@ -80,8 +86,6 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Solve, save and simulate the DP policy; return the exit status."""
-    if args.n_theta < 8 or args.n_omega < 5:
-        raise UsageError('pendulum-ros dp: error: --n-theta must be >= 8 and --n-omega >= 5')
     params = params_from_arguments(args)
     settings = DPSettings(
         n_theta=args.n_theta, n_omega=args.n_omega, omega_max=args.omega_max, dt=args.dt
@@ -95,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
     }
     summary = {**result.summary(), 'runs': runs, 'out': str(args.out) if args.out else None}
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(json_text(summary))
     else:
         s = result.summary()
         print(

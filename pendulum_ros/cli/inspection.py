@@ -29,11 +29,11 @@ from __future__ import annotations
 
 import argparse
 from collections import Counter
-import json
 from pathlib import Path
 
-from .common import add_params_argument, add_subcommand, add_table_argument
+from .common import add_params_argument, add_subcommand, add_table_argument, json_text
 from .common import params_from_arguments, truncation_status
+from ..core.protocols import load_table
 
 
 def register(subparsers) -> None:
@@ -51,9 +51,12 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Print what the run holds; return 2 if it was truncated, else 0."""
-    info = inspect_run(args.path, params_from_arguments(args), args.table)
+    params = params_from_arguments(args)
+    if args.table:  # judged before the run is read, whether or not it is needed
+        load_table(args.table)
+    info = inspect_run(args.path, params, args.table)
     mcap = info.pop('_mcap')
-    print(json.dumps(info, indent=2) if args.json else format_text(info), flush=True)
+    print(json_text(info) if args.json else format_text(info), flush=True)
     return truncation_status(mcap, 'pendulum-ros inspect')
 
 

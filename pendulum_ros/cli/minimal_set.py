@@ -36,6 +36,7 @@ from .common import (
     add_params_argument,
     add_subcommand,
     finite_float,
+    in_range,
     params_from_arguments,
     positive_float,
     stderr_progress,
@@ -91,7 +92,7 @@ def register(subparsers) -> None:
     )
     parser.add_argument(
         '--grid-step',
-        type=positive_float,
+        type=in_range(1e-4, 1.0, 'rad/s'),
         default=0.01,
         metavar='RAD_S',
         help='speed grid of the catch check (default 0.01)',

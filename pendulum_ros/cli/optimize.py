@@ -24,7 +24,6 @@ CSV table theta_dot0, t1, tau, cost, caught.
 from __future__ import annotations
 
 import argparse
-import json
 
 import numpy as np
 
@@ -32,14 +31,22 @@ from .common import (
     add_output_arguments,
     add_params_argument,
     add_subcommand,
-    finite_float,
+    in_range,
+    json_text,
     params_from_arguments,
-    positive_float,
+    SEED,
     stderr_progress,
     UsageError,
 )
 from ..core.optimize import optimize_speeds, OptimizeSettings, PAPER_SPEEDS
 from ..core.optimum_file import fastest_no_burn_optimum, save_result
+
+#: Declared ranges of the numeric options (refused before any work starts).
+BOUNDARY_SPEED = in_range(0.0, 50.0, 'rad/s', above=True)
+COUNT = in_range(1, 10_000, integer=True)
+HOPS = in_range(1, 10_000, integer=True)
+BURN_LIMIT = in_range(0.0, 60.0, 's', above=True)
+ENERGY_MARGIN = in_range(0.0, 100.0, 'J')
 
 
 def add_speed_arguments(
@@ -49,21 +56,21 @@ def add_speed_arguments(
     group = parser.add_argument_group('speeds')
     group.add_argument(
         '--v-min',
-        type=finite_float,
+        type=BOUNDARY_SPEED,
         default=v_min,
         metavar='RAD_S',
         help=f'lowest boundary speed (default {v_min:g})',
     )
     group.add_argument(
         '--v-max',
-        type=finite_float,
+        type=BOUNDARY_SPEED,
         default=v_max,
         metavar='RAD_S',
         help=f'highest boundary speed (default {v_max:g})',
     )
     group.add_argument(
         '--count',
-        type=int,
+        type=COUNT,
         default=count,
         metavar='N',
         help=f'number of speeds, evenly spaced (default {count})',
@@ -90,23 +97,25 @@ def speeds_from_arguments(args: argparse.Namespace, prog: str) -> np.ndarray:
 def add_search_arguments(parser: argparse.ArgumentParser) -> None:
     """Add --seed, --hops, --t1-max, --tau-max and --params: what the search needs."""
     group = parser.add_argument_group('search')
-    group.add_argument('--seed', type=int, default=0, help='seed of the basin hopping (default 0)')
+    group.add_argument(
+        '--seed', type=SEED, default=0, help='seed of the basin hopping (default 0)'
+    )
     group.add_argument(
         '--hops',
-        type=int,
+        type=HOPS,
         default=OptimizeSettings.hops,
         help='basin-hopping iterations per speed (default %(default)s)',
     )
     group.add_argument(
         '--t1-max',
-        type=positive_float,
+        type=BURN_LIMIT,
         default=OptimizeSettings.t1_max,
         metavar='S',
         help='latest burn start (default %(default)s s)',
     )
     group.add_argument(
         '--tau-max',
-        type=positive_float,
+        type=BURN_LIMIT,
         default=OptimizeSettings.tau_max,
         metavar='S',
         help='longest burn (default %(default)s s)',
@@ -116,8 +125,6 @@ def add_search_arguments(parser: argparse.ArgumentParser) -> None:
 
 def settings_from_arguments(args: argparse.Namespace, prog: str, **extra) -> OptimizeSettings:
     """Return the settings of :func:`add_search_arguments` (and ``extra``)."""
-    if args.hops < 0:
-        raise UsageError(f'{prog}: error: --hops must be >= 0')
     return OptimizeSettings(hops=args.hops, t1_max=args.t1_max, tau_max=args.tau_max, **extra)
 
 
@@ -130,7 +137,7 @@ def register(subparsers) -> None:
     add_search_arguments(parser)
     parser.add_argument(
         '--energy-margin',
-        type=finite_float,
+        type=ENERGY_MARGIN,
         default=0.0,
         metavar='J',
         help='shrink the band of catching return energies by this much on each side (default 0)',
@@ -143,8 +150,6 @@ def run(args: argparse.Namespace) -> int:
     """Optimise the speeds of the arguments, print and save the result; return the status."""
     prog = 'pendulum-ros optimize'
     speeds = speeds_from_arguments(args, prog)
-    if args.energy_margin < 0:
-        raise UsageError(f'{prog}: error: --energy-margin must be >= 0 J')
     params = params_from_arguments(args)
     settings = settings_from_arguments(args, prog, energy_margin=args.energy_margin)
     result = optimize_speeds(speeds, params, settings, seed=args.seed, progress=stderr_progress)
@@ -159,7 +164,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         summary = result.summary()
         summary['out'] = str(args.out) if args.out else None
-        print(json.dumps(summary, indent=2))
+        print(json_text(summary))
     else:
         for r in result.rows:
             outcome = 'caught' if r.caught else 'MISSED'

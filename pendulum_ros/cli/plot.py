@@ -27,12 +27,13 @@ reasons against each swept axis.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 from .common import (
     add_params_argument,
     add_subcommand,
+    input_file,
+    json_text,
     params_from_arguments,
     truncation_status,
     UsageError,
@@ -77,19 +78,19 @@ def register(subparsers) -> None:
     )
     parser.add_argument(
         '--dp',
-        type=Path,
+        type=input_file,
         metavar='FILE.npz',
         help='fig1: DP result from `pendulum-ros dp --out` (default: solve a 101 x 101 DP)',
     )
     parser.add_argument(
         '--sweep',
-        type=Path,
+        type=input_file,
         metavar='FILE.csv',
         help="fig3: optimize result (default: optimise the paper's 31 speeds)",
     )
     parser.add_argument(
         '--table',
-        type=Path,
+        type=input_file,
         metavar='FILE.yaml',
         help='fig3: protocol table (default: config/protocols.yaml); RUN: the table for Fig. 4, '
         'the offline table drawn beside the learned one for Fig. 5',
@@ -125,7 +126,7 @@ def run(args: argparse.Namespace) -> int:
         figure = protocols_figure(args, params, info)
     save_figure(figure, args.out)
     if args.json:
-        print(json.dumps(info, indent=2))
+        print(json_text(info))
     else:
         print(f'wrote {args.out}')
     return 0
@@ -186,7 +187,7 @@ def plot_sweep(path: Path, args: argparse.Namespace) -> int:
         'tables': document['tables'],
         'points': len(document['points']),
     }
-    print(json.dumps(info, indent=2) if args.json else f'wrote {args.out}')
+    print(json_text(info) if args.json else f'wrote {args.out}')
     return 0
 
 
@@ -218,7 +219,7 @@ def plot_recording(path: Path, args: argparse.Namespace) -> int:
         table, _ = run_table(run, args.table)
         save_figure(figure_run(run, params, table), args.out, dpi=RUN_FIGURE_DPI, tight=False)
         info['recovery'] = recovery
-    print(json.dumps(info, indent=2) if args.json else f'wrote {args.out} ({recovery})')
+    print(json_text(info) if args.json else f'wrote {args.out} ({recovery})')
     return truncation_status(run.mcap, 'pendulum-ros plot')
 
 

@@ -28,11 +28,15 @@ reports every recorded command that differs (exit 1 if any).
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
-from .common import add_params_argument, add_subcommand, finite_float, params_from_arguments
-from .common import add_table_argument, positive_float, truncation_status, UsageError
+from .common import add_params_argument, add_subcommand, in_range, json_text
+from .common import add_table_argument, params_from_arguments, truncation_status, UsageError
+
+#: Declared ranges of the numeric options.
+RATE = in_range(1e-3, 1e3, 'x real time')
+START = in_range(0.0, 1e6, 's')
+SUBSCRIBERS = in_range(0, 100, 'subscribers', integer=True)
 
 
 def register(subparsers) -> None:
@@ -41,7 +45,7 @@ def register(subparsers) -> None:
     )
     parser.add_argument('path', type=Path, metavar='RUN', help='run folder or .mcap file')
     parser.add_argument(
-        '--rate', type=positive_float, default=1.0, help='playback speed factor (default 1)'
+        '--rate', type=RATE, default=1.0, help='playback speed factor (default 1)'
     )
     parser.add_argument(
         '--loop', action='store_true', help='start again at the end (until Ctrl-C)'
@@ -49,14 +53,14 @@ def register(subparsers) -> None:
     parser.add_argument('--topics', nargs='+', metavar='TOPIC', help='only these topics')
     parser.add_argument(
         '--start',
-        type=finite_float,
+        type=START,
         default=0.0,
         metavar='S',
         help='skip the first S seconds of log time',
     )
     parser.add_argument(
         '--wait-subscribers',
-        type=int,
+        type=SUBSCRIBERS,
         default=0,
         metavar='N',
         help='wait (up to 10 s) until every topic has N subscribers before starting',
@@ -90,14 +94,13 @@ def run_check(args: argparse.Namespace) -> int:
     report = check_commands(recorded, params, table)
     if args.json:
         print(
-            json.dumps(
+            json_text(
                 {
                     'checked': report.checked,
                     'skipped': report.skipped,
                     'differences': report.differences,
                     'table': origin,
-                },
-                indent=2,
+                }
             )
         )
     else:
@@ -148,7 +151,7 @@ def run_replay(args: argparse.Namespace) -> int:
                 f'{stats["wall_s"]:.3f} s; lateness median {stats["late_median_us"]:.0f} us, '
                 f'max {stats["late_max_us"]:.0f} us'
             )
-            print(json.dumps(stats) if args.json else line, flush=True)
+            print(json_text(stats, indent=None) if args.json else line, flush=True)
             if not args.loop or replayer.stopped:
                 break
     finally:

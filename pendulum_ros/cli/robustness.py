@@ -26,12 +26,11 @@ trials and why the others failed; ``--json`` and ``--csv`` write it all.
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 import shlex
 import sys
 import time
 
-from .common import finite_float, UsageError, writable_path
+from .common import finite_float, in_range, input_file, UsageError, writable_path
 from .simulate import add_uncertainty_arguments, uncertainty_from_arguments
 from ..core.params import load_params
 from ..core.protocols import load_table
@@ -49,15 +48,8 @@ def kick_range(text: str) -> tuple[float, float]:
     return low, high
 
 
-def positive_int(text: str) -> int:
-    """Argparse type: an integer >= 1."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'{text!r} is not a whole number') from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f'{text!r} must be >= 1')
-    return value
+#: Trials per grid point (a million take about 2 minutes on one core).
+TRIALS = in_range(1, 1_000_000, 'trials', integer=True)
 
 
 def register(subparsers) -> None:
@@ -68,13 +60,14 @@ def register(subparsers) -> None:
     )
     parser.add_argument(
         '--params',
-        type=Path,
+        type=input_file,
         default=None,
         metavar='FILE',
         help='parameter file (physics and the uncertainty group); default: the shipped one',
     )
     parser.add_argument(
         '--table',
+        type=input_file,
         action='append',
         default=None,
         metavar='FILE',
@@ -87,7 +80,7 @@ def register(subparsers) -> None:
         metavar='FIELD=V1,V2,...',
         help='an axis of the grid over uncertainty fields (repeat: Cartesian product)',
     )
-    parser.add_argument('--trials', type=positive_int, default=1000, help='trials per point')
+    parser.add_argument('--trials', type=TRIALS, default=1000, help='trials per point')
     parser.add_argument(
         '--kick-range',
         type=kick_range,
@@ -116,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
     params = load_params(args.params or default_params_file())
     base = uncertainty_from_arguments(args)
     axes = [parse_axis(text) for text in args.grid]
-    table_paths = args.table or [str(default_table_file())]
+    table_paths = [str(path) for path in args.table or [default_table_file()]]
     tables = [(path, load_table(path)) for path in table_paths]
     try:
         scenario = TrialScenario(*args.kick_range)

@@ -28,14 +28,17 @@ The uncertain world (core/uncertainty.py) is off unless the parameter file's
 from __future__ import annotations
 
 import argparse
-import json
 import math
 
 from .common import (
     add_model_arguments,
+    DURATION,
     finite_float,
+    in_range,
+    json_text,
     model_from_arguments,
-    positive_float,
+    SEED,
+    SPEED,
     UsageError,
     writable_path,
 )
@@ -50,6 +53,8 @@ from ..paths import default_params_file
 #: at about 3.15 rad/s, inside the band of a burning protocol.
 DEFAULT_KICK = 3.0  # rad/s
 DEFAULT_KICK_TIME = 0.5  # s
+ANGLE = in_range(-100.0, 100.0, 'rad')
+KICK_TIME = in_range(0.0, 3600.0, 's')
 
 
 def register(subparsers) -> None:
@@ -63,41 +68,41 @@ def register(subparsers) -> None:
     start = parser.add_argument_group('scenario')
     start.add_argument(
         '--boundary-speed',
-        type=finite_float,
+        type=SPEED,
         metavar='RAD_S',
         help="start on the decision boundary leaving with this theta' (sign = direction); no kick",
     )
     start.add_argument(
         '--theta',
-        type=finite_float,
+        type=ANGLE,
         default=math.pi,
         metavar='RAD',
         help='initial angle (default pi, upright)',
     )
     start.add_argument(
         '--omega',
-        type=finite_float,
+        type=SPEED,
         default=0.0,
         metavar='RAD_S',
         help='initial angular velocity (default 0)',
     )
     start.add_argument(
         '--kick',
-        type=finite_float,
+        type=SPEED,
         default=None,
         metavar='RAD_S',
         help=f'velocity kick (default {DEFAULT_KICK} rad/s, or none with --boundary-speed)',
     )
     start.add_argument(
         '--kick-time',
-        type=finite_float,
+        type=KICK_TIME,
         default=DEFAULT_KICK_TIME,
         metavar='S',
         help='when the kick hits (default 0.5 s)',
     )
     start.add_argument(
         '--duration',
-        type=positive_float,
+        type=DURATION,
         default=10.0,
         metavar='S',
         help='simulated time (default 10 s)',
@@ -148,7 +153,7 @@ def add_uncertainty_arguments(parser: argparse.ArgumentParser) -> None:
         'uncertain world (off by default; ranges: pendulum_ros/core/uncertainty.py)'
     )
     group.add_argument(
-        '--seed', type=int, metavar='N', help='seed of every random stream (default 0)'
+        '--seed', type=SEED, metavar='N', help='seed of every random stream (default 0)'
     )
     group.add_argument(
         '--sensor-noise',
@@ -195,8 +200,6 @@ def uncertainty_from_arguments(args: argparse.Namespace) -> Uncertainty:
 def run(args: argparse.Namespace) -> int:
     params, table, table_path = model_from_arguments(args)
     uncertainty = uncertainty_from_arguments(args)
-    if args.kick_time < 0:
-        raise_usage('--kick-time must be >= 0 s')
     if args.boundary_speed is not None:
         if args.boundary_speed == 0:
             raise_usage('--boundary-speed must be non-zero')
@@ -214,7 +217,7 @@ def run(args: argparse.Namespace) -> int:
         summary['table'] = str(table_path)
         summary['kicks'] = [{'t': k.t, 'delta_omega': k.delta_omega} for k in kicks]
         summary['uncertainty'] = uncertainty.to_dict()
-        print(json.dumps(summary, indent=2))
+        print(json_text(summary))
     else:
         print(run_story(result, kicks, table, table_path))
     return 0

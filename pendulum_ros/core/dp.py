@@ -46,15 +46,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 import json
 import math
-import os
 from pathlib import Path
-import tempfile
 
 import numpy as np
 
 from .dynamics import energy_error, rk4_step, TWO_PI
 from .errors import PendulumError
 from .feedback import feedback_law, FeedbackRegion
+from .files import atomic_output
 from .params import params_from_mapping, PendulumParams
 from .progress import Progress, silent
 
@@ -229,11 +228,7 @@ def _symmetric_argmin(q: np.ndarray, actions: np.ndarray, n_t: int, n_w: int) ->
 
 def save_npz(result: DPResult, path: str | Path) -> None:
     """Write the result atomically (temporary file in the same folder, then rename)."""
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path('.')
-    handle, temporary = tempfile.mkstemp(prefix=f'.{path.name}.', suffix='.npz', dir=folder)
-    os.close(handle)
-    try:
+    with atomic_output(path, suffix='.npz') as temporary:
         np.savez_compressed(
             temporary,
             theta=result.theta,
@@ -245,11 +240,6 @@ def save_npz(result: DPResult, path: str | Path) -> None:
             residual=result.residual,
             params=json.dumps(result.params.to_dict()),
         )
-        os.chmod(temporary, 0o644)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
 
 
 def load_npz(path: str | Path) -> DPResult:

@@ -12,32 +12,96 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""File helpers shared by every writer of the project: nothing is ever half-written."""
+"""
+File helpers shared by every writer of the project: nothing is ever half-written.
+
+:func:`atomic_output` gives a writer a temporary file in the target's folder and
+renames it over the target only when the writer finished; a writer that fails
+(a full disk, a signal) leaves the old file or none. The new file gets the
+permissions any file created by the process gets (``0o666`` less the umask), not
+``mkstemp``'s ``0o600``. An output path that exists and is not a regular file (a
+device, FIFO, socket, directory or symlink) is refused, never replaced, and a
+failure to write is an :class:`OutputError` naming the path, in one line.
+"""
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 import os
 from pathlib import Path
+import stat
 import tempfile
+from typing import Iterator
+
+from .errors import PendulumError
+
+
+class OutputError(PendulumError):
+    """An output file that cannot be written; the one-line message names it."""
+
+
+def creation_mode() -> int:
+    """Return the mode a new file of this process gets: ``0o666`` less the umask."""
+    try:
+        with open('/proc/self/status') as status:
+            for line in status:
+                if line.startswith('Umask:'):
+                    return 0o666 & ~int(line.split()[1], 8)
+    except OSError:
+        pass
+    mask = os.umask(0o022)  # no /proc: read it by setting it (and at once back)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+def check_output_path(path: str | Path) -> Path:
+    """Return ``path``; OutputError if it exists and is not a regular file."""
+    path = Path(path)
+    try:
+        mode = os.lstat(path).st_mode
+    except FileNotFoundError:
+        return path
+    except OSError as error:
+        raise OutputError(f'{path}: cannot write: {error.strerror}') from None
+    if not stat.S_ISREG(mode):
+        kind = 'a symlink' if stat.S_ISLNK(mode) else 'not a regular file'
+        raise OutputError(f'{path}: exists and is {kind}; refusing to replace it')
+    return path
+
+
+@contextmanager
+def atomic_output(path: str | Path, suffix: str = '') -> Iterator[Path]:
+    """
+    Yield a temporary path to write ``path``'s new content to; rename it over ``path`` after.
+
+    On leaving normally the temporary file is flushed to disk, given the
+    process's creation mode and renamed over ``path`` (atomic on POSIX). On an
+    exception it is removed; an ``OSError`` becomes :class:`OutputError`.
+    ``suffix`` ends the temporary name (writers that choose a format by it).
+    """
+    path = check_output_path(path)
+    folder = path.parent if str(path.parent) else Path('.')
+    try:
+        handle, name = tempfile.mkstemp(prefix=f'.{path.name}.', suffix=suffix, dir=folder)
+    except OSError as error:
+        raise OutputError(f'{path}: cannot write: {error.strerror}') from None
+    os.close(handle)
+    temporary = Path(name)
+    try:
+        yield temporary
+        with open(temporary, 'rb+') as stream:
+            os.fsync(stream.fileno())
+            os.fchmod(stream.fileno(), creation_mode())
+        os.replace(temporary, path)
+    except OSError as error:
+        temporary.unlink(missing_ok=True)
+        raise OutputError(f'{path}: cannot write: {error.strerror or error}') from None
+    except BaseException:
+        temporary.unlink(missing_ok=True)
+        raise
 
 
 def atomic_write_text(path: str | Path, text: str) -> None:
-    """
-    Write ``text`` to ``path`` so that readers see the old or the new file, never half.
-
-    Writes a temporary file in the same directory, flushes it to disk and
-    renames it over the target (atomic on POSIX).
-    """
-    path = Path(path)
-    directory = path.parent if str(path.parent) else Path('.')
-    handle, temporary = tempfile.mkstemp(prefix=f'.{path.name}.', dir=directory)
-    try:
-        os.fchmod(handle, 0o644)  # mkstemp's 0600 would make tables unreadable to others
-        with os.fdopen(handle, 'w') as stream:
-            stream.write(text)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+    """Write ``text`` to ``path`` so that readers see the old or the new file, never half."""
+    with atomic_output(path) as temporary:
+        temporary.write_text(text, encoding='utf-8')

@@ -16,11 +16,11 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
-import tempfile
 
 import matplotlib.pyplot as plt
+
+from ..core.files import atomic_output
 
 FORMATS = ('.png', '.svg', '.pdf')
 
@@ -35,7 +35,8 @@ def save_figure(figure, path: str | Path, dpi: int = 150, tight: bool = True) ->
         The figure to write.
     path : str or Path
         Output file, ending in .png, .svg or .pdf. Written to a temporary file in
-        the same folder and renamed, so a reader never sees half a figure.
+        the same folder and renamed (core.files.atomic_output), so a reader never
+        sees half a figure and a failed write (a full disk) leaves none.
     dpi : int
         Resolution of raster output, dots per inch.
     tight : bool
@@ -45,20 +46,13 @@ def save_figure(figure, path: str | Path, dpi: int = 150, tight: bool = True) ->
     path = Path(path)
     if path.suffix.lower() not in FORMATS:
         raise ValueError(f'{path}: figure format must be one of {", ".join(FORMATS)}')
-    folder = path.parent if str(path.parent) else Path('.')
-    handle, temporary = tempfile.mkstemp(prefix=f'.{path.name}.', suffix=path.suffix, dir=folder)
-    os.close(handle)
     try:
-        figure.savefig(
-            temporary,
-            format=path.suffix[1:].lower(),
-            dpi=dpi,
-            bbox_inches='tight' if tight else None,
-        )
-        os.chmod(temporary, 0o644)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+        with atomic_output(path, suffix=path.suffix) as temporary:
+            figure.savefig(
+                temporary,
+                format=path.suffix[1:].lower(),
+                dpi=dpi,
+                bbox_inches='tight' if tight else None,
+            )
     finally:
         plt.close(figure)
