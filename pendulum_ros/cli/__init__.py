@@ -43,6 +43,7 @@ SUBCOMMANDS = (
     'inspection',
     'replay',
     'robustness',
+    'animate',
 )
 
 
