@@ -41,6 +41,7 @@ import math
 from typing import Iterable
 
 from .dynamics import saturate
+from .estimator import CERTAINTY_STEPS, EstimatorSettings, LOOKAHEAD_STEPS, PassageEstimator
 from .feedback import FeedbackController, FeedbackRegion
 from .params import PendulumParams
 from .protocols import ProtocolTable
@@ -78,6 +79,9 @@ class Firing:
     burn_start_ns: int
     burn_end_ns: int
     torque: float  # N m during the burn
+    late_ns: int = 0  # how late the burn starts: decided after burn_start_ns (latency > t1)
+    sigma_speed: float = 0.0  # rad/s, the estimator's sigma of boundary_speed (0: last sample)
+    sigma_time: float = 0.0  # s, the estimator's sigma of the crossing time
 
     @property
     def burns(self) -> bool:
@@ -125,27 +129,104 @@ class FeedforwardTrigger:
       pendulum is under feedback or coasts (Algorithm 1), never burnt.
     * A new table is consulted from the next crossing on; a firing already
       chosen keeps its t1 and tau, so a table never changes mid-burn.
+
+    With ``settings.estimator == 'passage'`` the same rules run on the passage
+    estimate (:class:`~pendulum_ros.core.estimator.PassageEstimator`, kept in
+    :attr:`estimator`) instead of the raw sample, with one more: a sample whose
+    predicted next angle is within ``margin`` sigma of the edge fires too, timed
+    to the edge the estimate coasts to (so the true last sample is never taken
+    for an inner one). With ``certainty`` > 0 it fires instead on the first
+    sample of a passage, moving outward, whose boundary-speed sigma is at most
+    ``certainty`` rad/s, and keeps that firing for the rest of the passage.
+    Burns are timed from the sample's stamp; a firing decided after its burn
+    was due carries how late (``Firing.late_ns``).
     """
 
-    def __init__(self, params: PendulumParams, table: ProtocolTable):
+    def __init__(
+        self,
+        params: PendulumParams,
+        table: ProtocolTable,
+        settings: EstimatorSettings | None = None,
+        region: FeedbackRegion | None = None,
+    ):
         self.params = params
         self.table = table
         self.firing: Firing | None = None
+        self.settings = settings or EstimatorSettings()
+        self.estimator = (
+            PassageEstimator(params, self.settings, region) if self.settings.passage else None
+        )
+        self.locked = False  # a firing on certainty holds for the rest of its passage
 
     def set_table(self, table: ProtocolTable) -> None:
         """Use ``table`` from the next crossing on (the current firing is kept)."""
         self.table = table
 
-    def on_sample(self, measurement: Measurement) -> SampleOutcome:
-        crossing_ns = predicted_exit_time_ns(measurement, self.params)
+    def on_sample(self, measurement: Measurement, now_ns: int | None = None) -> SampleOutcome:
+        """
+        Take one sample (stamped with the instant it describes) at time ``now_ns``.
+
+        ``now_ns`` (default: the stamp) is when the sample is acted on; a burn
+        due before it starts late, by ``Firing.late_ns``.
+        """
+        now_ns = measurement.t_ns if now_ns is None else now_ns
         previous = self.firing
-        if crossing_ns is None:
+        estimator = self.estimator
+        if estimator is not None:
+            estimator.update(measurement)
+        if estimator is None or estimator.exact:
+            crossing_ns = predicted_exit_time_ns(measurement, self.params)
+            if crossing_ns is None:
+                self.firing = None
+                return SampleOutcome(cancelled=previous)
+            self.firing = self._fire(crossing_ns, measurement.omega, now_ns)
+            return SampleOutcome(fired=self.firing, cancelled=previous)
+        if self.settings.certainty > 0.0:
+            return self._on_certainty(now_ns, previous)
+        crossing = None
+        if estimator.near_edge():
+            crossing = estimator.crossing(LOOKAHEAD_STEPS)
+        if crossing is None:
             self.firing = None
             return SampleOutcome(cancelled=previous)
-        self.firing = self._fire(crossing_ns, measurement.omega)
+        self.firing = self._fire(
+            crossing.crossing_time_ns,
+            crossing.boundary_speed,
+            now_ns,
+            crossing.sigma_speed,
+            crossing.sigma_time,
+        )
         return SampleOutcome(fired=self.firing, cancelled=previous)
 
-    def _fire(self, crossing_ns: int, omega: float) -> Firing:
+    def _on_certainty(self, now_ns: int, previous: Firing | None) -> SampleOutcome:
+        estimator = self.estimator
+        e = estimator.estimate
+        if estimator.started or estimator.feedback.in_region(e.theta, e.omega):
+            self.locked = False
+        if self.locked:
+            return SampleOutcome()
+        crossing = estimator.crossing(CERTAINTY_STEPS) if estimator.certain() else None
+        if crossing is None:
+            self.firing = None
+            return SampleOutcome(cancelled=previous)
+        self.locked = True
+        self.firing = self._fire(
+            crossing.crossing_time_ns,
+            crossing.boundary_speed,
+            now_ns,
+            crossing.sigma_speed,
+            crossing.sigma_time,
+        )
+        return SampleOutcome(fired=self.firing, cancelled=previous)
+
+    def _fire(
+        self,
+        crossing_ns: int,
+        omega: float,
+        now_ns: int,
+        sigma_speed: float = 0.0,
+        sigma_time: float = 0.0,
+    ) -> Firing:
         index = self.table.lookup(omega)
         direction = 1 if omega > 0.0 else -1
         if index is None:
@@ -155,6 +236,7 @@ class FeedforwardTrigger:
             name, t1, tau = row.name, row.t1, row.tau
         burn_start = crossing_ns + int(round(t1 * 1e9))
         burn_end = burn_start + int(round(tau * 1e9))
+        late = now_ns - burn_start if burn_end > burn_start and now_ns > burn_start else 0
         return Firing(
             protocol_index=index,
             protocol_name=name,
@@ -166,6 +248,9 @@ class FeedforwardTrigger:
             burn_start_ns=burn_start,
             burn_end_ns=burn_end,
             torque=-direction * self.params.max_torque,
+            late_ns=late,
+            sigma_speed=sigma_speed,
+            sigma_time=sigma_time,
         )
 
     def burning(self, t_ns: int) -> bool:
@@ -255,20 +340,28 @@ class HybridController:
     """
 
     def __init__(
-        self, params: PendulumParams, table: ProtocolTable, region: FeedbackRegion | None = None
+        self,
+        params: PendulumParams,
+        table: ProtocolTable,
+        region: FeedbackRegion | None = None,
+        settings: EstimatorSettings | None = None,
     ):
         self.params = params
         self.feedback = FeedbackController(params, region)
-        self.trigger = FeedforwardTrigger(params, table)
+        self.trigger = FeedforwardTrigger(params, table, settings, self.feedback.region)
         self.feedback_command = 0.0  # N m, last command of the feedback controller
 
     def update(self, t_ns: int, measurement: Measurement | None) -> ControlOutput:
+        """Take the step at ``t_ns`` with the sample delivered then (None: none)."""
         sample = None
         in_region = False
         if measurement is not None:
-            in_region = self.feedback.in_region(measurement.theta, measurement.omega)
-            self.feedback_command = self.feedback.command(measurement.theta, measurement.omega)
-            sample = self.trigger.on_sample(measurement)
+            sample = self.trigger.on_sample(measurement, t_ns)
+            theta, omega = measurement.theta, measurement.omega
+            if self.trigger.estimator is not None:
+                theta, omega = self.trigger.estimator.feedback_state(measurement)
+            in_region = self.feedback.in_region(theta, omega)
+            self.feedback_command = self.feedback.command(theta, omega)
         torque = applied_torque((self.feedback_command, self.trigger.torque_at(t_ns)), self.params)
         return ControlOutput(
             torque, controller_mode(measurement, in_region, self.trigger, t_ns), sample

@@ -42,6 +42,7 @@ import numpy as np
 
 from .controller import boundary_state, Firing, HybridController, Mode
 from .dynamics import angle_from_upright, running_cost, TWO_PI, wrap_angle
+from .estimator import EstimatorSettings
 from .feedback import FeedbackRegion
 from .params import PendulumParams
 from .plant import Kick, Plant, steps_for
@@ -126,6 +127,9 @@ def firing_summary(firing: Firing) -> dict:
         'tau': firing.tau,
         'burn_on': firing.burn_start_ns * 1e-9,
         'burn_off': firing.burn_end_ns * 1e-9,
+        'late': firing.late_ns * 1e-9,
+        'sigma_speed': firing.sigma_speed,
+        'sigma_time': firing.sigma_time,
     }
 
 
@@ -138,17 +142,19 @@ def simulate(
     region: FeedbackRegion | None = None,
     uncertainty: Uncertainty | None = None,
     trial: tuple[int, ...] = (),
+    settings: EstimatorSettings | None = None,
 ) -> SimulationResult:
     """
     Run plant + hybrid controller from ``initial_state`` (rad, rad/s) for ``duration`` s.
 
     ``uncertainty`` (default none: the plant is the model) is applied by the
     plant with the random streams of ``trial`` (see
-    :class:`~pendulum_ros.core.plant.Plant`).
+    :class:`~pendulum_ros.core.plant.Plant`). ``settings`` choose the
+    controllers' estimator (default: the paper's last-sample rule).
     """
     plant = Plant(params, initial_state, kicks, uncertainty, trial)
     steps = steps_for(duration, params)
-    controller = HybridController(params, table, region)
+    controller = HybridController(params, table, region, settings)
     ts = np.empty(steps)
     thetas = np.empty(steps)
     omegas = np.empty(steps)

@@ -1,0 +1,388 @@
+# Copyright 2026 pendulum_ros maintainers
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The passage estimator: every visible sample, the model between them.
+
+An extended Kalman filter on (theta, theta') over one visible passage. Between
+two samples (by their stamps, so a late, jittered or lost sample changes only
+what is known, never when) the state and its covariance P are carried by the
+very RK4 step the plant integrates, with its tangent-linear map F and an
+optional rate random walk (``process_noise`` q, (rad/s)^2/s)::
+
+    x <- rk4(x, u),   P <- F P F^T + q [[dt^3/3, dt^2/2], [dt^2/2, dt]]
+
+with u the feedback command held since the previous sample (the feedback law on
+the state the feedback controller used: its raw sample, or this estimate when
+the feedback is filtered), so the same filter serves the coasting passage and
+the stretch under feedback. A sample updates x and P with the sensor's believed
+noise, sigma_theta and sigma_omega times 1 + growth |theta - pi|. A passage
+starts afresh (x = the sample, P = its noise) at the first sample, after a gap
+of more than ``reset_gap`` s (the pendulum was out of view) and when a sample
+is further from the prediction than ``gate`` (normalised innovation squared: a
+kick the model did not know). A sensor believed noiseless makes the estimate
+the sample itself: the paper's last-sample rule is this filter's zero-noise
+limit, and with zero noise both give bit for bit the same firings.
+
+:func:`crossing_ahead` carries an estimate forward, coasting, to the window
+edge: the boundary speed |theta'_0| (the speed at the last step before the
+edge, as the paper's rule takes it), the crossing time, and their sigmas from
+P. :func:`energy_speed` is the boundary speed from energy conservation with its
+sigma, without stepping (what firing on certainty checks every sample).
+
+The scalar functions take and return plain floats so that the compiled trial
+kernel (:mod:`pendulum_ros.core.passage_kernel`) compiles these very functions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+
+from .errors import ParameterError
+from .feedback import FeedbackController, FeedbackRegion
+from .params import PendulumParams
+from .sensing import Measurement
+
+ESTIMATORS = ('last_sample', 'passage')
+LOOKAHEAD_STEPS = 60  # control periods searched ahead for the edge by a margin firing
+CERTAINTY_STEPS = 2000  # control periods searched ahead for the edge by a certain firing
+
+
+@dataclass(frozen=True)
+class EstimatorSettings:
+    """
+    Which estimate the controllers decide on, and what the estimator believes.
+
+    ``estimator``: ``last_sample`` (the paper's rule, the default) or
+    ``passage`` (this module's filter). The noise fields are the sensor's
+    believed sigmas (rad, rad/s, 1/rad); ``process_noise`` (rad^2/s^3) the rate
+    random walk; ``margin`` (sigmas) fires a sample whose predicted next angle
+    is within ``margin`` sigma of the edge (the true last sample is not missed);
+    ``feedback_filter`` gives the feedback controller the estimate instead of
+    the raw sample; ``certainty`` (rad/s, 0: off) fires once on the first
+    sample whose boundary-speed sigma is at most this, keeping it for the
+    passage; ``reset_gap`` (s) and ``gate`` (1) start a new passage.
+    """
+
+    estimator: str = 'last_sample'
+    noise_angle: float = 0.0  # rad
+    noise_rate: float = 0.0  # rad/s
+    noise_growth: float = 0.0  # 1/rad
+    process_noise: float = 0.0  # rad^2/s^3
+    margin: float = 3.0  # sigmas
+    feedback_filter: bool = False
+    certainty: float = 0.0  # rad/s, 0 = off
+    reset_gap: float = 0.05  # s
+    gate: float = 50.0  # normalised innovation squared
+
+    def __post_init__(self) -> None:
+        if self.estimator not in ESTIMATORS:
+            raise ParameterError(
+                f"estimator must be one of {', '.join(ESTIMATORS)}, got {self.estimator!r}"
+            )
+        limits = {
+            'noise_angle': (0.0, 1.0),
+            'noise_rate': (0.0, 10.0),
+            'noise_growth': (0.0, 100.0),
+            'process_noise': (0.0, 1e3),
+            'margin': (0.0, 10.0),
+            'certainty': (0.0, 10.0),
+            'reset_gap': (1e-4, 10.0),
+            'gate': (1.0, 1e6),
+        }
+        for name, (low, high) in limits.items():
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and low <= value <= high):
+                raise ParameterError(
+                    f"estimator setting '{name}' = {value!r} must be in [{low:g}, {high:g}]"
+                )
+
+    @property
+    def passage(self) -> bool:
+        """Tell whether the controllers decide on the passage estimate."""
+        return self.estimator == 'passage'
+
+    @classmethod
+    def believing(cls, uncertainty, **changes) -> 'EstimatorSettings':
+        """Return settings whose believed sensor noise is ``uncertainty``'s (its datasheet)."""
+        values = {
+            'noise_angle': uncertainty.sensor_noise_angle,
+            'noise_rate': uncertainty.sensor_noise_rate,
+            'noise_growth': uncertainty.sensor_noise_growth,
+        }
+        values.update(changes)
+        return cls(**values)
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """The state at stamp ``t_ns`` (rad, rad/s) and its covariance (rad^2, rad^2/s, rad^2/s^2)."""
+
+    t_ns: int
+    theta: float
+    omega: float
+    p00: float
+    p01: float
+    p11: float
+    samples: int  # samples of this passage so far
+
+
+@dataclass(frozen=True)
+class Crossing:
+    """Where an estimate meets the window edge, coasting: speed (rad/s), time (ns), sigmas."""
+
+    boundary_speed: float  # rad/s, signed (the speed at the last step before the edge)
+    crossing_time_ns: int
+    sigma_speed: float  # rad/s
+    sigma_time: float  # s
+
+
+def tangent_step(theta, omega, p00, p01, p11, torque, a, inertia, dt, q):
+    """
+    Carry (theta, omega) one RK4 step with ``torque`` held, and P with its tangent map.
+
+    The state's arithmetic is :func:`~pendulum_ros.core.dynamics.rk4_step`'s.
+    Returns (theta, omega, p00, p01, p11).
+    """
+    b = torque / inertia
+    k1t = omega
+    k1w = a * math.sin(theta) + b
+    c1 = a * math.cos(theta)
+    # dk1 = A(theta) J1 with J1 = I: rows (0, 1), (c1, 0).
+    d1 = (0.0, 1.0, c1, 0.0)
+    t2 = theta + 0.5 * dt * k1t
+    k2t = omega + 0.5 * dt * k1w
+    k2w = a * math.sin(t2) + b
+    j2 = (1.0 + 0.5 * dt * d1[0], 0.5 * dt * d1[1], 0.5 * dt * d1[2], 1.0 + 0.5 * dt * d1[3])
+    c2 = a * math.cos(t2)
+    d2 = (j2[2], j2[3], c2 * j2[0], c2 * j2[1])
+    t3 = theta + 0.5 * dt * k2t
+    k3t = omega + 0.5 * dt * k2w
+    k3w = a * math.sin(t3) + b
+    j3 = (1.0 + 0.5 * dt * d2[0], 0.5 * dt * d2[1], 0.5 * dt * d2[2], 1.0 + 0.5 * dt * d2[3])
+    c3 = a * math.cos(t3)
+    d3 = (j3[2], j3[3], c3 * j3[0], c3 * j3[1])
+    t4 = theta + dt * k3t
+    k4t = omega + dt * k3w
+    k4w = a * math.sin(t4) + b
+    j4 = (1.0 + dt * d3[0], dt * d3[1], dt * d3[2], 1.0 + dt * d3[3])
+    c4 = a * math.cos(t4)
+    d4 = (j4[2], j4[3], c4 * j4[0], c4 * j4[1])
+    theta_next = theta + dt / 6.0 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t)
+    omega_next = omega + dt / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w)
+    f00 = 1.0 + dt / 6.0 * (d1[0] + 2.0 * d2[0] + 2.0 * d3[0] + d4[0])
+    f01 = dt / 6.0 * (d1[1] + 2.0 * d2[1] + 2.0 * d3[1] + d4[1])
+    f10 = dt / 6.0 * (d1[2] + 2.0 * d2[2] + 2.0 * d3[2] + d4[2])
+    f11 = 1.0 + dt / 6.0 * (d1[3] + 2.0 * d2[3] + 2.0 * d3[3] + d4[3])
+    # P <- F P F^T + Q
+    m00 = f00 * p00 + f01 * p01
+    m01 = f00 * p01 + f01 * p11
+    m10 = f10 * p00 + f11 * p01
+    m11 = f10 * p01 + f11 * p11
+    n00 = m00 * f00 + m01 * f01 + q * dt * dt * dt / 3.0
+    n01 = m00 * f10 + m01 * f11 + q * dt * dt / 2.0
+    n11 = m10 * f10 + m11 * f11 + q * dt
+    return theta_next, omega_next, n00, n01, n11
+
+
+def measurement_variances(offset, sigma_angle, sigma_rate, growth):
+    """Return the believed (angle, rate) noise variances of a sample at ``offset`` rad."""
+    scale = 1.0 + growth * abs(offset)
+    return (sigma_angle * scale) ** 2, (sigma_rate * scale) ** 2
+
+
+def kalman_update(theta, omega, p00, p01, p11, z_theta, z_omega, r_theta, r_omega, gate):
+    """
+    Update with one sample (z_theta rad, z_omega rad/s; variances r); -1.0 p00 if gated.
+
+    Returns (theta, omega, p00, p01, p11). When the normalised innovation
+    squared exceeds ``gate`` the sample is refused: p00 = -1.0 asks the caller
+    to start a new passage from it.
+    """
+    s00 = p00 + r_theta
+    s01 = p01
+    s11 = p11 + r_omega
+    det = s00 * s11 - s01 * s01
+    e0 = z_theta - theta
+    e1 = z_omega - omega
+    if det <= 0.0 or (s11 * e0 * e0 - 2.0 * s01 * e0 * e1 + s00 * e1 * e1) / det > gate:
+        return theta, omega, -1.0, 0.0, 0.0
+    # The angle, then the rate: sequential scalar updates (R is diagonal).
+    s = p00 + max(r_theta, 1e-30)
+    k0 = p00 / s
+    k1 = p01 / s
+    theta = theta + k0 * e0
+    omega = omega + k1 * e0
+    q00 = p00 - k0 * p00
+    q01 = p01 - k0 * p01
+    q11 = p11 - k1 * p01
+    s = q11 + max(r_omega, 1e-30)
+    k0 = q01 / s
+    k1 = q11 / s
+    e1 = z_omega - omega
+    theta = theta + k0 * e1
+    omega = omega + k1 * e1
+    return theta, omega, q00 - k0 * q01, q01 - k0 * q11, q11 - k1 * q11
+
+
+def energy_speed(theta, omega, p00, p01, p11, a, window):
+    """
+    Return (boundary speed rad/s, its sigma) from energy: v^2 = omega^2 + 2 a (cos th - cos th_b).
+
+    th_b is the edge the state moves toward (pi + sign(omega) window); v is 0
+    when the energy does not reach it.
+    """
+    edge = math.pi + math.copysign(window, omega)
+    square = omega * omega + 2.0 * a * (math.cos(theta) - math.cos(edge))
+    if square <= 0.0:
+        return 0.0, math.inf
+    speed = math.sqrt(square)
+    g0 = -a * math.sin(theta) / speed
+    g1 = omega / speed
+    variance = g0 * g0 * p00 + 2.0 * g0 * g1 * p01 + g1 * g1 * p11
+    return speed, math.sqrt(max(variance, 0.0))
+
+
+def crossing_ahead(theta, omega, p00, p01, p11, a, inertia, dt, q, window, steps):
+    """
+    Coast an estimate up to ``steps`` RK4 steps to the window edge.
+
+    Returns (found, steps before the crossing j, fraction s in [0, dt] s, the
+    signed speed at step j rad/s, sigma of the crossing time s, sigma of the
+    boundary speed rad/s). The crossing within step j solves the quadratic of
+    :func:`~pendulum_ros.core.sensing.predicted_exit_time_ns` (the same
+    arithmetic), so that j = 0 is that function's answer.
+    """
+    for j in range(steps):
+        nxt = tangent_step(theta, omega, p00, p01, p11, 0.0, a, inertia, dt, q)
+        if abs(nxt[0] % (2.0 * math.pi) - math.pi) > window:
+            offset = theta % (2.0 * math.pi) - math.pi
+            distance = math.copysign(window, omega) - offset
+            alpha = a * math.sin(theta) + 0.0 / inertia
+            discriminant = omega * omega + 2.0 * alpha * distance
+            if omega == 0.0 or discriminant < 0.0:
+                s = dt
+            else:
+                s = 2.0 * distance / (omega + math.copysign(math.sqrt(discriminant), omega))
+            s = min(max(s, 0.0), dt)
+            speed = omega + alpha * s
+            ratio = alpha / speed if speed != 0.0 else 0.0
+            sigma_time = math.sqrt(max(p00, 0.0)) / max(abs(speed), 1e-9)
+            variance = p11 - 2.0 * ratio * p01 + ratio * ratio * p00
+            return True, j, s, omega, sigma_time, math.sqrt(max(variance, 0.0))
+        theta, omega, p00, p01, p11 = nxt
+    return False, steps, 0.0, omega, math.inf, math.inf
+
+
+class PassageEstimator:
+    """
+    The filter of the module docstring, sample by sample (stamps in integer ns).
+
+    :meth:`update` takes each sample in delivery order and returns the
+    :class:`Estimate` at its stamp. ``feedback`` is the feedback controller
+    whose command the model holds between samples.
+    """
+
+    def __init__(
+        self,
+        params: PendulumParams,
+        settings: EstimatorSettings,
+        region: FeedbackRegion | None = None,
+    ):
+        self.params = params
+        self.settings = settings
+        self.feedback = FeedbackController(params, region)
+        self.exact = settings.noise_angle == 0.0 and settings.noise_rate == 0.0
+        self.gap_ns = int(round(settings.reset_gap * 1e9))
+        self.estimate: Estimate | None = None
+        self.held_torque = 0.0  # N m, the feedback command since the last sample
+        self.started = False  # the last update began a new passage
+
+    def update(self, sample: Measurement) -> Estimate:
+        """Take one sample; return the estimate at its stamp."""
+        s, p = self.settings, self.params
+        dt_ns = p.control_period_ns
+        previous = self.estimate
+        r_theta, r_omega = measurement_variances(
+            sample.theta - math.pi, s.noise_angle, s.noise_rate, s.noise_growth
+        )
+        fresh = (
+            self.exact
+            or previous is None
+            or sample.t_ns <= previous.t_ns
+            or sample.t_ns - previous.t_ns > self.gap_ns
+        )
+        state = None
+        if not fresh:
+            theta, omega = previous.theta, previous.omega
+            p00, p01, p11 = previous.p00, previous.p01, previous.p11
+            for _ in range((sample.t_ns - previous.t_ns) // dt_ns):
+                theta, omega, p00, p01, p11 = tangent_step(
+                    theta, omega, p00, p01, p11, self.held_torque,
+                    p.gravity_over_length, p.inertia, p.control_period, s.process_noise,
+                )
+            state = kalman_update(
+                theta, omega, p00, p01, p11, sample.theta, sample.omega, r_theta, r_omega, s.gate
+            )
+            fresh = state[2] < 0.0
+        if fresh:
+            state = (sample.theta, sample.omega, r_theta, 0.0, r_omega)
+        count = 1 if fresh else previous.samples + 1
+        self.started = fresh
+        self.estimate = Estimate(sample.t_ns, *state, count)
+        used = (self.estimate.theta, self.estimate.omega) if s.feedback_filter else (
+            sample.theta, sample.omega
+        )
+        self.held_torque = self.feedback.command(*used)
+        return self.estimate
+
+    def feedback_state(self, sample: Measurement) -> tuple[float, float]:
+        """Return the (theta, omega) the feedback controller acts on for ``sample``."""
+        if self.settings.feedback_filter and self.estimate is not None:
+            return self.estimate.theta, self.estimate.omega
+        return sample.theta, sample.omega
+
+    def near_edge(self) -> bool:
+        """Tell whether the estimate's next step may leave the window (within the margin)."""
+        e, p = self.estimate, self.params
+        theta, _, p00, _, _ = tangent_step(
+            e.theta, e.omega, e.p00, e.p01, e.p11, 0.0, p.gravity_over_length, p.inertia,
+            p.control_period, self.settings.process_noise,
+        )
+        offset = abs(theta % (2.0 * math.pi) - math.pi)
+        return offset > p.visible_half_width - self.settings.margin * math.sqrt(max(p00, 0.0))
+
+    def certain(self) -> bool:
+        """Tell whether the estimate moves outward with boundary-speed sigma <= certainty."""
+        e, p = self.estimate, self.params
+        _, sigma = energy_speed(
+            e.theta, e.omega, e.p00, e.p01, e.p11, p.gravity_over_length, p.visible_half_width
+        )
+        outward = (e.theta % (2.0 * math.pi) - math.pi) * e.omega > 0.0
+        return outward and sigma <= self.settings.certainty
+
+    def crossing(self, steps: int = CERTAINTY_STEPS) -> Crossing | None:
+        """Return where the current estimate meets the edge, coasting; None if not in ``steps``."""
+        e, p = self.estimate, self.params
+        if e is None:
+            return None
+        found, j, s, speed, sigma_time, sigma_speed = crossing_ahead(
+            e.theta, e.omega, e.p00, e.p01, e.p11, p.gravity_over_length, p.inertia,
+            p.control_period, self.settings.process_noise, p.visible_half_width, steps,
+        )
+        if not found:
+            return None
+        crossing_ns = e.t_ns + j * p.control_period_ns + int(round(s * 1e9))
+        return Crossing(speed, crossing_ns, sigma_speed, sigma_time)
