@@ -17,6 +17,7 @@
 import math
 
 from pendulum_ros.core.errors import TableError
+from pendulum_ros.core.files import OutputError
 from pendulum_ros.core.protocols import (
     load_table,
     make_table,
@@ -109,7 +110,7 @@ def test_a_save_that_fails_midway_leaves_the_existing_file_untouched(tmp_path, m
         raise OSError(28, 'No space left on device')
 
     monkeypatch.setattr('pendulum_ros.core.files.os.fsync', disk_full)
-    with pytest.raises(OSError):
+    with pytest.raises(OutputError, match=r't\.yaml: cannot write: No space left on device'):
         save_table(make_table([(0.0, 1.0, 0.0, 0.0)]), path)
     assert path.read_text() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ['t.yaml']  # no temporary left behind

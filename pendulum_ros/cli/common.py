@@ -152,6 +152,17 @@ def input_file(text: str) -> Path:
     return Path(text)
 
 
+def shown(text) -> str:
+    """
+    Return ``text`` safe to print on a terminal: control characters escaped.
+
+    Names read from files (topics, types, protocol names of a recording) may
+    hold escape codes or newlines; they are printed as Python escapes (x1b, n).
+    """
+    text = str(text)
+    return text if text.isprintable() else text.encode('unicode_escape').decode('ascii')
+
+
 def json_text(document, indent: int | None = 2) -> str:
     """
     Return ``document`` as JSON text; a non-finite float (inf, nan) becomes ``null``.
@@ -246,10 +257,19 @@ def truncation_status(run, prog: str) -> int:
     """
     Return a command's status after it used a run (``recording.mcap_run.McapRun``).
 
-    0 if the file was complete; else one line on stderr saying what was recovered,
-    and 2.
+    0 if the file was complete and held nothing else; else one line on stderr
+    saying what was recovered or what was ignored (bytes after the closing magic:
+    another file appended), and 2.
     """
-    if run.recovery.complete:
+    recovery = run.recovery
+    if recovery.complete and not recovery.ignored_bytes:
         return 0
-    print(f'{prog}: error: {run.path}: {run.recovery.describe()}', file=sys.stderr)
+    if recovery.complete:
+        print(
+            f'{prog}: error: {run.path}: {recovery.ignored_bytes} bytes after its closing magic '
+            'were ignored (another file appended?); only the first recording was read',
+            file=sys.stderr,
+        )
+    else:
+        print(f'{prog}: error: {run.path}: {recovery.describe()}', file=sys.stderr)
     return 2

@@ -32,7 +32,7 @@ from collections import Counter
 from pathlib import Path
 
 from .common import add_params_argument, add_subcommand, add_table_argument, json_text
-from .common import params_from_arguments, truncation_status
+from .common import params_from_arguments, shown, truncation_status
 from ..core.protocols import load_table
 
 
@@ -148,15 +148,14 @@ def uncertainty_summary(uncertainty) -> dict:
 
 def format_text(info: dict) -> str:
     """Return :func:`inspect_run`'s summary as the command's text."""
-    lines = [f'run: {info["run"]} (profile {info["profile"]}; {info["recovery"]})']
+    lines = [f'run: {shown(info["run"])} (profile {shown(info["profile"])}; {info["recovery"]})']
     lines.append(f'time span: {info["duration_s"]:.3f} s of log time, {info["messages"]} messages')
     lines.append(f'uncertainty: {info["uncertainty"]["text"]}')
-    width = max([len(t['topic']) for t in info['topics']] + [5])
-    type_width = max([len(t['type']) for t in info['topics']] + [4])
-    for t in info['topics']:
-        lines.append(
-            f'  {t["topic"]:<{width}}  {t["type"]:<{type_width}}  {t["messages"]:>9} msgs'
-        )
+    topics = [(shown(t['topic']), shown(t['type']), t['messages']) for t in info['topics']]
+    width = max([len(topic) for topic, _, _ in topics] + [5])
+    type_width = max([len(type_name) for _, type_name, _ in topics] + [4])
+    for topic, type_name, count in topics:
+        lines.append(f'  {topic:<{width}}  {type_name:<{type_width}}  {count:>9} msgs')
     for kick in info['kicks']:
         lines.append(f'  t = {kick["t"]:8.3f} s  kick {kick["delta_omega"]:+.3f} rad/s')
     lines.append(f'firings ({info["firings_source"]}): {len(info["firings"])}')
@@ -165,7 +164,7 @@ def format_text(info: dict) -> str:
             f"  t = {f['crossing_time']:8.3f} s  "
             f"left view at |theta'0| = {f['boundary_speed']:.3f} rad/s "
             f'({"+" if f["direction"] > 0 else "-"}); '
-            f'{f["protocol"]}: t1 = {f["t1"]:.3f} s, tau = {f["tau"]:.3f} s, '
+            f'{shown(f["protocol"])}: t1 = {f["t1"]:.3f} s, tau = {f["tau"]:.3f} s, '
             f'burn {f["burn_on"]:.3f}-{f["burn_off"]:.3f} s'
         )
     lines.append(f'returns into view: {len(info["returns"])}, caught: {len(info["catches"])}')

@@ -132,6 +132,11 @@ def validate_rows(rows: Sequence[Protocol]) -> None:
         where = f'protocol row {index} ({row.name!r})'
         if not isinstance(row.name, str) or not row.name:
             raise TableError(f"protocol row {index}: 'name' must be a non-empty string")
+        if not row.name.isprintable() or len(row.name) > 64:  # it is printed in every story
+            raise TableError(
+                f"{where}: 'name' must be at most 64 printable characters "
+                '(no escape codes, tabs or newlines)'
+            )
         for field in ('v_min', 'v_max', 't1', 'tau'):
             value = getattr(row, field)
             if (

@@ -21,11 +21,13 @@ reader, which needs no summary: a file without a footer is read up to the last
 complete record, every finished chunk's messages are returned, and
 :attr:`McapRun.recovery` says what was lost. Chunks are decompressed and their
 CRC checked by the library too. Reading stops at DataEnd; the footer says
-whether the file was finished, and a damaged summary is ignored. A file that is
-empty, not MCAP, or damaged (bad CRC, opcode 0 where a record starts, message
-indexes with no chunk, a summary that counts other messages or chunks than the
-data section holds) raises :class:`RecordingError` with one line saying what is
-wrong (the CLI turns that into exit status 2).
+whether the file was finished, and a damaged summary is ignored; bytes after
+the closing magic (another file appended) are counted, not read. A file that is
+empty, not a regular file (a FIFO would block), not MCAP, or damaged (bad CRC,
+opcode 0 where a record starts, message indexes with no chunk, a summary that
+counts other messages or chunks than the data section holds) raises
+:class:`RecordingError` with one line saying what is wrong (the CLI turns that
+into exit status 2).
 
 The messages of a chunk are located with the chunk's message indexes, with
 numpy over the whole chunk at once: the library's per-message record objects
@@ -39,7 +41,9 @@ by record with the library's record parsers.
 from __future__ import annotations
 
 import io
+import os
 from pathlib import Path
+import stat
 import struct
 from typing import Iterator
 import zlib
@@ -88,6 +92,8 @@ def open_run(path: str | Path, topics: set[str] | None = None) -> McapRun:
     """
     file_path = resolve_run_path(path)
     try:
+        if not stat.S_ISREG(os.stat(file_path).st_mode):  # a FIFO would block the read
+            raise RecordingError(f'{file_path}: not a regular file (a FIFO, device or socket)')
         data = file_path.read_bytes()
     except OSError as error:
         raise RecordingError(f'{file_path}: cannot read: {error.strerror}') from None
