@@ -15,10 +15,10 @@
 """
 The package's layers, read from its import statements (docs/architecture.md).
 
-Bottom up: core < recording < plotting < nodes < cli. A module imports from its own
+Bottom up: core < envs < recording < plotting < nodes < sweep < cli. A module imports from its own
 layer or below, never above; a name with a leading underscore stays in its module;
 rclpy's private internals are reached only through ``nodes/rclpy_adapter.py``; core
-imports no ROS at all. Each rule is checked on the real tree and, so that the check
+and envs import no ROS at all. Each rule is checked on the real tree and, so that the check
 itself is known to work, on a small made-up module that breaks it.
 """
 
@@ -28,7 +28,8 @@ from pathlib import Path
 import pytest
 
 PACKAGE_ROOT = Path(__file__).resolve().parent.parent / 'pendulum_ros'
-LAYERS = ('core', 'recording', 'plotting', 'nodes', 'cli')  # bottom up
+LAYERS = ('core', 'envs', 'recording', 'plotting', 'nodes', 'sweep', 'cli')  # bottom up
+ROS_FREE_LAYERS = (0, 1)  # core; envs (Gymnasium users need no ROS install)
 FREE_MODULES = {'paths'}  # package-level helpers any layer may use (they import no layer)
 RCLPY_ADAPTER = 'pendulum_ros.nodes.rclpy_adapter'
 PRIVATE_RCLPY = ('rclpy.impl', 'rclpy._rclpy_pybind11', 'rclpy.wait_set')
@@ -86,8 +87,8 @@ def violations(module: str, source: str, is_package: bool = False) -> list[str]:
                 found.append(f'{where} imports the private module {target}')
         if module != RCLPY_ADAPTER and target.startswith(PRIVATE_RCLPY):
             found.append(f'{where} uses rclpy internals ({target}) outside {RCLPY_ADAPTER}')
-        if own_layer == 0 and target.split('.')[0] in ROS_MODULES:
-            found.append(f'{where} imports ROS ({target}) into the ROS-free core')
+        if own_layer in ROS_FREE_LAYERS and target.split('.')[0] in ROS_MODULES:
+            found.append(f'{where} imports ROS ({target}) into the ROS-free {LAYERS[own_layer]}')
     return found
 
 
@@ -153,6 +154,8 @@ def test_the_attribute_check_passes_public_attributes():
         ('pendulum_ros.core.x', 'from .simulator import _summarise', 'private name'),
         ('pendulum_ros.nodes.plant', 'from rclpy.impl.implementation_singleton import x', 'rclpy'),
         ('pendulum_ros.core.x', 'from sensor_msgs.msg import JointState', 'ROS-free'),
+        ('pendulum_ros.envs.x', 'import rclpy', 'ROS-free envs'),
+        ('pendulum_ros.envs.x', 'from ..recording.run import load_run', 'higher layer'),
     ],
 )
 def test_the_check_catches_a_module_that_breaks_a_rule(module, source, complaint):
