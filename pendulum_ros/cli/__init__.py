@@ -44,6 +44,7 @@ SUBCOMMANDS = (
     'replay',
     'robustness',
     'animate',
+    'live_view',
     'sweep',
 )
 
