@@ -55,6 +55,8 @@ TARGETS = {
     'a learning session: Fig. 5',
     'SWEEP.json': 'a catch-rate sweep from `pendulum-ros robustness --json`: catch rate '
     'with Wilson bands and failure reasons against each swept axis',
+    'SWEEP_DIR': 'a `pendulum-ros sweep` folder: catch-rate curves or heat map, t1/tau curves, '
+    'or trials-to-finish distributions (docs/sweeps.md)',
 }
 
 
@@ -107,6 +109,10 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Draw the figure ``args.figure`` names into ``args.out``; return the exit status."""
+    if (Path(args.figure) / 'sweep.json').is_file():  # a `pendulum-ros sweep` folder
+        from .sweep import plot_sweep_folder
+
+        return plot_sweep_folder(Path(args.figure), args.out, args.json)
     if args.figure.endswith('.mcap') or Path(args.figure).is_dir():
         return plot_recording(Path(args.figure), args)
     if args.figure.lower().endswith('.json'):

@@ -272,7 +272,7 @@ def spec_from_mapping(document, source: str, base: Path, kinds: dict) -> SweepSp
     count = math.prod(len(v) for v in axes.values())
     if count > MAX_CELLS:
         raise ParameterError(f'{source}: axes: {count} cells is over the limit of {MAX_CELLS}')
-    defaults = {key: f.default for key, f in fields.items() if f.default is not None}
+    defaults = {k: f.default for k, f in fields.items() if f.default is not None and k != 'seed'}
     spec = SweepSpec(kind, name, seed, timeout, {**defaults, **settings}, axes)
     for cell in spec.cells():
         try:
