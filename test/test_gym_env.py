@@ -35,6 +35,7 @@ from pendulum_ros.envs import (
     SensorDeniedPendulumVectorEnv,
     TablePolicy,
 )
+from pendulum_ros.envs.baseline import main as baseline_main
 from pendulum_ros.envs.policies import shipped_table
 import pytest
 
@@ -235,3 +236,13 @@ def test_refused_input_names_what_is_wrong():
         env.step(np.array([np.inf]))
     with pytest.raises(ValueError, match='model world only'):
         SensorDeniedPendulumVectorEnv(2, PARAMS, uncertainty=Uncertainty(sensor_latency=0.01))
+
+
+def test_the_baseline_scorer_prints_the_catches_and_refuses_a_bad_count(capsys):
+    assert baseline_main(['--episodes', '2', '--first-seed', '3']) == 0
+    out = capsys.readouterr().out
+    assert 'seeds 3..4' in out and '2 episodes: caught 2' in out
+    with pytest.raises(SystemExit) as stop:
+        baseline_main(['--episodes', '0'])
+    assert stop.value.code == 2
+    assert '--episodes must be in 1 .. 1000000, got 0' in capsys.readouterr().err
