@@ -13,13 +13,19 @@
 # limitations under the License.
 
 """
-``pendulum-ros minimal-set``: the paper's minimal protocol set (Fig. 3c-d).
+``pendulum-ros minimal-set``: the paper's minimal protocol set (Fig. 3c-d), or a robust one.
 
-Greedy grouping of optimised protocols into the fewest rows that bring every
-boundary speed of the range into the feedback region, in both directions,
-with a speed margin on each row; then checked with the reference simulator.
-Candidates come from --input (an optimize CSV) or from an own optimisation
-on a fine speed grid (default), with and without a catch-band margin.
+--objective cost (default, the paper's method): greedy grouping of optimised
+protocols into rows that bring every boundary speed of the range into the feedback
+region, in both directions, with a speed margin on each row. Candidates come from
+--input (an optimize CSV) or from an own optimisation on a fine speed grid, with
+and without a catch-band margin.
+
+--objective count: the fewest rows, each caught with --speed-margin and
+--timing-margin, chosen among all 1 ms burn cells; --objective margin: the widest
+speed margin that --count rows allow. --min-t1 keeps every burn at least that long
+after the crossing (a latency bound). Every table is checked with the reference
+simulator; --measure FILE reports a table's margins and cost instead.
 """
 
 from __future__ import annotations
@@ -37,6 +43,7 @@ from .common import (
     add_subcommand,
     finite_float,
     in_range,
+    input_file,
     params_from_arguments,
     positive_float,
     stderr_progress,
@@ -52,7 +59,8 @@ from ..core.minimal_set import (
 )
 from ..core.optimize import OptimizeSettings
 from ..core.optimum_file import load_result
-from ..core.protocols import save_table
+from ..core.protocols import load_table, save_table
+from ..core.robust_set import robust_table, table_report
 
 
 def register(subparsers) -> None:
@@ -117,19 +125,97 @@ def register(subparsers) -> None:
     parser.add_argument(
         '--seed', type=int, default=0, help='seed of the candidate optimisation (default 0)'
     )
+    parser.add_argument(
+        '--objective',
+        choices=('cost', 'count', 'margin'),
+        default='cost',
+        help="cost: the paper's grouping of cost-optimal protocols (default); count: the "
+        'fewest robust protocols; margin: the widest speed margin with --count protocols',
+    )
+    parser.add_argument(
+        '--count',
+        type=in_range(1, 100, integer=True),
+        default=None,
+        metavar='N',
+        help='number of protocols of --objective margin (rows, U0 included)',
+    )
+    parser.add_argument(
+        '--timing-margin',
+        type=in_range(0.0, 0.05, 's'),
+        default=0.002,
+        metavar='S',
+        help='crossing-time error every row must survive, +-S (count, margin, --measure; '
+        'default 0.002)',
+    )
+    parser.add_argument(
+        '--min-t1',
+        type=in_range(0.0, 0.7, 's'),
+        default=0.0,
+        metavar='S',
+        help='latency bound: no burning protocol with t1 below S (default 0)',
+    )
+    parser.add_argument(
+        '--measure',
+        type=input_file,
+        default=None,
+        metavar='FILE.yaml',
+        help="report this table's speed margins (exact evaluator, +-timing margin) and "
+        'mean cost; nothing is written',
+    )
     add_params_argument(parser)
     add_output_arguments(
-        parser, 'FILE.yaml', 'protocol table to write (e.g. config/protocols.yaml)', required=True
+        parser, 'FILE.yaml', 'protocol table to write (e.g. config/protocols.yaml); required'
     )
     parser.set_defaults(run=run)
+
+
+def _check_options(args: argparse.Namespace, prog: str) -> None:
+    """Refuse option combinations that do not fit (UsageError, one line)."""
+    if args.speed_margin < 0:
+        raise UsageError(f'{prog}: error: --speed-margin must be >= 0 rad/s')
+    if args.measure is None and args.out is None:
+        raise UsageError(f'{prog}: error: --out FILE.yaml is required (unless --measure)')
+    if args.objective == 'margin' and (args.count is None or args.v_max is None):
+        raise UsageError(f'{prog}: error: --objective margin needs --count N and --v-max RAD_S')
+    if args.count is not None and args.objective != 'margin':
+        raise UsageError(f'{prog}: error: --count is used only with --objective margin')
+    if args.objective != 'cost' and args.input:
+        raise UsageError(f'{prog}: error: --input is used only with --objective cost')
+    if args.v_max is not None and args.v_max > 6.5:
+        raise UsageError(
+            f'{prog}: error: --v-max {args.v_max:g} is out of range: allowed (0, 6.5] rad/s'
+        )
+
+
+def _measure(args: argparse.Namespace, params) -> int:
+    """Print a table's margins and mean cost (JSON with --json); return 0."""
+    table = load_table(args.measure)
+    report = table_report(table, params, args.timing_margin, args.grid_step)
+    report['table'] = str(args.measure)
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        for p, (below, above) in zip(table, report['margins']):
+            print(
+                f'{p.name:>4}: {p.v_min:5.2f} .. {p.v_max:5.2f} rad/s  margin below '
+                f'{below if below is not None else "-"}  above {above} rad/s'
+            )
+        print(
+            f"{len(table)} protocols; worst margin {report['worst_margin']} rad/s at "
+            f"+-{args.timing_margin:g} s; mean cost {report['mean_cost']:.3f} J"
+        )
+    return 0
 
 
 def run(args: argparse.Namespace) -> int:
     """Build, check and write the minimal protocol set; return the exit status."""
     prog = 'pendulum-ros minimal-set'
-    if args.speed_margin < 0:
-        raise UsageError(f'{prog}: error: --speed-margin must be >= 0 rad/s')
+    _check_options(args, prog)
     params = params_from_arguments(args)
+    if args.measure is not None:
+        return _measure(args, params)
+    if args.objective != 'cost':
+        return _write(args, params, *_robust(args, params), prog)
     if args.input:
         rows = load_result(args.input)
         candidates = [Candidate(0.0, 0.0, 0.0)] + [
@@ -148,6 +234,9 @@ def run(args: argparse.Namespace) -> int:
             progress=stderr_progress,
         )
         origin = f'--pool-step {args.pool_step:g} --pool-max {args.pool_max:g} --seed {args.seed}'
+    if args.min_t1 > 0:  # the latency bound: no burn sooner than min_t1 after the crossing
+        candidates = [c for c in candidates if c.tau == 0 or c.t1 >= args.min_t1]
+        origin += f' --min-t1 {args.min_t1:g}'
     target = f' --v-max {args.v_max:g}' if args.v_max else ''
     source = (
         f'pendulum-ros minimal-set {origin}{target} --grid-step {args.grid_step:g} '
@@ -164,12 +253,49 @@ def run(args: argparse.Namespace) -> int:
     )
     if len(result.table) == 0:
         raise PendulumError('no candidate catches the lowest speeds: no table written')
-    summary = result.summary()
+    return _write(args, params, result.table, result.summary(), prog)
+
+
+def _robust(args: argparse.Namespace, params):
+    """Return the table and summary of --objective count or margin."""
+    source = (
+        f'pendulum-ros minimal-set --objective {args.objective}'
+        + (f' --count {args.count}' if args.count else '')
+        + (f' --v-max {args.v_max:g}' if args.v_max else '')
+        + (f' --speed-margin {args.speed_margin:g}' if args.objective == 'count' else '')
+        + f' --timing-margin {args.timing_margin:g}'
+        + (f' --min-t1 {args.min_t1:g}' if args.min_t1 else '')
+        + f' --grid-step {args.grid_step:g} (1 ms burn cells, both directions)'
+    )
+    return robust_table(
+        params,
+        args.objective,
+        speed_margin=args.speed_margin,
+        timing_margin=args.timing_margin,
+        v_max=args.v_max,
+        count=args.count,
+        min_t1=args.min_t1,
+        grid_step=args.grid_step,
+        source=source,
+        progress=stderr_progress,
+    )
+
+
+def _write(args: argparse.Namespace, params, table, summary: dict, prog: str) -> int:
+    """Check ``table`` with the reference simulator (unless --no-verify), write it; status."""
+    if summary.get('exact_margin_ok') is False:
+        print(
+            f"{prog}: error: the exact evaluator measures a margin of {summary['worst_margin']} "
+            f"rad/s, below the {summary['speed_margin']} rad/s built for; table not written",
+            flush=True,
+            file=sys.stderr,
+        )
+        return 1
     if not args.no_verify:
         check = verify_table(
-            result.table,
+            table,
             params,
-            verification_speeds(result.table, args.verify_step),
+            verification_speeds(table, args.verify_step),
             progress=stderr_progress,
         )
         summary['verification'] = check.summary()
@@ -183,18 +309,18 @@ def run(args: argparse.Namespace) -> int:
             if args.json:
                 print(json.dumps(summary, indent=2))
             return 1
-    save_table(result.table, args.out)
+    save_table(table, args.out)
     summary['out'] = str(args.out)
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
-        for p in result.table:
+        for p in table:
             print(
                 f"{p.name:>4}: {p.v_min:5.2f} <= |theta'0| < {p.v_max:5.2f} rad/s  "
                 f't1 = {p.t1:.3f} s  tau = {p.tau:.3f} s'
             )
         print(
-            f'{len(result.table)} protocols cover 0..{result.covered[1]:.2f} rad/s; '
+            f'{len(table)} protocols cover 0..{table.coverage[1]:.2f} rad/s; '
             f'written to {args.out}'
         )
     return 0
