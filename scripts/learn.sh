@@ -46,35 +46,32 @@ USAGE
 range="0-5" strategy=bisect seed=1 name="" cost=1
 while [ "$#" -gt 0 ]; do
   case "$1" in
+    -h|--help|--no-cost) ;;
+    -*) [ "$#" -ge 2 ] || { echo "learn: $1 needs a value (see --help)" >&2; exit 2; } ;;
+  esac
+  case "$1" in
     -h|--help) usage; exit 0 ;;
-    --range) range="${2:?--range needs A-B}"; shift 2 ;;
-    --strategy) strategy="${2:?--strategy needs a value}"; shift 2 ;;
-    --seed) seed="${2:?--seed needs a value}"; shift 2 ;;
-    --name) name="${2:?--name needs a value}"; shift 2 ;;
+    --range) range="$2"; shift 2 ;;
+    --strategy) strategy="$2"; shift 2 ;;
+    --seed) seed="$2"; shift 2 ;;
+    --name) name="$2"; shift 2 ;;
     --no-cost) cost=0; shift ;;
     *) echo "learn: unknown option $1 (see --help)" >&2; exit 2 ;;
   esac
 done
 
-as_double() {  # ROS parameters are typed: "5" would be an integer
-  case "$1" in
-    ''|*[!0-9.]*) echo "learn: not a non-negative number: '$1'" >&2; exit 2 ;;
-    *.*) printf '%s' "$1" ;;
-    *) printf '%s.0' "$1" ;;
-  esac
-}
-case "$range" in
-  *-*) v_min="$(as_double "${range%%-*}")" v_max="$(as_double "${range#*-}")" ;;
-  *) echo "learn: --range must be A-B, got '$range'" >&2; exit 2 ;;
-esac
-case "$strategy" in bisect|paper|?*:?*) ;; *) echo "learn: --strategy must be bisect, paper or package.module:ClassName" >&2; exit 2 ;; esac
-case "$seed" in ''|*[!0-9]*) echo "learn: --seed must be a non-negative integer" >&2; exit 2 ;; esac
-
 "$root/scripts/setup.sh"
 # shellcheck source=scripts/env.sh
 source "$root/scripts/env.sh"
+# shellcheck source=scripts/lib/checks.sh
+source "$root/scripts/lib/checks.sh"
 bin="$PENDULUM_ROS_PREFIX/lib/pendulum_ros"
-name="${name:-learn_${strategy//[:.]/_}_s${seed}_$(date +%Y%m%d-%H%M%S)}"
+name="${name:-learn_${strategy//[^A-Za-z0-9]/_}_s${seed}_$(date +%Y%m%d-%H%M%S)}"
+# Every argument checked before anything starts or is created (one line and exit 2 if bad).
+checked="$(check_arguments learn range="$range" strategy="$strategy" seed="$seed" name="$name" \
+  domain="$ROS_DOMAIN_ID" folder="$root/runs")" || exit 2
+mapfile -t checked <<<"$checked"
+v_min="${checked[0]}" v_max="${checked[1]}"
 session="$root/runs/$name"
 if [ -e "$session" ]; then echo "learn: $session exists; choose another --name" >&2; exit 2; fi
 mkdir -p "$session/logs"
@@ -82,9 +79,11 @@ logs="$session/logs"
 
 # shellcheck source=scripts/lib/processes.sh
 source "$root/scripts/lib/processes.sh"
+discard=""  # set when the session never started: its folder is removed on exit
 cleanup() {
   trap - INT TERM EXIT
   stop_processes
+  if [ -n "$discard" ]; then rm -rf -- "$session"; fi
 }
 trap 'cleanup; exit 130' INT
 trap 'cleanup; exit 143' TERM
@@ -94,17 +93,17 @@ echo "learn: $strategy over ${v_min}-${v_max} rad/s, seed $seed, lockstep; sessi
 sim=(--ros-args -p use_sim_time:=true)
 recorded=(-p wait_for_recorders:=1)  # controllers report ready once the recorder is matched
 "$bin/recorder" "${sim[@]}" -p output:="$session/recording" >"$logs/recorder.log" 2>&1 &
-recorder=$!; pids+=("$recorder")
+recorder=$!; pids+=("$recorder"); track recorder "$logs/recorder.log"
 "$bin/feedback" "${sim[@]}" "${recorded[@]}" >"$logs/feedback.log" 2>&1 &
-pids+=($!)
+pids+=($!); track feedback "$logs/feedback.log"
 "$bin/feedforward" "${sim[@]}" "${recorded[@]}" >"$logs/feedforward.log" 2>&1 &
-pids+=($!)
+pids+=($!); track feedforward "$logs/feedforward.log"
 "$bin/learner" "${sim[@]}" "${recorded[@]}" -p v_min:="$v_min" -p v_max:="$v_max" -p strategy:="$strategy" -p seed:="$seed" \
     -p state_file:="$session/learner_state.json" -p output_dir:="$session" >"$logs/learner.log" 2>&1 &
-learner=$!; pids+=("$learner")
+learner=$!; pids+=("$learner"); track learner "$logs/learner.log"
 "$bin/plant" --ros-args -p clock_mode:=lockstep -p "command_sources:=[feedback,feedforward,learner]" \
     -p stale_timeout:=30.0 -p wait_for_recorders:=1 >"$logs/plant.log" 2>&1 &
-plant=$!; pids+=("$plant")
+plant=$!; pids+=("$plant"); track plant "$logs/plant.log"
 
 started=$(date +%s)
 status=0
@@ -112,6 +111,10 @@ status=0
 last=0
 while kill -0 "$learner" 2>/dev/null; do
   sleep 1
+  if ! dead_node "$learner" learn; then  # a node ended before the session did
+    [ -f "$session/learner_state.json" ] || discard=1  # nothing learned: leave nothing
+    exit 2
+  fi
   if [ $(( $(date +%s) - last )) -ge 30 ] && [ -f "$session/learner_state.json" ]; then
     last=$(date +%s)
     python -P -c 'import json,sys; t=json.load(open(sys.argv[1]))["trials"]; print(f"learn:   {len(t)} trips so far, {sum(x["purpose"] != "free" for x in t)} designed trials", flush=True)' \
@@ -120,8 +123,8 @@ while kill -0 "$learner" 2>/dev/null; do
 done
 wait "$learner" || status=$?
 if [ "$status" -ne 0 ]; then
-  echo "learn: the learner failed (exit $status); its log:" >&2
-  tail -n 20 "$logs/learner.log" >&2
+  [ -f "$session/learner_state.json" ] || discard=1  # refused at start-up: leave nothing
+  echo "learn: the learner node ended (exit $status): $(node_reason "$logs/learner.log")" >&2
   exit "$status"
 fi
 wall=$(( $(date +%s) - started ))

@@ -55,33 +55,27 @@ mode=lockstep kick=3.0 kick_time=0.5 duration=4.0 table="" record=1 record_dir="
 world=()  # option=value of the uncertain world, checked by world_settings (lib/world.sh)
 while [ "$#" -gt 0 ]; do
   case "$1" in
+    -h|--help|--realtime|--lockstep|--no-record) ;;
+    -*) [ "$#" -ge 2 ] || { echo "start: $1 needs a value (see --help)" >&2; exit 2; } ;;
+  esac
+  case "$1" in
     -h|--help) usage; exit 0 ;;
     --realtime) mode=realtime; shift ;;
     --lockstep) mode=lockstep; shift ;;
-    --kick) kick="${2:?--kick needs a value}"; shift 2 ;;
-    --kick-time) kick_time="${2:?--kick-time needs a value}"; shift 2 ;;
-    --duration) duration="${2:?--duration needs a value}"; shift 2 ;;
-    --table) table="$(cd "$(dirname "${2:?--table needs a file}")" && pwd)/$(basename "$2")"; shift 2 ;;
+    --kick) kick="$2"; shift 2 ;;
+    --kick-time) kick_time="$2"; shift 2 ;;
+    --duration) duration="$2"; shift 2 ;;
+    --table) table="$2"; shift 2 ;;
     --no-record) record=0; shift ;;
-    --record-dir) record_dir="${2:?--record-dir needs a folder}"; shift 2 ;;
-    --name) name="${2:?--name needs a value}"; shift 2 ;;
-    --seed) world+=("seed=${2:?--seed needs a value}"); shift 2 ;;
+    --record-dir) record_dir="$2"; shift 2 ;;
+    --name) name="$2"; shift 2 ;;
+    --seed) world+=("seed=$2"); shift 2 ;;
     --sensor-noise|--noise-growth|--latency|--jitter|--dropout|--actuator-delay|--actuator-gain|--torque-noise|\
     --disturbance|--disturbance-time|--mass-ratio|--length-ratio|--gravity-ratio|--friction)
-      world+=("${1#--}=${2:?$1 needs a value}"); shift 2 ;;
+      world+=("${1#--}=$2"); shift 2 ;;
     *) echo "start: unknown option $1 (see --help)" >&2; exit 2 ;;
   esac
 done
-
-# ROS parameters are typed: "30" would be an integer and the plant wants a double.
-as_double() {
-  case "$1" in
-    ''|*[!0-9eE.+-]*) echo "start: not a number: '$1'" >&2; exit 2 ;;
-    *.*|*[eE]*) printf '%s' "$1" ;;
-    *) printf '%s.0' "$1" ;;
-  esac
-}
-kick="$(as_double "$kick")" kick_time="$(as_double "$kick_time")" duration="$(as_double "$duration")"
 
 "$root/scripts/setup.sh"
 # shellcheck source=scripts/env.sh
@@ -91,14 +85,23 @@ source "$root/scripts/lib/world.sh"
 settings="$(world_settings "${world[@]}")" || exit 2  # one line on stderr, nothing started
 world_story="${settings%%$'\n'*}"
 mapfile -t world_parameters < <(printf '%s\n' "$settings" | tail -n +2)
+# shellcheck source=scripts/lib/checks.sh
+source "$root/scripts/lib/checks.sh"
+# Every argument and file, checked before anything starts (one line and exit 2 if bad).
+checks=(speed="$kick" time="$kick_time" duration="$duration" before= domain="$ROS_DOMAIN_ID")
+checks+=(table="${table:-$root/config/protocols.yaml}")
+[ -n "$name" ] && checks+=(name="$name")
+[ "$record" = 1 ] && checks+=(folder="${record_dir:-$root/runs}")  # last: it creates the folder
+checked="$(check_arguments start "${checks[@]}")" || exit 2
+mapfile -t checked <<<"$checked"
+kick="${checked[0]}" kick_time="${checked[1]}" duration="${checked[2]}" table="${checked[3]}"
+[ "$record" = 1 ] && record_dir="${checked[-1]}"
 bin="$PENDULUM_ROS_PREFIX/lib/pendulum_ros"
-table="${table:-$root/config/protocols.yaml}"
 sim=false
 [ "$mode" = lockstep ] && sim=true
 run_dir=""
 if [ "$record" = 1 ]; then
-  record_dir="${record_dir:-$root/runs}"
-  run_dir="$(mkdir -p "$record_dir" && cd "$record_dir" && pwd)/${name:-run_$(date +%Y_%m_%d-%H_%M_%S)}"
+  run_dir="$record_dir/${name:-run_$(date +%Y_%m_%d-%H_%M_%S)}"
   if [ -e "$run_dir" ]; then
     echo "start: $run_dir exists already; choose another --name" >&2
     exit 2
@@ -132,10 +135,15 @@ recorder_summary() {  # the recorder's last line, then where the run is and what
   echo "  pendulum-ros inspect $run_dir"
   echo "  pendulum-ros plot $run_dir --out $run_dir/fig4.png"
 }
+discard=""  # set when the run never started: its folder is removed on exit
 cleanup() {
   trap - INT TERM EXIT
   stop_processes
-  [ -n "$recorder" ] && recorder_summary
+  if [ -n "$discard" ] && [ -n "$run_dir" ]; then
+    rm -rf -- "$run_dir"
+  elif [ -n "$recorder" ]; then
+    recorder_summary
+  fi
   recorder=""
 }
 trap 'cleanup; exit 130' INT
@@ -152,30 +160,34 @@ if [ "$record" = 1 ]; then
   echo "start: recording to $run_dir"
   "$bin/recorder" --ros-args -p use_sim_time:=$sim -p output:="$run_dir" -p "topics:=[$topics]" \
       >"$logs/recorder.log" 2>&1 &
-  recorder=$!; pids+=("$recorder")
+  recorder=$!; pids+=("$recorder"); track recorder "$logs/recorder.log"
   recorders=3
   recorded=1
 fi
 "$bin/monitor" --ros-args -p use_sim_time:=$sim -p table_file:="$table" 2>"$logs/monitor.err" &
-monitor=$!; pids+=("$monitor")
+monitor=$!; pids+=("$monitor"); track monitor "$logs/monitor.err"
 # The pendulum for RViz and Foxglove (/pendulum/markers, 50 Hz of sim time); docs/viewing.md.
 "$bin/markers" --ros-args -p use_sim_time:=$sim >"$logs/markers.log" 2>&1 &
-pids+=($!)
+pids+=($!); track markers "$logs/markers.log"
 "$bin/feedback" --ros-args -p use_sim_time:=$sim -p wait_for_recorders:=$recorded >"$logs/feedback.log" 2>&1 &
-pids+=($!)
+pids+=($!); track feedback "$logs/feedback.log"
 "$bin/feedforward" --ros-args -p use_sim_time:=$sim -p table_file:="$table" -p wait_for_recorders:=$recorded \
     >"$logs/feedforward.log" 2>&1 &
-pids+=($!)
+pids+=($!); track feedforward "$logs/feedforward.log"
 "$bin/plant" --ros-args -p clock_mode:=$mode -p duration:="$duration" -p wait_for_recorders:=$recorders \
     -p "kick_times:=[$kick_time]" -p "kick_sizes:=[$kick]" "${world_parameters[@]}" \
     >"$logs/plant.log" 2>&1 &
-plant=$!; pids+=("$plant")
+plant=$!; pids+=("$plant"); track plant "$logs/plant.log"
 
 status=0
+# A node that ends before the run is over (e.g. refused at start-up) ends the script at
+# once with its one-line reason; the others are stopped on exit.
+watch_nodes "$plant" start "$logs/plant.log" '^PLANT_SUMMARY' || { discard=1; exit 2; }
 wait_for_plant "$plant" "$logs/plant.log" || status=$?
 if [ "$status" -ne 0 ]; then
-  echo "start: the plant failed (exit $status); its log:" >&2
-  tail -n 20 "$logs/plant.log" >&2
+  grep -q '^PLANT_SUMMARY' "$logs/plant.log" || discard=1  # it never ran
+  echo "start: the plant node ended (exit $status): $(node_reason "$logs/plant.log") (log: $logs/plant.log)" >&2
+  [ -n "$discard" ] && exit "$status"
 fi
 sleep 0.3  # the monitor's last messages
 kill -TERM "$monitor" 2>/dev/null || true
