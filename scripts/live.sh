@@ -27,8 +27,20 @@ export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-42}"
 "$root/scripts/setup.sh"
 # shellcheck source=scripts/env.sh
 source "$root/scripts/env.sh"
-node="${1:?usage: scripts/live.sh plant|feedback|feedforward|monitor [--ros-args ...] | kick RAD_S}"
+if [ "$#" -eq 0 ]; then
+  echo 'live.sh: usage: scripts/live.sh plant|feedback|feedforward|monitor [--ros-args ...] | kick RAD_S' >&2
+  exit 2
+fi
+node="$1"
 shift
+# shellcheck source=scripts/lib/checks.sh
+source "$root/scripts/lib/checks.sh"
+# A node is a name of this package's executables, never a path; the domain a number.
+if [ "$node" = kick ]; then
+  check_arguments live.sh domain="$ROS_DOMAIN_ID" >/dev/null || exit 2
+else
+  check_arguments live.sh node="$node" domain="$ROS_DOMAIN_ID" >/dev/null || exit 2
+fi
 if [ "$node" = kick ]; then
   exec python -c '
 import math, sys
@@ -36,8 +48,8 @@ try:
     size = float(sys.argv[1])  # rad/s
 except ValueError:
     size = math.nan
-if not math.isfinite(size):
-    print(f"live.sh: error: kick size {sys.argv[1]!r} is not a finite number of rad/s",
+if not (math.isfinite(size) and abs(size) <= 50.0):
+    print(f"live.sh: error: kick size {sys.argv[1]!r} is not a number of rad/s in [-50, 50]",
           file=sys.stderr)
     sys.exit(2)
 import rclpy
@@ -54,7 +66,7 @@ while publisher.get_subscription_count() == 0 and time.monotonic() < deadline:
 publisher.publish(Float64(data=size))
 time.sleep(0.5)
 rclpy.shutdown()
-' "${1:?kick needs a size in rad/s}"
+' "${1:-}"
 fi
 extra=()
 [ "$node" = plant ] && extra=(-p clock_mode:=realtime)
