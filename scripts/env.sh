@@ -24,7 +24,10 @@
 # the three paths set below.
 
 PENDULUM_ROS_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-PENDULUM_ROS_PREFIX="$PENDULUM_ROS_ROOT/install/pendulum_ros"
+# PENDULUM_ROS_COMPAT=1 (scripts/test.sh --compat): the second test environment, the
+# Jazzy Python stack of .venv-compat/ with its own trees build-compat/ install-compat/.
+_pendulum_ros_suffix="${PENDULUM_ROS_COMPAT:+-compat}"
+PENDULUM_ROS_PREFIX="$PENDULUM_ROS_ROOT/install$_pendulum_ros_suffix/pendulum_ros"
 export PENDULUM_ROS_ROOT PENDULUM_ROS_PREFIX
 
 # Prepend DIR to the :-list in variable NAME, dropping an earlier copy of DIR.
@@ -37,7 +40,7 @@ _pendulum_ros_prepend() {
   export "$name=$dir${old:+:$old}"
 }
 
-_pendulum_ros_venv="$PENDULUM_ROS_ROOT/.venv"
+_pendulum_ros_venv="$PENDULUM_ROS_ROOT/.venv$_pendulum_ros_suffix"
 _pendulum_ros_site="$_pendulum_ros_venv/lib/python3.11/site-packages"
 
 export VIRTUAL_ENV="$_pendulum_ros_venv"
@@ -69,7 +72,7 @@ _pendulum_ros_prepend AMENT_PREFIX_PATH "$PENDULUM_ROS_PREFIX"
 # (python3.12 there), which would otherwise shadow the venv's rclpy.
 _pendulum_ros_prepend PYTHONPATH "$_pendulum_ros_site"
 _pendulum_ros_prepend PYTHONPATH "$PENDULUM_ROS_PREFIX/lib/python3.11/site-packages"
-_pendulum_ros_prepend PYTHONPATH "$PENDULUM_ROS_ROOT/build/pendulum_ros"
+_pendulum_ros_prepend PYTHONPATH "$PENDULUM_ROS_ROOT/build$_pendulum_ros_suffix/pendulum_ros"
 
 # The venv has exactly one RMW; a sourced ROS may have chosen another one.
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
@@ -86,5 +89,5 @@ export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE:-$PENDUL
 # so the node executables next to it stay off PATH).
 pendulum-ros() { "$PENDULUM_ROS_PREFIX/lib/pendulum_ros/pendulum-ros" "$@"; }
 
-unset _pendulum_ros_venv _pendulum_ros_site _pendulum_ros_libs
+unset _pendulum_ros_venv _pendulum_ros_site _pendulum_ros_libs _pendulum_ros_suffix
 unset -f _pendulum_ros_prepend

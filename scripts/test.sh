@@ -15,10 +15,19 @@
 
 # THE test command: set up the checkout, then run the whole pytest suite in its
 # environment. Extra arguments go to pytest (e.g. scripts/test.sh -k layout -x).
+# A first argument --compat runs it in the second test environment instead, a ROS 2
+# Jazzy install's Python stack (.venv-compat/, requirements-compat.txt; docs/compat.md).
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-"$root/scripts/setup.sh"
+if [ "${1:-}" = "--compat" ]; then
+  shift
+  "$root/scripts/setup.sh" --compat
+  export PENDULUM_ROS_COMPAT=1
+else
+  "$root/scripts/setup.sh"
+  unset PENDULUM_ROS_COMPAT
+fi
 # shellcheck source=scripts/env.sh
 source "$root/scripts/env.sh"
 cd "$root"
