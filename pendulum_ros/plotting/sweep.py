@@ -35,6 +35,8 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ..core.errors import ParameterError
+
 
 def _numeric(rows: list[dict], name: str) -> bool:
     return all(isinstance(r[name], (int, float)) and not isinstance(r[name], bool) for r in rows)
@@ -107,7 +109,7 @@ def _trials_figure(rows, axes, title):
     figure, axis = plt.subplots(figsize=(6.4, 4.4))
     groups = _groups(rows, axes)
     data = [[float(r['trials']) for r in group] for group in groups.values()]
-    boxes = axis.boxplot(data, labels=[label or 'all' for label in groups], patch_artist=True)
+    boxes = axis.boxplot(data, tick_labels=[label or 'all' for label in groups], patch_artist=True)
     for box, label in zip(boxes['boxes'], groups):
         box.set_gid(f'box:{label or "all"}')
         box.set_alpha(0.4)
@@ -134,7 +136,7 @@ def figure_sweep(spec: dict, rows: list[dict]):
     """Return (figure, what it shows) for a sweep's spec mapping and results rows."""
     ok = [r for r in rows if r['status'] == 'ok']
     if not ok:
-        raise ValueError('the sweep has no finished cell to draw')
+        raise ParameterError('the sweep has no finished ok cell to draw')
     axes = [name for name in spec['axes'] if name != 'seed']
     kind, scenario = spec['kind'], spec['settings'].get('scenario')
     failed = len(rows) - len(ok)

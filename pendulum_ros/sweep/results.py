@@ -57,7 +57,7 @@ def table_rows(spec: SweepSpec, results: dict) -> list[dict]:
     for cell in spec.cells():
         result = results.get(cell.index)
         row = dict.fromkeys(columns)
-        row.update(cell=cell.index, seed=cell.seed, **cell.coords)
+        row.update({**cell.coords, 'cell': cell.index, 'seed': cell.seed})
         if result is None:
             row['status'] = 'unfinished'
         else:
