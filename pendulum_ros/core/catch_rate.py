@@ -39,8 +39,10 @@ from .errors import ParameterError
 from .files import atomic_write_text
 from .params import PendulumParams
 from .protocols import ProtocolTable
+from .estimator import EstimatorSettings
 from .robustness import (
     batch_trials,
+    instrument_settings,
     reference_trial,
     summarise_trials,
     trial_kicks,
@@ -99,12 +101,15 @@ def sweep(
     trials: int,
     scenario: TrialScenario,
     engine: str = 'kernel',
+    estimator: EstimatorSettings | None = None,
 ) -> list[dict]:
     """
     Run ``trials`` trials per table and grid point; return one summary dict per pair.
 
     ``engine`` is ``kernel`` (the compiled batch) or ``reference`` (every trial
-    through the reference simulator: slow, for checking).
+    through the reference simulator: slow, for checking). ``estimator``
+    (default: the last-sample rule) is used at every point believing that
+    point's sensor noise (:func:`~pendulum_ros.core.robustness.instrument_settings`).
     """
     names = [name for name, _ in axes]
     if len(set(names)) != len(names):
@@ -113,12 +118,15 @@ def sweep(
     points = []
     for values in itertools.product(*(values for _, values in axes)):
         uncertainty = base.replace(**dict(zip(names, values)))
+        settings = instrument_settings(estimator, uncertainty)
         for table_name, table in tables:
             if engine == 'kernel':
-                outcomes = batch_trials(params, table, uncertainty, scenario, kicks)
+                outcomes = batch_trials(
+                    params, table, uncertainty, scenario, kicks, settings=settings
+                )
             else:
                 rows = [
-                    reference_trial(params, table, uncertainty, scenario, kick, i)
+                    reference_trial(params, table, uncertainty, scenario, kick, i, settings)
                     for i, kick in enumerate(kicks)
                 ]
                 outcomes = TrialOutcomes(*(np.asarray(column) for column in zip(*rows)))

@@ -173,7 +173,7 @@ class FeedforwardTrigger:
         previous = self.firing
         estimator = self.estimator
         if estimator is not None:
-            estimator.update(measurement)
+            estimator.update(measurement, previous)
         if estimator is None or estimator.exact:
             crossing_ns = predicted_exit_time_ns(measurement, self.params)
             if crossing_ns is None:
@@ -182,34 +182,21 @@ class FeedforwardTrigger:
             self.firing = self._fire(crossing_ns, measurement.omega, now_ns)
             return SampleOutcome(fired=self.firing, cancelled=previous)
         if self.settings.certainty > 0.0:
-            return self._on_certainty(now_ns, previous)
-        crossing = None
-        if estimator.near_edge():
+            if estimator.started or estimator.feedback.in_region(
+                estimator.estimate.theta, estimator.estimate.omega
+            ):
+                self.locked = False
+            if self.locked:
+                return SampleOutcome()
+        crossing = estimator.crossing(CERTAINTY_STEPS) if self.settings.certainty > 0.0 and (
+            estimator.certain()
+        ) else None
+        self.locked = crossing is not None
+        if crossing is None and estimator.near_edge():
             crossing = estimator.crossing(LOOKAHEAD_STEPS)
         if crossing is None:
             self.firing = None
             return SampleOutcome(cancelled=previous)
-        self.firing = self._fire(
-            crossing.crossing_time_ns,
-            crossing.boundary_speed,
-            now_ns,
-            crossing.sigma_speed,
-            crossing.sigma_time,
-        )
-        return SampleOutcome(fired=self.firing, cancelled=previous)
-
-    def _on_certainty(self, now_ns: int, previous: Firing | None) -> SampleOutcome:
-        estimator = self.estimator
-        e = estimator.estimate
-        if estimator.started or estimator.feedback.in_region(e.theta, e.omega):
-            self.locked = False
-        if self.locked:
-            return SampleOutcome()
-        crossing = estimator.crossing(CERTAINTY_STEPS) if estimator.certain() else None
-        if crossing is None:
-            self.firing = None
-            return SampleOutcome(cancelled=previous)
-        self.locked = True
         self.firing = self._fire(
             crossing.crossing_time_ns,
             crossing.boundary_speed,

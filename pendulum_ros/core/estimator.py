@@ -84,7 +84,7 @@ class EstimatorSettings:
     margin: float = 3.0  # sigmas
     feedback_filter: bool = False
     certainty: float = 0.0  # rad/s, 0 = off
-    reset_gap: float = 0.05  # s
+    reset_gap: float = 10.0  # s
     gate: float = 50.0  # normalised innovation squared
 
     def __post_init__(self) -> None:
@@ -99,7 +99,7 @@ class EstimatorSettings:
             'process_noise': (0.0, 1e3),
             'margin': (0.0, 10.0),
             'certainty': (0.0, 10.0),
-            'reset_gap': (1e-4, 10.0),
+            'reset_gap': (1e-3, 10.0),
             'gate': (1.0, 1e6),
         }
         for name, (low, high) in limits.items():
@@ -207,7 +207,7 @@ def kalman_update(theta, omega, p00, p01, p11, z_theta, z_omega, r_theta, r_omeg
     """
     Update with one sample (z_theta rad, z_omega rad/s; variances r); -1.0 p00 if gated.
 
-    Returns (theta, omega, p00, p01, p11). When the normalised innovation
+    Returns (theta wrapped to [0, 2 pi), omega, p00, p01, p11). When the normalised innovation
     squared exceeds ``gate`` the sample is refused: p00 = -1.0 asks the caller
     to start a new passage from it.
     """
@@ -215,7 +215,7 @@ def kalman_update(theta, omega, p00, p01, p11, z_theta, z_omega, r_theta, r_omeg
     s01 = p01
     s11 = p11 + r_omega
     det = s00 * s11 - s01 * s01
-    e0 = z_theta - theta
+    e0 = (z_theta - theta + math.pi) % (2.0 * math.pi) - math.pi  # the state is not wrapped
     e1 = z_omega - omega
     if det <= 0.0 or (s11 * e0 * e0 - 2.0 * s01 * e0 * e1 + s00 * e1 * e1) / det > gate:
         return theta, omega, -1.0, 0.0, 0.0
@@ -232,7 +232,7 @@ def kalman_update(theta, omega, p00, p01, p11, z_theta, z_omega, r_theta, r_omeg
     k0 = q01 / s
     k1 = q11 / s
     e1 = z_omega - omega
-    theta = theta + k0 * e1
+    theta = (theta + k0 * e1) % (2.0 * math.pi)
     omega = omega + k1 * e1
     return theta, omega, q00 - k0 * q01, q01 - k0 * q11, q11 - k1 * q11
 
@@ -310,8 +310,14 @@ class PassageEstimator:
         self.held_torque = 0.0  # N m, the feedback command since the last sample
         self.started = False  # the last update began a new passage
 
-    def update(self, sample: Measurement) -> Estimate:
-        """Take one sample; return the estimate at its stamp."""
+    def update(self, sample: Measurement, burn=None) -> Estimate:
+        """
+        Take one sample; return the estimate at its stamp.
+
+        ``burn`` is the feedforward firing in force since the previous sample
+        (a :class:`~pendulum_ros.core.controller.Firing`, None: none); its burn
+        is part of the torque the model holds across the gap.
+        """
         s, p = self.settings, self.params
         dt_ns = p.control_period_ns
         previous = self.estimate
@@ -328,11 +334,17 @@ class PassageEstimator:
         if not fresh:
             theta, omega = previous.theta, previous.omega
             p00, p01, p11 = previous.p00, previous.p01, previous.p11
+            t_ns = previous.t_ns
             for _ in range((sample.t_ns - previous.t_ns) // dt_ns):
+                torque = self.held_torque
+                if burn is not None and burn.burn_start_ns <= t_ns < burn.burn_end_ns:
+                    torque = torque + burn.torque
+                torque = min(max(torque, -p.max_torque), p.max_torque)
                 theta, omega, p00, p01, p11 = tangent_step(
-                    theta, omega, p00, p01, p11, self.held_torque,
+                    theta, omega, p00, p01, p11, torque,
                     p.gravity_over_length, p.inertia, p.control_period, s.process_noise,
                 )
+                t_ns += dt_ns
             state = kalman_update(
                 theta, omega, p00, p01, p11, sample.theta, sample.omega, r_theta, r_omega, s.gate
             )

@@ -37,14 +37,16 @@ the same rules. Catch rates carry a 95 % Wilson interval.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import math
 
 import numpy as np
 
 from .dynamics import angle_from_upright, running_cost
+from .estimator import EstimatorSettings
 from .feedback import FeedbackRegion
 from .params import PendulumParams
+from .passage_kernel import estimator_constants, run_passage_trials
 from .plant import Kick
 from .protocols import ProtocolTable
 from .simulator import CATCH_ANGLE_TOLERANCE, CATCH_RATE_TOLERANCE, simulate
@@ -205,6 +207,7 @@ def batch_trials(
     first_trial: int = 0,
     chunk: int = 512,
     first_pass_ticks: int = 3 * BLOCK_TICKS,
+    settings: EstimatorSettings | None = None,
 ) -> TrialOutcomes:
     """
     Run trials ``first_trial + j`` with signed kicks ``kicks[j]`` (rad/s) in the kernel.
@@ -212,7 +215,16 @@ def batch_trials(
     When random streams are on, every trial first gets ``first_pass_ticks``
     of random numbers; the few it does not decide in that time are run again
     from the start with the full horizon (same numbers, same result).
+    ``settings`` (default: the last-sample rule) choose the controllers'
+    estimator; the passage estimator runs in its own compiled kernel
+    (:mod:`~pendulum_ros.core.passage_kernel`), the last-sample rule (and a
+    passage estimator that believes the sensor noiseless, which is the same
+    rule) in the trial kernel.
     """
+    passage = settings is not None and settings.passage and not (
+        settings.noise_angle == 0.0 and settings.noise_rate == 0.0
+    )
+    ec = estimator_constants(settings) if passage else None
     kicks = np.asarray(kicks, dtype=float)
     n = len(kicks)
     full = int(round(scenario.duration / params.control_period)) + 1
@@ -234,7 +246,12 @@ def batch_trials(
                 np.empty(len(part), np.int64),
                 np.empty(len(part)),
             )
-            run_trials(kicks[part], randoms, stream_row, c, ic, jc, speeds, times, *out)
+            if passage:
+                run_passage_trials(
+                    kicks[part], randoms, stream_row, c, ic, jc, ec, speeds, times, *out
+                )
+            else:
+                run_trials(kicks[part], randoms, stream_row, c, ic, jc, speeds, times, *out)
             reason[part], decided[part], cost[part] = out
         if ic[I_MAX_TICKS] == full:
             break
@@ -248,6 +265,7 @@ def reference_trial(
     scenario: TrialScenario,
     kick: float,
     trial_index: int,
+    settings: EstimatorSettings | None = None,
 ) -> tuple[int, int, float]:
     """Run trial ``trial_index`` in the reference simulator; return (outcome, tick, cost)."""
     result = simulate(
@@ -258,6 +276,7 @@ def reference_trial(
         [Kick(0.0, float(kick))],
         uncertainty=uncertainty,
         trial=(int(trial_index),),
+        settings=settings,
     )
     trajectory = result.trajectory
     jc = judge_constants(params, scenario)
@@ -271,6 +290,25 @@ def reference_trial(
         step = running_cost(theta, omega, float(trajectory.torque[k]), params)
         total += float(step) * params.control_period
     return -1, len(trajectory), total
+
+
+def instrument_settings(
+    template: EstimatorSettings | None, uncertainty: Uncertainty
+) -> EstimatorSettings | None:
+    """
+    Return ``template`` believing ``uncertainty``'s sensor noise (its datasheet); None: none.
+
+    The instrument's estimator knows the sigmas and growth of the sensor it is
+    given at each grid point, nothing else of the world.
+    """
+    if template is None or not template.passage:
+        return template
+    return replace(
+        template,
+        noise_angle=uncertainty.sensor_noise_angle,
+        noise_rate=uncertainty.sensor_noise_rate,
+        noise_growth=uncertainty.sensor_noise_growth,
+    )
 
 
 def wilson_interval(successes: int, trials: int, z: float = WILSON_Z) -> tuple[float, float]:
