@@ -36,10 +36,10 @@ from typing import Sequence
 import numpy as np
 
 from .errors import ParameterError
+from .estimator import EstimatorSettings
 from .files import atomic_write_text
 from .params import PendulumParams
 from .protocols import ProtocolTable
-from .estimator import EstimatorSettings
 from .robustness import (
     batch_trials,
     instrument_settings,

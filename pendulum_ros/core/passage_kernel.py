@@ -78,6 +78,7 @@ kalman_update = njit(cache=True)(python_estimator.kalman_update)
 measurement_variances = njit(cache=True)(python_estimator.measurement_variances)
 energy_speed = njit(cache=True)(python_estimator.energy_speed)
 
+
 def _with_compiled_globals(function):
     """Return ``function`` seeing the compiled estimator functions as its globals."""
     namespace = dict(function.__globals__, tangent_step=tangent_step)
