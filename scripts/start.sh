@@ -180,9 +180,11 @@ pids+=($!); track feedforward "$logs/feedforward.log"
 plant=$!; pids+=("$plant"); track plant "$logs/plant.log"
 
 status=0
-# A node that ends before the run is over (e.g. refused at start-up) ends the script at
-# once with its one-line reason; the others are stopped on exit.
-watch_nodes "$plant" start "$logs/plant.log" '^PLANT_SUMMARY' || { discard=1; exit 2; }
+# A node that ends before the run has started (e.g. refused at start-up) ends the script
+# at once with its one-line reason; the others are stopped on exit. Once the plant runs,
+# nothing but the plant ends the run: a controller that dies is stale to the plant, an
+# observer (recorder, monitor, markers) that dies must not disturb it (docs/graph.md).
+watch_nodes "$plant" start "$logs/plant.log" 'all sources ready\|^PLANT_SUMMARY' || { discard=1; exit 2; }
 wait_for_plant "$plant" "$logs/plant.log" || status=$?
 if [ "$status" -ne 0 ]; then
   grep -q '^PLANT_SUMMARY' "$logs/plant.log" || discard=1  # it never ran
