@@ -76,7 +76,8 @@ def atomic_output(path: str | Path, suffix: str = '') -> Iterator[Path]:
 
     On leaving normally the temporary file is flushed to disk, given the
     process's creation mode and renamed over ``path`` (atomic on POSIX). On an
-    exception it is removed; an ``OSError`` becomes :class:`OutputError`.
+    exception it is removed; an ``OSError`` (or an error raised while handling
+    one) becomes :class:`OutputError`.
     ``suffix`` ends the temporary name (writers that choose a format by it).
     """
     path = check_output_path(path)
@@ -93,12 +94,27 @@ def atomic_output(path: str | Path, suffix: str = '') -> Iterator[Path]:
             os.fsync(stream.fileno())
             os.fchmod(stream.fileno(), creation_mode())
         os.replace(temporary, path)
-    except OSError as error:
+    except BaseException as error:
         temporary.unlink(missing_ok=True)
-        raise OutputError(f'{path}: cannot write: {error.strerror or error}') from None
-    except BaseException:
-        temporary.unlink(missing_ok=True)
+        cause = _os_error_in(error)
+        if cause is not None:
+            raise OutputError(f'{path}: cannot write: {cause.strerror or cause}') from None
         raise
+
+
+def _os_error_in(error: BaseException | None) -> OSError | None:
+    """
+    Return the OSError that ``error`` is or arose from, if any.
+
+    A writer may hide it: matplotlib's PDF backend fails in its clean-up after a
+    failed write (an AttributeError whose context is the OSError).
+    """
+    seen = 0
+    while error is not None and seen < 16:
+        if isinstance(error, OSError):
+            return error
+        error, seen = error.__cause__ or error.__context__, seen + 1
+    return None
 
 
 def atomic_write_text(path: str | Path, text: str) -> None:

@@ -139,7 +139,7 @@ def check(kind, text):
         low, sep, high = text.partition('-')
         if not sep:
             raise Refused(f'--range {text!r}: expected A-B in rad/s, e.g. 0-5')
-        values = [number('--range', part, 0.0, 50.0) for part in (low, high)]
+        values = [number(f'--range {text!r}: speed', part, 0.0, 50.0) for part in (low, high)]
         try:
             LearnerConfig(v_min=values[0], v_max=values[1])
         except PendulumError as error:
