@@ -208,7 +208,12 @@ def dataclass_from_mapping(kind: type, values: Mapping[str, Any], source: str, n
             f'{source}: unknown {noun} {", ".join(map(repr, unknown))}; '
             f'known: {", ".join(sorted(known))}'
         )
-    return kind(**dict(values))
+    try:
+        return kind(**dict(values))
+    except ParameterError as error:  # a value out of range: say which file holds it
+        if source == 'parameters' or str(error).startswith(source):
+            raise
+        raise ParameterError(f'{source}: {error}') from None
 
 
 #: Parameter groups that share the file but are not physics; :func:`load_params`
