@@ -134,7 +134,9 @@ def optimize_speeds(
             T=settings.temperature,
             stepsize=settings.hop_step,
             minimizer_kwargs={'method': _nelder_mead(settings.simplex_size)},
-            rng=np.random.default_rng(child),
+            # 'seed', not 'rng': scipy < 1.15 (ROS 2 Jazzy's 1.11) has no 'rng'; newer
+            # ones pass a Generator given as seed on unchanged (same results).
+            seed=np.random.default_rng(child),
         )
         hop_cell = cost_map.cell(*np.clip(found.x, 0.0, [settings.t1_max, settings.tau_max]))
         map_cell = cost_map.best_cell()
