@@ -195,15 +195,27 @@ def run_graph(
     plant_extra=None,
     during=None,
     timeout: float = 120.0,
+    controller_extra=None,
 ) -> Run:
-    """One graph run: feedback + feedforward + plant (+ the in-process recorder)."""
+    """
+    One graph run: feedback + feedforward + plant (+ the in-process recorder).
+
+    ``controller_extra``: parameters given to both controllers (e.g. the estimator's).
+    """
     log_dir.mkdir(parents=True, exist_ok=True)
     sim = mode == 'lockstep'
     recorder = Recorder()
     # Each controller reports ready only once its publishers are matched to the recorder
     # (a reader that sees a writer is not yet seen by it: discovery runs both ways).
     processes = {
-        'feedback': start('feedback', env, log_dir, use_sim_time=sim, wait_for_recorders=1),
+        'feedback': start(
+            'feedback',
+            env,
+            log_dir,
+            use_sim_time=sim,
+            wait_for_recorders=1,
+            **(controller_extra or {}),
+        ),
         'feedforward': start(
             'feedforward',
             env,
@@ -211,6 +223,7 @@ def run_graph(
             use_sim_time=sim,
             table_file=str(table),
             wait_for_recorders=1,
+            **(controller_extra or {}),
         ),
     }
     plant_parameters = {

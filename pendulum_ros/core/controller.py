@@ -35,7 +35,7 @@ burn's switching instants compare exactly between the graph and the reference.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import IntEnum
 import math
 from typing import Iterable
@@ -79,7 +79,9 @@ class Firing:
     burn_start_ns: int
     burn_end_ns: int
     torque: float  # N m during the burn
-    late_ns: int = 0  # how late the burn starts: decided after burn_start_ns (latency > t1)
+    # How late the burn starts (decided after burn_start_ns: latency > t1). A report of
+    # when the news came, not part of the decision: firings compare without it.
+    late_ns: int = field(default=0, compare=False)
     sigma_speed: float = 0.0  # rad/s, the estimator's sigma of boundary_speed (0: last sample)
     sigma_time: float = 0.0  # s, the estimator's sigma of the crossing time
 

@@ -36,9 +36,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .controller import Firing, Mode
+from .estimator import EstimatorSettings, PassageEstimator
 from .feedback import FeedbackRegion
 from .lockstep import tick_at_or_after
 from .params import PendulumParams
+from .sensing import Measurement
 from .simulator import SimulationResult, summarise_run, Trajectory
 from .uncertainty import delivery_due_ns, Uncertainty
 
@@ -57,6 +59,7 @@ def graph_modes(
     fired: list[FiredEvent],
     region: FeedbackRegion,
     delivered: dict[int, int] | None = None,
+    estimator: PassageEstimator | None = None,
 ) -> np.ndarray:
     """
     Per tick: FEEDBACK / COAST_IN_VIEW from the sample, else the announced burn's phase.
@@ -64,17 +67,27 @@ def graph_modes(
     A firing is in force out of view only if it came from the last visible sample
     (any later sample cancels or replaces it, as the trigger does). ``delivered``:
     {tick ns: stamp of the newest sample delivered then} (default: each sample at
-    its stamp).
+    its stamp). ``estimator``: the feedback acted on this estimator's state (the
+    filtered feedback), which is replayed over the samples in order.
     """
     by_sample = {event.sample_ns: event.firing for event in fired}
     if delivered is None:
         delivered = {t: t for t in samples}
     modes = np.empty(len(t_ns), dtype=np.int8)
     last_visible = None
+    stamps = sorted(samples)
+    replayed = 0
     for k, t in enumerate(int(v) for v in t_ns):
         if t in delivered:
             t = delivered[t]
             theta, omega = samples[t]
+            while estimator is not None and replayed < len(stamps) and stamps[replayed] <= t:
+                stamp = stamps[replayed]
+                burn = by_sample.get(estimator.estimate.t_ns) if estimator.estimate else None
+                sample = Measurement(stamp, *samples[stamp])
+                estimator.update(sample, burn)
+                theta, omega = estimator.feedback_state(sample)
+                replayed += 1
             modes[k] = Mode.FEEDBACK if region.contains(theta, omega) else Mode.COAST_IN_VIEW
             last_visible = t
             continue
@@ -97,6 +110,7 @@ def graph_result(
     origin_ns: int = 0,
     region: FeedbackRegion | None = None,
     uncertainty: Uncertainty | None = None,
+    settings: EstimatorSettings | None = None,
 ) -> SimulationResult:
     """
     Rebuild the graph's run as a :class:`SimulationResult`.
@@ -105,9 +119,13 @@ def graph_result(
     in tick order; ``samples``: {stamp ns: (theta, theta')}; ``final_state``: the
     plant's state after its last step (theta unwrapped); ``origin_ns``: ROS time of
     tick 0 (0 in lockstep), subtracted from every time; ``uncertainty``: the
-    plant's world (None: the model), set on the result as ``simulate`` does.
+    plant's world (None: the model), set on the result as ``simulate`` does;
+    ``settings``: the controllers' estimator (None: the last-sample rule).
     """
     region = region or FeedbackRegion.for_params(params)
+    estimator = None
+    if settings is not None and settings.passage and settings.feedback_filter:
+        estimator = PassageEstimator(params, settings, region)
     t_ns = np.array([row[0] - origin_ns for row in truth], dtype=np.int64)
     shifted = {t - origin_ns: state for t, state in samples.items()}
     delivered = delivery_ticks(sorted(shifted), uncertainty, params.control_period_ns)
@@ -119,7 +137,7 @@ def graph_result(
         theta=np.array([row[1] for row in truth], dtype=float),
         omega=np.array([row[2] for row in truth], dtype=float),
         torque=np.array([row[3] for row in truth], dtype=float),
-        mode=graph_modes(t_ns, shifted, shifted_fired, region, delivered),
+        mode=graph_modes(t_ns, shifted, shifted_fired, region, delivered, estimator),
         visible=np.array([int(t) in delivered for t in t_ns], dtype=bool),
     )
     duration = len(truth) * params.control_period

@@ -74,6 +74,9 @@ def firing_event(firing: Firing, event: str, sample_ns: int) -> DiagnosticArray:
         'burn_start_ns': str(firing.burn_start_ns),
         'burn_end_ns': str(firing.burn_end_ns),
         'torque_Nm': repr(firing.torque),
+        'burn_late_ns': str(firing.late_ns),
+        'sigma_speed_rad_s': repr(firing.sigma_speed),
+        'sigma_time_s': repr(firing.sigma_time),
     }
     speed = f"|theta'0| = {firing.boundary_speed:.3f} rad/s"
     if firing.protocol_index is None:
@@ -104,6 +107,9 @@ def read_firing_event(array: DiagnosticArray) -> tuple[int, Firing] | None:
         burn_start_ns=int(values['burn_start_ns']),
         burn_end_ns=int(values['burn_end_ns']),
         torque=float(values['torque_Nm']),
+        late_ns=int(values.get('burn_late_ns', '0')),
+        sigma_speed=float(values.get('sigma_speed_rad_s', '0.0')),
+        sigma_time=float(values.get('sigma_time_s', '0.0')),
     )
     return int(values['sample_time_ns']), firing
 

@@ -16,22 +16,31 @@
 Feedback node: saturated -Kx on every sample inside the feedback region, zero outside.
 
 Subscribes ``/joint_states``; answers every sample on ``/pendulum/command/feedback``
-(stamped with the sample's time, no wake-up: it only ever acts on a sample).
+(stamped with the sample's time, no wake-up: it only ever acts on a sample). With
+``estimator:=passage`` and ``feedback_filter:=true`` it acts on the passage estimate
+(:class:`~pendulum_ros.core.estimator.PassageEstimator`) instead of the raw sample;
+the estimator's model holds the feedforward burns, which the node learns from the
+firing events on ``/pendulum/events`` (the firing decided on the last sample before a
+gap is the one in force across it).
 """
 
 from __future__ import annotations
 
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from trajectory_msgs.msg import JointTrajectory
 
+from .estimator_parameters import declare_estimator_parameters, describe_estimator
+from .events import read_firing_event
 from .lifecycle import run_node
 from .messages import make_command, SampleInput
 from .parameters import declare_physical_parameters, refuse_undeclared_parameters
 from .participant import finish_participant, ReadyAnnouncer, spin_with_sample_fast_path
-from .qos import COMMAND_QOS
+from .qos import COMMAND_QOS, EVENTS_QOS
+from ..core.estimator import PassageEstimator
 from ..core.feedback import FeedbackController
 from ..core.sensing import Measurement
-from ..core.topics import command_topic, JOINT_STATES_TOPIC
+from ..core.topics import command_topic, EVENTS_TOPIC, JOINT_STATES_TOPIC
 
 SOURCE = 'feedback'
 
@@ -43,6 +52,12 @@ class FeedbackNode(Node):
         super().__init__('feedback')
         self.params = declare_physical_parameters(self)
         self.controller = FeedbackController(self.params)
+        self.settings = declare_estimator_parameters(self)
+        self.estimator = None
+        self.firing = None  # (decision sample ns, Firing): the last firing event heard
+        if self.settings.passage and self.settings.feedback_filter:
+            self.estimator = PassageEstimator(self.params, self.settings)
+            self.create_subscription(DiagnosticArray, EVENTS_TOPIC, self.on_event, EVENTS_QOS)
         self.command_publisher = self.create_publisher(
             JointTrajectory, command_topic(SOURCE), COMMAND_QOS
         )
@@ -53,11 +68,31 @@ class FeedbackNode(Node):
         self.get_logger().info(
             f'feedback K = [{params.feedback_gain_angle:g}, {params.feedback_gain_rate:g}], '
             f'|u| <= {params.max_torque:g} N m, on {JOINT_STATES_TOPIC} -> {command_topic(SOURCE)}'
+            f'; {describe_estimator(self.settings)}'
         )
+
+    def on_event(self, array: DiagnosticArray) -> None:
+        """Remember the latest firing (the estimator's model holds its burn)."""
+        fired = read_firing_event(array)
+        if fired is not None:
+            self.firing = fired
+
+    def burn_in_force(self):
+        """Return the firing in force since the estimator's last sample, or None."""
+        last = self.estimator.estimate
+        if self.firing is None or last is None:
+            return None
+        sample_ns, firing = self.firing
+        kept = self.settings.certainty > 0.0 and firing.burn_end_ns > last.t_ns
+        return firing if sample_ns == last.t_ns or (kept and sample_ns <= last.t_ns) else None
 
     def on_sample(self, sample: Measurement) -> None:
         """Answer the sample with the feedback torque (zero outside the region)."""
-        torque = self.controller.command(sample.theta, sample.omega)
+        theta, omega = sample.theta, sample.omega
+        if self.estimator is not None:
+            self.estimator.update(sample, self.burn_in_force())
+            theta, omega = self.estimator.feedback_state(sample)
+        torque = self.controller.command(theta, omega)
         self.command_publisher.publish(make_command(sample.t_ns, torque))
 
     def needs_executor(self) -> bool:

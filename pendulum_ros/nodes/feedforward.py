@@ -32,6 +32,7 @@ from rclpy.node import Node
 from std_msgs.msg import String
 from trajectory_msgs.msg import JointTrajectory
 
+from .estimator_parameters import declare_estimator_parameters, describe_estimator
 from .events import firing_event, status_array
 from .lifecycle import run_node
 from .messages import make_command, SampleInput
@@ -68,7 +69,10 @@ class FeedforwardNode(Node):
             string_descriptor('protocol table YAML; empty: the shipped config/protocols.yaml'),
         )
         table_file = self.get_parameter('table_file').value or str(default_table_file())
-        self.trigger = FeedforwardTrigger(self.params, load_table(table_file))
+        self.settings = declare_estimator_parameters(self)
+        self.trigger = FeedforwardTrigger(self.params, load_table(table_file), self.settings)
+        # The passage estimator may fire away from the raw sample's edge: answer every sample.
+        self.near_edge_only = self.trigger.estimator is None or self.trigger.estimator.exact
         self.burn_timers = DeadlineTimers(self)
         # The last answer carried a non-zero torque or a switch (the ready one: no).
         self.last_answer_held = False
@@ -86,7 +90,8 @@ class FeedforwardNode(Node):
         )
         refuse_undeclared_parameters(self)
         self.get_logger().info(
-            f'protocol table {table_file}: {self.describe_table(self.trigger.table)}'
+            f'protocol table {table_file}: {self.describe_table(self.trigger.table)}; '
+            f'{describe_estimator(self.settings)}'
         )
 
     # --- tables ---------------------------------------------------------------------
@@ -148,18 +153,28 @@ class FeedforwardNode(Node):
     def on_sample(self, sample: Measurement) -> None:
         """Ask the trigger; at a firing publish its event and arm the burn's deadlines."""
         sample_ns = sample.t_ns
-        outcome = self.trigger.on_sample(sample)
+        now = node_now_ns(self)
+        outcome = self.trigger.on_sample(sample, max(now, sample_ns))
         if outcome.cancelled is not None:
             self.burn_timers.cancel_all()
-        if outcome.fired is not None:
-            self.event_publisher.publish(firing_event(outcome.fired, 'fired', sample_ns))
-            now = node_now_ns(self)
-            for deadline in outcome.fired.switches_after(sample_ns):
+        fired = outcome.fired
+        if fired is not None:
+            self.event_publisher.publish(firing_event(fired, 'fired', sample_ns))
+            if fired.late_ns > 0:
+                missed = ' (the whole burn is missed)' if fired.late_ns >= fired.burn_end_ns - (
+                    fired.burn_start_ns
+                ) else ''
+                self.get_logger().warning(
+                    f'{fired.protocol_name}: burn starts {fired.late_ns * 1e-6:.3f} ms late'
+                    f'{missed}: the sample stamped {sample_ns} ns came after the burn start '
+                    f'(t1 = {fired.t1:.3f} s)'
+                )
+            for deadline in fired.switches_after(sample_ns):
                 self.burn_timers.at(deadline, self.answer, now)
         # Answers that say "0 N m, no wake-up" on samples the plant does not wait on are
         # left out (core.lockstep.near_edge_answer_owed): one message per sample less.
         holds = self.trigger.holds_action_at(sample_ns)
-        if near_edge_answer_owed(
+        if not self.near_edge_only or near_edge_answer_owed(
             sample.theta, sample.omega, sample_ns, self.params, holds, self.last_answer_held
         ):
             self.answer(sample_ns)
@@ -173,7 +188,11 @@ class FeedforwardNode(Node):
         # window, and otherwise answers 0 N m / no wake-up unless a firing is held.
         self.command_publisher.publish(
             make_command(
-                t_ns, self.trigger.torque_at(t_ns), next_switch, next_effort, near_edge_only=True
+                t_ns,
+                self.trigger.torque_at(t_ns),
+                next_switch,
+                next_effort,
+                near_edge_only=self.near_edge_only,
             )
         )
 
