@@ -35,10 +35,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 import fcntl
 import json
+import math
 import os
 from pathlib import Path
 import random
-import re
 import shutil
 import signal
 import subprocess
@@ -48,7 +48,9 @@ import uuid
 from .kinds import check_learning, Kind, learner_config, WORLD
 from .spec import choice, existing_file, Field, flag, number, text, whole
 from ..core.catch_rate import GRID_FIELDS
+from ..core.dynamics import angle_from_upright
 from ..core.errors import ParameterError
+from ..core.simulator import CATCH_ANGLE_TOLERANCE, CATCH_RATE_TOLERANCE
 from ..core.uncertainty import Uncertainty
 
 #: ROS domain ids a graph may take (1..101: 0 is everybody's default, > 101 may
@@ -56,16 +58,7 @@ from ..core.uncertainty import Uncertainty
 DOMAIN_POOL = range(1, 102)
 DOMAIN_DIR_VARIABLE = 'PENDULUM_ROS_DOMAIN_DIR'
 ROOT = Path(__file__).resolve().parent.parent.parent
-START_FIGURES = (
-    'caught',
-    'catch_time',
-    'revolutions',
-    'excursions',
-    'cost',
-    'final_theta',
-    'final_omega',
-    'ticks',
-)
+START_FIGURES = ('caught', 'revolutions', 'final_theta', 'final_omega', 'samples', 'ticks')
 LEARN_FIGURES = (
     'trials',
     'trips',
@@ -78,12 +71,6 @@ LEARN_FIGURES = (
 )
 START_ONLY = ('kick', 'kick_time', 'duration', 'table', 'record', *GRID_FIELDS)
 LEARN_ONLY = ('strategy', 'v_min', 'v_max', 'cost')
-OUTCOME_LINE = re.compile(
-    r'^(?:caught at t = (?P<t>\S+) s|NOT caught); (?P<revolutions>\d+) revolution\(s\), '
-    r'(?P<excursions>\d+) excursion\(s\) out of view; cost J = (?P<cost>\S+); '
-    r"final theta = (?P<theta>\S+) rad, theta' = (?P<omega>\S+) rad/s$",
-    re.MULTILINE,
-)
 START_OPTIONS = {'sensor_noise_growth': 'noise-growth', 'sensor_latency': 'latency'}
 START_OPTIONS.update(
     sensor_jitter='jitter',
@@ -247,21 +234,31 @@ def stop_group(process: subprocess.Popen) -> None:
 
 
 def start_figures(output: str) -> dict:
-    """Read the outcome line and the plant's summary from start.sh's output."""
-    outcomes = list(OUTCOME_LINE.finditer(output))
-    if not outcomes:
-        raise RuntimeError("start.sh printed no outcome line ('caught at' / 'NOT caught')")
-    found = outcomes[-1]
+    """
+    Return a start.sh run's figures from the plant's own end-of-run summary.
+
+    Caught: the final state held upright as the reference simulator judges it
+    (within its angle and rate tolerances); revolutions: bottoms crossed from
+    the start upright. The monitor's story (in ``script.log``) is not used: it
+    is built from what the monitor received, which may miss the end of a run
+    on a loaded host, while the plant's summary is the run itself.
+    """
     plant = next((line[7:] for line in output.splitlines() if line.startswith('plant: {')), None)
+    if plant is None:
+        raise RuntimeError('start.sh printed no plant summary (plant: {...})')
+    summary = json.loads(plant)
+    theta, omega = summary['final_state']['theta'], summary['final_state']['omega']
+    unwrapped = summary['final_theta_unwrapped']
     return {
-        'caught': found['t'] is not None,
-        'catch_time': float(found['t']) if found['t'] else None,
-        'revolutions': int(found['revolutions']),
-        'excursions': int(found['excursions']),
-        'cost': float(found['cost']),
-        'final_theta': float(found['theta']),
-        'final_omega': float(found['omega']),
-        'ticks': json.loads(plant)['ticks'] if plant else None,
+        'caught': bool(
+            abs(angle_from_upright(theta)) <= CATCH_ANGLE_TOLERANCE
+            and abs(omega) <= CATCH_RATE_TOLERANCE
+        ),
+        'revolutions': abs(math.floor(unwrapped / (2 * math.pi))),  # from pi: in turn 0
+        'final_theta': theta,
+        'final_omega': omega,
+        'samples': summary['samples'],
+        'ticks': summary['ticks'],
     }
 
 
