@@ -31,6 +31,7 @@ import sys
 import time
 
 from .common import finite_float, in_range, input_file, UsageError, writable_path
+from .estimator_options import add_estimator_arguments, estimator_from_arguments
 from .simulate import add_uncertainty_arguments, uncertainty_from_arguments
 from ..core.params import load_params
 from ..core.protocols import load_table
@@ -95,6 +96,7 @@ def register(subparsers) -> None:
         help='compiled batch (default) or every trial through the reference simulator',
     )
     add_uncertainty_arguments(parser)
+    add_estimator_arguments(parser)
     parser.add_argument('--json', type=writable_path, metavar='FILE.json', help='write JSON')
     parser.add_argument('--csv', type=writable_path, metavar='FILE.csv', help='write CSV')
     parser.set_defaults(run=run)
@@ -116,14 +118,18 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as error:
         raise UsageError(f'pendulum-ros robustness: error: {error}') from None
     started = time.perf_counter()
-    points = sweep(params, tables, base, axes, args.trials, scenario, args.engine)
+    estimator = estimator_from_arguments(args, base)
+    points = sweep(params, tables, base, axes, args.trials, scenario, args.engine, estimator)
     elapsed = time.perf_counter() - started
     command = 'pendulum-ros ' + ' '.join(shlex.quote(a) for a in sys.argv[1:])
-    document = sweep_document(params, tables, base, axes, args.trials, scenario, points, command)
+    document = sweep_document(
+        params, tables, base, axes, args.trials, scenario, points, command, estimator
+    )
     write_sweep(document, args.json, args.csv)
     print(
         f'robustness: {args.trials} trials per point, kicks {scenario.kick_min:g}-'
-        f'{scenario.kick_max:g} rad/s, seed {base.seed}; base uncertainty: {base.describe()}'
+        f'{scenario.kick_max:g} rad/s, seed {base.seed}; base uncertainty: {base.describe()}; '
+        f'estimator {estimator.estimator}'
     )
     for point in points:
         print(point_line(point))

@@ -28,6 +28,7 @@ The uncertain world (core/uncertainty.py) is off unless the parameter file's
 from __future__ import annotations
 
 import argparse
+from dataclasses import asdict
 import math
 
 from .common import (
@@ -42,6 +43,7 @@ from .common import (
     UsageError,
     writable_path,
 )
+from .estimator_options import add_estimator_arguments, estimator_from_arguments
 from ..core.controller import boundary_state
 from ..core.files import atomic_write_text
 from ..core.simulator import Kick, simulate
@@ -107,6 +109,7 @@ def register(subparsers) -> None:
         metavar='S',
         help='simulated time (default 10 s)',
     )
+    add_estimator_arguments(parser)
     output = parser.add_argument_group('output')
     output.add_argument(
         '--json', action='store_true', help='print a JSON summary on stdout instead of text'
@@ -209,7 +212,10 @@ def run(args: argparse.Namespace) -> int:
         initial = (args.theta, args.omega)
         kick_size = DEFAULT_KICK if args.kick is None else args.kick
     kicks = [Kick(args.kick_time, kick_size)] if kick_size else []
-    result = simulate(params, table, initial, args.duration, kicks, uncertainty=uncertainty)
+    settings = estimator_from_arguments(args, uncertainty)
+    result = simulate(
+        params, table, initial, args.duration, kicks, uncertainty=uncertainty, settings=settings
+    )
     if args.out:
         atomic_write_text(args.out, result.trajectory.to_csv())
     if args.json:
@@ -217,6 +223,7 @@ def run(args: argparse.Namespace) -> int:
         summary['table'] = str(table_path)
         summary['kicks'] = [{'t': k.t, 'delta_omega': k.delta_omega} for k in kicks]
         summary['uncertainty'] = uncertainty.to_dict()
+        summary['estimator'] = asdict(settings)
         print(json_text(summary))
     else:
         print(run_story(result, kicks, table, table_path))

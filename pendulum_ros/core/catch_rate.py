@@ -136,9 +136,11 @@ def sweep(
     return points
 
 
-def sweep_document(params, tables, base, axes, trials, scenario, points, command='') -> dict:
-    """Return the JSON document of a sweep: settings, units and the points."""
-    return {
+def sweep_document(
+    params, tables, base, axes, trials, scenario, points, command='', estimator=None
+) -> dict:
+    """Return the JSON document of a sweep: settings, units, the estimator and the points."""
+    document = {
         'format': SWEEP_FORMAT,
         'command': command,
         'params': params.to_dict(),
@@ -153,6 +155,9 @@ def sweep_document(params, tables, base, axes, trials, scenario, points, command
         'confidence': 0.95,
         'points': points,
     }
+    if estimator is not None:
+        document['estimator'] = asdict(estimator)  # the noise fields: each point's sensor's
+    return document
 
 
 def sweep_csv(document: dict) -> str:
