@@ -45,6 +45,7 @@ import os
 from pathlib import Path
 import stat
 import struct
+import sys
 from typing import Iterator
 import zlib
 
@@ -77,6 +78,8 @@ class _WholeReads(io.BytesIO):
     """A file in memory whose short reads raise ``EndOfFile``: a record cut off is not a record."""
 
     def read(self, size=-1):
+        if size is not None and size > sys.maxsize:  # a damaged length: past any end
+            raise EndOfFile()
         data = super().read(size)
         if size is not None and 0 < size != len(data):
             raise EndOfFile()
@@ -320,7 +323,10 @@ class _Loader:
         pairs = [(i.channel_id, t, o) for i in self.indexes for t, o in i.records]
         if not pairs:
             return not records
-        table = np.array(pairs, dtype=np.int64)
+        try:
+            table = np.array(pairs, dtype=np.int64)
+        except OverflowError:  # an index past 2^63: damaged, the records decide
+            return False
         table = table[np.argsort(table[:, 2], kind='stable')]  # file order
         offsets = table[:, 2]
         raw = np.frombuffer(records, dtype=np.uint8)

@@ -153,9 +153,22 @@ def load_run(path: str | Path, fast: bool = True) -> RecordedRun:
 
     JointState and JointTrajectory topics go through the column fast path
     (:mod:`.columns`) unless ``fast`` is False (then every message is decoded by
-    the reference decoder, :mod:`.cdr`); both give the same run.
+    the reference decoder, :mod:`.cdr`); both give the same run. A message or
+    schema that cannot be decoded (damage the chunk CRC did not cover, or a file
+    written without CRCs) is a :class:`RecordingError`, one line.
     """
     mcap = open_run(path)
+    try:
+        return _load(mcap, fast)
+    except RecordingError:
+        raise
+    except Exception as error:  # a decoder meeting damaged bytes fails in many ways
+        text = str(error).splitlines()[0] if str(error) else type(error).__name__
+        raise RecordingError(f'{mcap.path}: corrupt message data ({text})') from None
+
+
+def _load(mcap: McapRun, fast: bool) -> RecordedRun:
+    """Decode ``mcap``'s analysed topics into a :class:`RecordedRun` (see :func:`load_run`)."""
     wanted = set(ANALYSED_TOPICS) | {t for t in mcap.topics() if t.startswith(COMMAND_PREFIX)}
     by_channel: dict[int, list] = {c.id: [] for c in mcap.channels.values() if c.topic in wanted}
     for message in mcap.messages:
