@@ -39,6 +39,7 @@ from .common import add_subcommand, in_range, truncation_status, UsageError
 DEFAULT_PORT = 8765
 ENCODING = 'cdr'  # ROS 2 messages as DDS delivers them (with the 4-byte encapsulation header)
 SCHEMA_ENCODING = 'ros2msg'
+SUBSCRIBE_GRACE = 0.5  # s (wall) from a client's first subscription to the start of playback
 
 
 def register(subparsers) -> None:
@@ -153,6 +154,7 @@ def serve_run(args: argparse.Namespace) -> int:
         announce(server, args.host, f'{mcap.path} ({len(messages)} messages)')
         while not listener.event.wait(0.1):
             pass
+        time.sleep(SUBSCRIBE_GRACE)  # a client subscribes channel by channel: wait for the rest
         while True:
             play(server, channels, messages, args.speed)
             if args.once:
