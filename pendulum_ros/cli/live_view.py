@@ -80,6 +80,7 @@ def first_subscription_listener():
     from foxglove.websocket import ServerListener
 
     class FirstSubscription(ServerListener):
+
         def __init__(self):
             self.event = threading.Event()
 
