@@ -45,9 +45,13 @@ setup(
         # The ament index marker: how get_package_prefix() and ros2 find the package.
         ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE_NAME}']),
         (f'share/{PACKAGE_NAME}', ['package.xml']),
-        # Parameter files, protocol tables and the Fast DDS profile; a new file needs a
-        # rebuild to show up.
-        (f'share/{PACKAGE_NAME}/config', sorted(glob('config/*.yaml')) + ['config/fastdds.xml']),
+        # Parameter files, protocol tables, the Fast DDS profile, the Foxglove layout and
+        # the RViz config; a new file needs a rebuild to show up.
+        (
+            f'share/{PACKAGE_NAME}/config',
+            sorted(glob('config/*.yaml'))
+            + ['config/fastdds.xml', 'config/foxglove_layout.json', 'config/pendulum.rviz'],
+        ),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
