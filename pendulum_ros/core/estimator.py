@@ -203,13 +203,15 @@ def measurement_variances(offset, sigma_angle, sigma_rate, growth):
     return (sigma_angle * scale) ** 2, (sigma_rate * scale) ** 2
 
 
-def kalman_update(theta, omega, p00, p01, p11, z_theta, z_omega, r_theta, r_omega, gate):
+def kalman_update(theta, omega, p00, p01, p11, z_theta, z_omega, r_theta, r_omega, gate, window):
     """
     Update with one sample (z_theta rad, z_omega rad/s; variances r); -1.0 p00 if gated.
 
     Returns (theta wrapped to [0, 2 pi), omega, p00, p01, p11). When the normalised innovation
     squared exceeds ``gate`` the sample is refused: p00 = -1.0 asks the caller
-    to start a new passage from it.
+    to start a new passage from it. A sample is only taken in view, so an
+    estimate beyond the window's edge (``window`` rad from upright) is moved
+    onto it, its rate along by the covariance (P01/P00 per rad).
     """
     s00 = p00 + r_theta
     s01 = p01
@@ -234,7 +236,13 @@ def kalman_update(theta, omega, p00, p01, p11, z_theta, z_omega, r_theta, r_omeg
     e1 = z_omega - omega
     theta = (theta + k0 * e1) % (2.0 * math.pi)
     omega = omega + k1 * e1
-    return theta, omega, q00 - k0 * q01, q01 - k0 * q11, q11 - k1 * q11
+    p00, p01, p11 = q00 - k0 * q01, q01 - k0 * q11, q11 - k1 * q11
+    offset = theta - math.pi
+    if abs(offset) > window and p00 > 0.0:
+        shift = math.copysign(window, offset) - offset
+        theta = theta + shift
+        omega = omega + p01 / p00 * shift
+    return theta, omega, p00, p01, p11
 
 
 def energy_speed(theta, omega, p00, p01, p11, a, window):
@@ -346,7 +354,8 @@ class PassageEstimator:
                 )
                 t_ns += dt_ns
             state = kalman_update(
-                theta, omega, p00, p01, p11, sample.theta, sample.omega, r_theta, r_omega, s.gate
+                theta, omega, p00, p01, p11, sample.theta, sample.omega, r_theta, r_omega,
+                s.gate, p.visible_half_width,
             )
             fresh = state[2] < 0.0
         if fresh:
