@@ -54,7 +54,8 @@ from .trial_kernel import njit, rk4_from, wrap
 def _runs(theta0, omega0, torque, starts, burns, free_steps, c, first, last, free_caught):
     # c: dt, window, a, inertia, m g l, band low, band high, region half width,
     #    region slope, region half height. first/last[i, s]: the run of caught
-    #    burn lengths from start cell s (-1: none); free_caught[i]: no burn catches.
+    #    burn lengths from start cell s (-1: none; s = 0: the burn starts on the
+    #    boundary sample itself); free_caught[i]: no burn catches.
     window = c[1]
     for i in range(theta0.shape[0]):
         th = np.empty(starts + 1)
@@ -77,7 +78,7 @@ def _runs(theta0, omega0, torque, starts, burns, free_steps, c, first, last, fre
         for s in range(starts + 1):
             first[i, s] = -1
             last[i, s] = -1
-        for s in range(1, min(starts, back - 1) + 1):
+        for s in range(0, min(starts, back - 1) + 1):
             theta, omega, dark = th[s], om[s], seen_dark[s]
             found = False
             for j in range(burns + 1):
@@ -117,7 +118,9 @@ class CatchMap:
 
     ``first[j, s]`` .. ``last[j, s]``: the burn lengths n (control steps) that
     catch speed ``speeds[j]`` (rad/s) in *both* swing directions when the burn
-    starts at step s (-1: none; column 0 is unused); ``free_caught[j]``: no burn
+    starts at step s (-1: none; s = 0 is a burn from the boundary sample on, which
+    t1 = 0 gives when the crossing estimate rounds to the sample's own
+    nanosecond: only a timing error reaches it); ``free_caught[j]``: no burn
     catches it in both directions. ``dt``: the control period, s.
     """
 

@@ -66,12 +66,13 @@ def timing_window(cmap: CatchMap, cells: int) -> tuple[np.ndarray, np.ndarray]:
     """
     Return (low, high) burn lengths that catch each speed from each start within +-``cells``.
 
-    ``low[j, s] > high[j, s]`` where none does; starts before step 1 are clipped to 1
-    (a burn cannot start before the pendulum leaves view).
+    ``low[j, s] > high[j, s]`` where none does. A shift before step 0 is clipped to
+    step 0 (t1 clipped at 0 starts the burn at the crossing, which is step 0 or 1 after
+    the boundary sample), so every start from 0 up must catch then.
     """
     big = np.iinfo(np.int64).max // 2
-    first = np.where(cmap.first >= 1, cmap.first, big)
-    last = np.where(cmap.first >= 1, cmap.last, -1)
+    first = np.where(cmap.first >= 0, cmap.first, big)
+    last = np.where(cmap.first >= 0, cmap.last, -1)
     starts = cmap.starts
     low = np.full(first.shape, big)
     high = np.full(first.shape, -1)
@@ -79,7 +80,7 @@ def timing_window(cmap: CatchMap, cells: int) -> tuple[np.ndarray, np.ndarray]:
     low[:, usable] = 0
     high[:, usable] = big
     for shift in range(-cells, cells + 1):
-        index = np.clip(np.arange(1, starts - cells + 1) + shift, 1, starts)
+        index = np.clip(np.arange(1, starts - cells + 1) + shift, 0, starts)
         low[:, usable] = np.maximum(low[:, usable], first[:, index])
         high[:, usable] = np.minimum(high[:, usable], last[:, index])
     return low, high
