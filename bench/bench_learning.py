@@ -18,7 +18,9 @@ Online learning: paper grid vs bisection over many seeds, table cost, graph wall
 Run: source scripts/env.sh && python bench/bench_learning.py [--seeds 10] [--no-graph]
 
 * in process (``run_learning_session``, what the lockstep graph equals trial for
-  trial): per strategy and seed over 0..5 rad/s -- designed trials and total
+  trial), every session a cell of a learning sweep (``pendulum_ros.sweep``) on a
+  Dask LocalCluster of ``--workers`` processes: per strategy and seed over 0..5
+  rad/s -- designed trials and total
   trips to a complete table, stuck sessions (incomplete or out of time),
   failed trials, recoveries, simulated time;
 * the learned tables' true cost per configured bin against the bin optimum,
@@ -31,7 +33,6 @@ Prints; asserts nothing.
 """
 
 import argparse
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict
 import json
 import os
@@ -50,28 +51,49 @@ from pendulum_ros.core.learning import LearnerConfig  # noqa: E402
 from pendulum_ros.core.learning.report import cost_against_optimum  # noqa: E402
 from pendulum_ros.core.learning.session import run_learning_session  # noqa: E402
 from pendulum_ros.core.params import PendulumParams  # noqa: E402
+from pendulum_ros.sweep import spec_from_mapping  # noqa: E402
+from pendulum_ros.sweep.cell import cell_folder, KINDS  # noqa: E402
+from pendulum_ros.sweep.runner import dask_client, run_sweep  # noqa: E402
 
 MAX_SIM_TIME = 7200.0  # s: a session still going after 2 simulated hours counts as stuck
 
 
-def one_session(job):
-    strategy, seed = job
-    params = PendulumParams()
-    start = time.perf_counter()
-    result = run_learning_session(
-        params, LearnerConfig(strategy=strategy, seed=seed), max_sim_time=MAX_SIM_TIME
+def sessions(seeds: list[int], workers: int) -> dict:
+    """Run every (strategy, seed) session as a cell of one learning sweep; {job: summary}."""
+    from pendulum_ros.core.protocols import load_table
+
+    spec = spec_from_mapping(
+        {
+            'kind': 'learning',
+            'name': 'bench_learning',
+            'settings': {'v_min': 0.0, 'v_max': 5.0, 'max_sim_time': MAX_SIM_TIME},
+            'axes': {'strategy': ['bisect', 'paper'], 'seed': seeds},
+        },
+        'bench_learning',
+        ROOT,
+        KINDS,
     )
-    summary = result.summary()
-    summary['wall_s'] = time.perf_counter() - start
-    summary['table'] = result.learner.learned_table().to_dict()
-    return summary
+    folder = Path(tempfile.mkdtemp(prefix='bench_learning_sweep_'))
+    with dask_client(workers=workers) as client, open(os.devnull, 'w') as quiet:
+        rows = run_sweep(spec, folder, client, stream=quiet)
+    results = {}
+    for row in rows:
+        if row['status'] != 'ok':
+            raise SystemExit(f'bench_learning: cell {row["cell"]} failed: {row["error"]}')
+        table = load_table(cell_folder(folder, row['cell']) / 'learned_table.yaml')
+        results[(row['strategy'], row['seed'])] = {**row, 'table': table.to_dict()}
+    return results
 
 
 def graph_session(seed: int) -> dict:
     """Run one full default session in the lockstep graph, as scripts/learn.sh (no recorder)."""
     exe = Path(os.environ['PENDULUM_ROS_PREFIX']) / 'lib' / 'pendulum_ros'
     work = Path(tempfile.mkdtemp(prefix='bench_learning_'))
-    env = {**os.environ, 'ROS_DOMAIN_ID': str(os.getpid() % 90 + 5), 'PYTHONUNBUFFERED': '1'}
+    from pendulum_ros.sweep.graph import lease_domain
+
+    lease = lease_domain()  # a domain no other graph on this host holds
+    env = {**os.environ, 'ROS_DOMAIN_ID': str(lease.domain_id), 'PYTHONUNBUFFERED': '1'}
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     sim = ['--ros-args', '-p', 'use_sim_time:=true']
     state = work / 'learner_state.json'
     logs = {
@@ -102,9 +124,12 @@ def graph_session(seed: int) -> dict:
     }
     start = time.monotonic()
     processes = {
-        name: subprocess.Popen(command, env=env, stdout=logs[name], stderr=subprocess.STDOUT)
+        name: subprocess.Popen(
+            command, env=env, stdout=logs[name], stderr=subprocess.STDOUT, pass_fds=(lease.fd,)
+        )
         for name, command in commands.items()
     }
+    lease.release()  # the nodes hold it now, until the last of them exits
     try:
         processes['learner'].wait(timeout=3600)
     finally:
@@ -170,8 +195,7 @@ def main():
     seeds = list(range(1, args.seeds + 1))
     jobs = [(s, seed) for s in ('bisect', 'paper') for seed in seeds]
     start = time.perf_counter()
-    with ProcessPoolExecutor(args.workers) as pool:
-        results = dict(zip(jobs, pool.map(one_session, jobs)))
+    results = sessions(seeds, args.workers)
     print(
         f'in-process sessions over 0..5 rad/s: {len(jobs)} in '
         f'{time.perf_counter() - start:.0f} s wall ({args.workers} workers)'
