@@ -44,17 +44,14 @@ USAGE
 }
 
 range="0-5" strategy=bisect seed=1 name="" cost=1
+need() { [ "$1" -ge 2 ] || { echo "learn: $2 needs a value (see --help)" >&2; exit 2; }; }
 while [ "$#" -gt 0 ]; do
   case "$1" in
-    -h|--help|--no-cost) ;;
-    -*) [ "$#" -ge 2 ] || { echo "learn: $1 needs a value (see --help)" >&2; exit 2; } ;;
-  esac
-  case "$1" in
     -h|--help) usage; exit 0 ;;
-    --range) range="$2"; shift 2 ;;
-    --strategy) strategy="$2"; shift 2 ;;
-    --seed) seed="$2"; shift 2 ;;
-    --name) name="$2"; shift 2 ;;
+    --range) need "$#" "$1"; range="$2"; shift 2 ;;
+    --strategy) need "$#" "$1"; strategy="$2"; shift 2 ;;
+    --seed) need "$#" "$1"; seed="$2"; shift 2 ;;
+    --name) need "$#" "$1"; name="$2"; shift 2 ;;
     --no-cost) cost=0; shift ;;
     *) echo "learn: unknown option $1 (see --help)" >&2; exit 2 ;;
   esac
@@ -68,10 +65,10 @@ source "$root/scripts/lib/checks.sh"
 bin="$PENDULUM_ROS_PREFIX/lib/pendulum_ros"
 name="${name:-learn_${strategy//[^A-Za-z0-9]/_}_s${seed}_$(date +%Y%m%d-%H%M%S)}"
 # Every argument checked before anything starts or is created (one line and exit 2 if bad).
-checked="$(check_arguments learn range="$range" strategy="$strategy" seed="$seed" name="$name" \
-  domain="$ROS_DOMAIN_ID" folder="$root/runs")" || exit 2
+checked="$(check_arguments learn seed="$seed" name="$name" domain="$ROS_DOMAIN_ID" \
+  range="$range" strategy="$strategy" folder="$root/runs")" || exit 2
 mapfile -t checked <<<"$checked"
-v_min="${checked[0]}" v_max="${checked[1]}"
+v_min="${checked[2]}" v_max="${checked[3]}"
 session="$root/runs/$name"
 if [ -e "$session" ]; then echo "learn: $session exists; choose another --name" >&2; exit 2; fi
 mkdir -p "$session/logs"

@@ -53,26 +53,23 @@ USAGE
 
 mode=lockstep kick=3.0 kick_time=0.5 duration=4.0 table="" record=1 record_dir="" name=""
 world=()  # option=value of the uncertain world, checked by world_settings (lib/world.sh)
+need() { [ "$1" -ge 2 ] || { echo "start: $2 needs a value (see --help)" >&2; exit 2; }; }
 while [ "$#" -gt 0 ]; do
-  case "$1" in
-    -h|--help|--realtime|--lockstep|--no-record) ;;
-    -*) [ "$#" -ge 2 ] || { echo "start: $1 needs a value (see --help)" >&2; exit 2; } ;;
-  esac
   case "$1" in
     -h|--help) usage; exit 0 ;;
     --realtime) mode=realtime; shift ;;
     --lockstep) mode=lockstep; shift ;;
-    --kick) kick="$2"; shift 2 ;;
-    --kick-time) kick_time="$2"; shift 2 ;;
-    --duration) duration="$2"; shift 2 ;;
-    --table) table="$2"; shift 2 ;;
+    --kick) need "$#" "$1"; kick="$2"; shift 2 ;;
+    --kick-time) need "$#" "$1"; kick_time="$2"; shift 2 ;;
+    --duration) need "$#" "$1"; duration="$2"; shift 2 ;;
+    --table) need "$#" "$1"; table="$2"; shift 2 ;;
     --no-record) record=0; shift ;;
-    --record-dir) record_dir="$2"; shift 2 ;;
-    --name) name="$2"; shift 2 ;;
-    --seed) world+=("seed=$2"); shift 2 ;;
+    --record-dir) need "$#" "$1"; record_dir="$2"; shift 2 ;;
+    --name) need "$#" "$1"; name="$2"; shift 2 ;;
+    --seed) need "$#" "$1"; world+=("seed=$2"); shift 2 ;;
     --sensor-noise|--noise-growth|--latency|--jitter|--dropout|--actuator-delay|--actuator-gain|--torque-noise|\
     --disturbance|--disturbance-time|--mass-ratio|--length-ratio|--gravity-ratio|--friction)
-      world+=("${1#--}=$2"); shift 2 ;;
+      need "$#" "$1"; world+=("${1#--}=$2"); shift 2 ;;
     *) echo "start: unknown option $1 (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -80,22 +77,23 @@ done
 "$root/scripts/setup.sh"
 # shellcheck source=scripts/env.sh
 source "$root/scripts/env.sh"
-# shellcheck source=scripts/lib/world.sh
-source "$root/scripts/lib/world.sh"
-settings="$(world_settings "${world[@]}")" || exit 2  # one line on stderr, nothing started
-world_story="${settings%%$'\n'*}"
-mapfile -t world_parameters < <(printf '%s\n' "$settings" | tail -n +2)
 # shellcheck source=scripts/lib/checks.sh
 source "$root/scripts/lib/checks.sh"
 # Every argument and file, checked before anything starts (one line and exit 2 if bad).
 checks=(speed="$kick" time="$kick_time" duration="$duration" before= domain="$ROS_DOMAIN_ID")
 checks+=(table="${table:-$root/config/protocols.yaml}")
 [ -n "$name" ] && checks+=(name="$name")
-[ "$record" = 1 ] && checks+=(folder="${record_dir:-$root/runs}")  # last: it creates the folder
 checked="$(check_arguments start "${checks[@]}")" || exit 2
 mapfile -t checked <<<"$checked"
 kick="${checked[0]}" kick_time="${checked[1]}" duration="${checked[2]}" table="${checked[3]}"
-[ "$record" = 1 ] && record_dir="${checked[-1]}"
+# shellcheck source=scripts/lib/world.sh
+source "$root/scripts/lib/world.sh"
+settings="$(world_settings "${world[@]}")" || exit 2  # one line on stderr, nothing started
+world_story="${settings%%$'\n'*}"
+mapfile -t world_parameters < <(printf '%s\n' "$settings" | tail -n +2)
+if [ "$record" = 1 ]; then  # last: it creates the folder if it is missing
+  record_dir="$(check_arguments start folder="${record_dir:-$root/runs}")" || exit 2
+fi
 bin="$PENDULUM_ROS_PREFIX/lib/pendulum_ros"
 sim=false
 [ "$mode" = lockstep ] && sim=true

@@ -187,16 +187,24 @@ node_reason() {
 }
 
 # dead_node MAIN PROG: if a tracked node other than MAIN has ended, print its one-line
-# reason and return 2; else return 0 at once.
+# reason and return 2; else return 0 at once. Its stderr is closed while it looks (bash
+# reports a job killed by a signal in a line of its own); the reason goes to fd 3.
 dead_node() {
-  local main=$1 prog=$2 pid status
+  _dead_node "$@" 3>&2 2>/dev/null
+}
+
+_dead_node() {
+  local main=$1 prog=$2 pid status reason
   for pid in "${!NODE_NAMES[@]}"; do
     [ "$pid" = "$main" ] && continue
     if ! kill -0 "$pid" 2>/dev/null; then
       status=0
-      wait "$pid" 2>/dev/null || status=$?
-      echo "$prog: the ${NODE_NAMES[$pid]} node ended (exit $status) before the run did:" \
-        "$(node_reason "${NODE_LOGS[$pid]}")" >&2
+      wait "$pid" || status=$?
+      reason="$(node_reason "${NODE_LOGS[$pid]}")"
+      if [ "$status" -gt 128 ] && [ "${reason#no message}" != "$reason" ]; then
+        reason="killed by signal $((status - 128)) (see ${NODE_LOGS[$pid]})"
+      fi
+      echo "$prog: the ${NODE_NAMES[$pid]} node ended (exit $status) before the run did: $reason" >&3
       return 2
     fi
   done
@@ -204,12 +212,16 @@ dead_node() {
 }
 
 watch_nodes() {
+  _watch_nodes "$@" 3>&2 2>/dev/null
+}
+
+_watch_nodes() {
   local main=$1 prog=$2 done_log=${3:-} done_pattern=${4:-}
   while kill -0 "$main" 2>/dev/null; do
     if [ -n "$done_log" ] && grep -qa "$done_pattern" "$done_log" 2>/dev/null; then
       return 0  # the run is over: nodes may end with it
     fi
-    dead_node "$main" "$prog" || return 2
+    _dead_node "$main" "$prog" || return 2
     sleep 0.1
   done
   return 0
