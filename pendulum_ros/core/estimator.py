@@ -36,9 +36,9 @@ the sample itself: the paper's last-sample rule is this filter's zero-noise
 limit, and with zero noise both give bit for bit the same firings.
 
 :func:`crossing_ahead` carries an estimate forward, coasting, to the window
-edge: the boundary speed |theta'_0| (the speed at the last step before the
-edge, as the paper's rule takes it), the crossing time, and their sigmas from
-P. :func:`energy_speed` is the boundary speed from energy conservation with its
+edge: the boundary speed |theta'_0| at the edge (the tables' speed; the
+paper's rule takes the last sample's, up to |theta''| dt ~ 0.01 rad/s off), the
+crossing time, and their sigmas from P. :func:`energy_speed` is the boundary speed from energy conservation with its
 sigma, without stepping (what firing on certainty checks every sample).
 
 The scalar functions take and return plain floats so that the compiled trial
@@ -143,7 +143,7 @@ class Estimate:
 class Crossing:
     """Where an estimate meets the window edge, coasting: speed (rad/s), time (ns), sigmas."""
 
-    boundary_speed: float  # rad/s, signed (the speed at the last step before the edge)
+    boundary_speed: float  # rad/s, signed: the speed at the edge (the table's |theta'_0|)
     crossing_time_ns: int
     sigma_speed: float  # rad/s
     sigma_time: float  # s
@@ -203,15 +203,13 @@ def measurement_variances(offset, sigma_angle, sigma_rate, growth):
     return (sigma_angle * scale) ** 2, (sigma_rate * scale) ** 2
 
 
-def kalman_update(theta, omega, p00, p01, p11, z_theta, z_omega, r_theta, r_omega, gate, window):
+def kalman_update(theta, omega, p00, p01, p11, z_theta, z_omega, r_theta, r_omega, gate):
     """
     Update with one sample (z_theta rad, z_omega rad/s; variances r); -1.0 p00 if gated.
 
     Returns (theta wrapped to [0, 2 pi), omega, p00, p01, p11). When the normalised innovation
     squared exceeds ``gate`` the sample is refused: p00 = -1.0 asks the caller
-    to start a new passage from it. A sample is only taken in view, so an
-    estimate beyond the window's edge (``window`` rad from upright) is moved
-    onto it, its rate along by the covariance (P01/P00 per rad).
+    to start a new passage from it.
     """
     s00 = p00 + r_theta
     s01 = p01
@@ -236,13 +234,7 @@ def kalman_update(theta, omega, p00, p01, p11, z_theta, z_omega, r_theta, r_omeg
     e1 = z_omega - omega
     theta = (theta + k0 * e1) % (2.0 * math.pi)
     omega = omega + k1 * e1
-    p00, p01, p11 = q00 - k0 * q01, q01 - k0 * q11, q11 - k1 * q11
-    offset = theta - math.pi
-    if abs(offset) > window and p00 > 0.0:
-        shift = math.copysign(window, offset) - offset
-        theta = theta + shift
-        omega = omega + p01 / p00 * shift
-    return theta, omega, p00, p01, p11
+    return theta, omega, q00 - k0 * q01, q01 - k0 * q11, q11 - k1 * q11
 
 
 def energy_speed(theta, omega, p00, p01, p11, a, window):
@@ -267,9 +259,10 @@ def crossing_ahead(theta, omega, p00, p01, p11, a, inertia, dt, q, window, steps
     """
     Coast an estimate up to ``steps`` RK4 steps to the window edge.
 
-    Returns (found, steps before the crossing j, fraction s in [0, dt] s, the
-    signed speed at step j rad/s, sigma of the crossing time s, sigma of the
-    boundary speed rad/s). The crossing within step j solves the quadratic of
+    Returns (found, steps before the crossing j, fraction s in [0, dt] s (< 0
+    for an estimate already past the edge), the
+    signed speed at the edge rad/s, sigma of the crossing time s, sigma of that
+    speed rad/s). The crossing within step j solves the quadratic of
     :func:`~pendulum_ros.core.sensing.predicted_exit_time_ns` (the same
     arithmetic), so that j = 0 is that function's answer.
     """
@@ -284,12 +277,13 @@ def crossing_ahead(theta, omega, p00, p01, p11, a, inertia, dt, q, window, steps
                 s = dt
             else:
                 s = 2.0 * distance / (omega + math.copysign(math.sqrt(discriminant), omega))
-            s = min(max(s, 0.0), dt)
+            # An estimate already past the edge crossed it before its stamp: s < 0.
+            s = min(max(s, -dt * steps), dt)
             speed = omega + alpha * s
             ratio = alpha / speed if speed != 0.0 else 0.0
             sigma_time = math.sqrt(max(p00, 0.0)) / max(abs(speed), 1e-9)
             variance = p11 - 2.0 * ratio * p01 + ratio * ratio * p00
-            return True, j, s, omega, sigma_time, math.sqrt(max(variance, 0.0))
+            return True, j, s, speed, sigma_time, math.sqrt(max(variance, 0.0))
         theta, omega, p00, p01, p11 = nxt
     return False, steps, 0.0, omega, math.inf, math.inf
 
@@ -354,8 +348,7 @@ class PassageEstimator:
                 )
                 t_ns += dt_ns
             state = kalman_update(
-                theta, omega, p00, p01, p11, sample.theta, sample.omega, r_theta, r_omega,
-                s.gate, p.visible_half_width,
+                theta, omega, p00, p01, p11, sample.theta, sample.omega, r_theta, r_omega, s.gate
             )
             fresh = state[2] < 0.0
         if fresh:

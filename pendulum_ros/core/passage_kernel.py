@@ -248,7 +248,7 @@ def run_passage_trials(
                         step_ns += dt_ns
                     e_theta, e_omega, p00, p01, p11 = kalman_update(
                         e_theta, e_omega, p00, p01, p11, z_theta, z_omega, r_theta, r_omega,
-                        ec[E_GATE], window,
+                        ec[E_GATE],
                     )
                     fresh = p00 < 0.0
                 if fresh:
