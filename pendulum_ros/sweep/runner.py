@@ -93,6 +93,7 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
             threads_per_worker=1,
             processes=True,
             dashboard_address=None,
+            scheduler_kwargs={'dashboard_address': ':0'},  # its HTTP server on a free port
             silence_logs=logging.ERROR,
         ) as cluster,
         Client(cluster) as client,
