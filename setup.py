@@ -50,7 +50,8 @@ setup(
         (
             f'share/{PACKAGE_NAME}/config',
             sorted(glob('config/*.yaml'))
-            + ['config/fastdds.xml', 'config/foxglove_layout.json', 'config/pendulum.rviz'],
+            + ['config/fastdds.xml', 'config/fastdds_network.xml']
+            + ['config/foxglove_layout.json', 'config/pendulum.rviz'],
         ),
     ],
     install_requires=['setuptools'],

@@ -23,12 +23,19 @@ context stays up until the node is destroyed. Then the node can still let its
 readers acknowledge its last messages (:func:`wait_for_acks`), which is
 impossible once rclpy has shut down, and no publish or wait of the node ever
 meets a context shut down under it.
+
+A node process ends with its parent (:func:`end_with_parent`): when the process
+that started it dies, even by SIGKILL, the kernel sends it SIGTERM, which stops it
+as above (``PENDULUM_ROS_OUTLIVE_PARENT=1`` turns that off, e.g. for ``nohup``).
 """
 
 from __future__ import annotations
 
+import ctypes
+import os
 import signal
 import sys
+import tempfile
 import time
 from typing import Callable, Iterable, Sequence
 
@@ -45,6 +52,10 @@ from ..paths import use_fastdds_profile
 
 FLUSH_BUDGET = 3.5  # s (wall) for all of a node's publishers together, see wait_for_acks
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+OUTLIVE_PARENT_VARIABLE = 'PENDULUM_ROS_OUTLIVE_PARENT'
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
+_PARENT = os.getppid()  # the parent at import, before any chance to have lost it
 
 _stop_signals: list[int] = []
 
@@ -64,6 +75,54 @@ def stop_requested() -> bool:
     return bool(_stop_signals)
 
 
+def end_with_parent() -> None:
+    """
+    Have the kernel send this process SIGTERM when its parent dies (Linux ``prctl``).
+
+    A script killed with SIGKILL cannot stop its children; this way they stop
+    themselves, cleanly (SIGTERM is a stop signal to every node). If the parent is
+    gone already, the SIGTERM is sent at once. Off with ``PENDULUM_ROS_OUTLIVE_PARENT=1``.
+    """
+    if os.environ.get(OUTLIVE_PARENT_VARIABLE) == '1' or not sys.platform.startswith('linux'):
+        return
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+    except (OSError, AttributeError):
+        return
+    if os.getppid() != _PARENT:  # died before the prctl: nobody will send it
+        os.kill(os.getpid(), signal.SIGTERM)
+
+
+def quiet_rclpy_init(**options) -> None:
+    """
+    Run ``rclpy.init`` with rcl's own error lines held back; re-raise its RCLError.
+
+    rcl logs "Failed to parse global arguments" on stderr before it raises; the
+    caller says the same in its one line (:func:`rcl_error_line`). What rcl writes
+    on a successful start is passed on unchanged.
+    """
+    sys.stderr.flush()
+    saved = os.dup(2)
+    failed = False
+    with tempfile.TemporaryFile() as held:
+        os.dup2(held.fileno(), 2)
+        try:
+            rclpy.init(**options)
+        except RCLError:
+            failed = True
+            raise
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            if not failed:
+                held.seek(0)
+                text = held.read()
+                if text:
+                    sys.stderr.buffer.write(text)
+                    sys.stderr.flush()
+
+
 def init_rclpy(own_signals: bool, args: Sequence[str] | None = None) -> None:
     """
     Initialise rclpy with the package's Fast DDS profile (config/fastdds.xml) by default.
@@ -75,9 +134,9 @@ def init_rclpy(own_signals: bool, args: Sequence[str] | None = None) -> None:
         install_stop_handlers()
     use_fastdds_profile()
     if own_signals:
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        quiet_rclpy_init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     else:
-        rclpy.init(args=args)
+        quiet_rclpy_init(args=args)
 
 
 def wait_for_acks(publishers: Iterable, budget: float = FLUSH_BUDGET) -> float:
@@ -106,7 +165,9 @@ def wait_for_acks(publishers: Iterable, budget: float = FLUSH_BUDGET) -> float:
 def rcl_error_line(error: Exception) -> str:
     """Return an rcl error as one line, without rcl's source locations (``, at /...``)."""
     text = ' '.join(str(error).split())
-    return text.split(', at /', 1)[0].rstrip()
+    text = text.split(', at /', 1)[0].rstrip()
+    # rcl's reason for an override it cannot read at all, e.g. '-p duration:=' (empty)
+    return text.replace('. Error: error not set', ': no value, or not a YAML value')
 
 
 def run_node(
@@ -137,9 +198,10 @@ def run_node(
         own_signals = finish is not None
     try:
         init_rclpy(own_signals, sys.argv)
-    except RCLError as error:  # rcl has logged its own line already
+    except RCLError as error:  # rcl's own lines were held back: this one says it
         print(f'{program}: error: {rcl_error_line(error)}', file=sys.stderr)
         return 2
+    end_with_parent()  # after init: a SIGTERM sent at once meets the stop handlers
     node = None
     try:
         node = factory()
