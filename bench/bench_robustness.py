@@ -19,9 +19,12 @@ Ratios against baselines run in the same process: the compiled batch of
 closed-loop trials against the reference simulator (one trial at a time), and
 the compiled single-protocol evaluation against the batch evaluator on a batch
 of one and the paper-style per-step odeint loop (bench/baseline.py). Wall and
-CPU (process) time are both printed: this machine is shared.
+CPU (process) time are both printed: this machine is shared. Last, the
+repetitions over worlds as a robustness sweep (``pendulum_ros.sweep``) on a
+Dask LocalCluster of ``--workers`` processes: its wall time against the same
+cells in a loop in this process, and whether their figures agree.
 
-Run: PYTHONPATH=. python bench/bench_robustness.py [--trials N]
+Run: PYTHONPATH=. python bench/bench_robustness.py [--trials N] [--workers 2] [--no-sweep]
 """
 
 import argparse
@@ -155,10 +158,52 @@ def single_section(params):
     )
 
 
+def sweep_section(trials, workers):
+    """Run the worlds' trials as sweep cells on a LocalCluster and in a loop here."""
+    import tempfile
+
+    from pendulum_ros.sweep import spec_from_mapping
+    from pendulum_ros.sweep.cell import KINDS, run_cell
+    from pendulum_ros.sweep.runner import dask_client, run_sweep, tasks_of
+
+    document = {
+        'kind': 'robustness',
+        'settings': {'trials': trials, 'sensor_noise_rate': 0.1},
+        'axes': {'sensor_noise_angle': [0.0, 0.01], 'sensor_latency': [0.0, 0.02]},
+    }
+    spec = spec_from_mapping(document, 'bench_robustness', Path.cwd(), KINDS)
+    tasks = tasks_of(spec)
+    start = time.perf_counter()
+    loop = [run_cell(task) for task in tasks]
+    loop_wall = time.perf_counter() - start
+    with dask_client(workers=workers) as client, tempfile.TemporaryDirectory() as folder:
+        client.gather([client.submit(run_cell, tasks[0], pure=False) for _ in range(workers)])
+        start = time.perf_counter()
+        with open(os.devnull, 'w') as quiet:
+            rows = run_sweep(spec, Path(folder), client, stream=quiet)
+        sweep_wall = time.perf_counter() - start
+    same = all(
+        row['catch_rate'] == outcome['figures']['catch_rate'] for row, outcome in zip(rows, loop)
+    )
+    print(
+        f'sweep of {len(tasks)} worlds x {trials} trials (noise angle x latency, rate noise '
+        f'0.1 rad/s): LocalCluster of {workers} workers {sweep_wall:.1f} s wall, the same cells '
+        f'in a loop here {loop_wall:.1f} s ({loop_wall / sweep_wall:.2f}x); figures agree: {same}'
+    )
+    for row in rows:
+        print(
+            f'  noise {row["sensor_noise_angle"]:g} rad, latency {row["sensor_latency"]:g} s: '
+            f'catch {100 * row["catch_rate"]:.1f} % of {row["trials"]}, '
+            f'{row["trials"] / row["wall_s"]:.0f} trials/s in its cell'
+        )
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--trials', type=int, default=10_000)
     parser.add_argument('--scalar-trials', type=int, default=4)
+    parser.add_argument('--workers', type=int, default=2, help='sweep section: local workers')
+    parser.add_argument('--no-sweep', action='store_true', help='skip the sweep section')
     args = parser.parse_args()
     params = PendulumParams()
     table = load_table(default_table_file())
@@ -168,6 +213,8 @@ def main():
     floor_section()
     trials_section(params, table, TrialScenario(), args.trials, args.scalar_trials)
     single_section(params)
+    if not args.no_sweep:
+        sweep_section(args.trials, args.workers)
 
 
 if __name__ == '__main__':
