@@ -122,14 +122,8 @@ class BisectStrategy(Strategy):
         points = [(0.0, 0.0)] + [
             (t.tau, t.energy_removed) for t in burnt if t.energy_removed is not None
         ]
-        over = [
-            t.tau
-            for t in burnt
-            if t.stuck or (t.energy_back is not None and t.energy_back < self.window.low)
-        ]
-        under = [
-            t.tau for t in burnt if t.energy_back is not None and t.energy_back > self.window.high
-        ]
+        over = [t.tau for t in burnt if self._too_slow(t)]
+        under = [t.tau for t in burnt if self._too_fast(t)]
         if burnt:
             last = burnt[-1]
             if (
@@ -149,6 +143,38 @@ class BisectStrategy(Strategy):
         if not bracket_low < guess < bracket_high:
             guess = 0.5 * (bracket_low + bracket_high)
         return float(min(max(guess, 0.001), self.TAU_MAX))
+
+    def _too_fast(self, trial: Trial) -> bool:
+        """Tell whether a trial came back with too much energy (too little was removed)."""
+        back = trial.energy_back
+        return back is not None and (back > self.window.high or self._held_too_fast(trial))
+
+    def _too_slow(self, trial: Trial) -> bool:
+        """Tell whether a trial came back with too little energy, or not at all."""
+        back = trial.energy_back
+        if trial.stuck or (back is not None and back < self.window.low):
+            return True
+        return self._missed_in_window(trial) and back < self.window.middle
+
+    def _held_too_fast(self, trial: Trial) -> bool:
+        return self._missed_in_window(trial) and trial.energy_back >= self.window.middle
+
+    def _missed_in_window(self, trial: Trial) -> bool:
+        """
+        Tell whether a trial returned inside the window but was not held (``acceptance='settle'``).
+
+        On a plant that is not the model the window's energies are the model's
+        promise; a return inside it that feedback does not hold was too fast if it
+        lies in the window's upper half, too slow in the lower half.
+        """
+        back = trial.energy_back
+        return (
+            self.config.acceptance == 'settle'
+            and not trial.caught
+            and not trial.stuck
+            and back is not None
+            and self.window.low <= back <= self.window.high
+        )
 
     def _best(self, searches: list[Trial], target: float) -> tuple[float, float] | None:
         """
@@ -213,28 +239,28 @@ class BisectStrategy(Strategy):
         slow edge then landing higher inside it. A secant on the measured energy removed,
         with the burn kept centred where the search put it (on the bottom, where a second
         of burn removes the most), aims the fast edge's return DESCENT_AIM J below the
-        window's top and stops once it lands within DESCENT_BAND of it.
+        window's top and stops once it lands within DESCENT_BAND of it. The top is
+        ``config.descent_reserve`` J below the window's (0 on the model's plant).
         """
         if found[1] == 0.0:
             return None, found  # no burn: nothing to descend
         e_nominal = self.window.exit_energy(speed)
-        goal = e_nominal - (self.window.high - DESCENT_AIM)  # J to remove at the fast edge
+        top = self.window.high - self.config.descent_reserve  # J, the highest return accepted
+        goal = e_nominal - (top - DESCENT_AIM)  # J to remove at the fast edge
         measured = [t for t in at_fast if t.energy_removed is not None and not t.stuck]
-        landed = [
-            t for t in measured if t.caught and e_nominal - t.energy_removed <= self.window.high
-        ]
+        landed = [t for t in measured if t.caught and e_nominal - t.energy_removed <= top]
         chosen = min(((t.t1, t.tau) for t in landed), key=lambda p: p[1], default=None)
-        if any(e_nominal - t.energy_removed >= self.window.high - DESCENT_BAND for t in landed):
+        if any(e_nominal - t.energy_removed >= top - DESCENT_BAND for t in landed):
             return None, chosen
         if len(at_fast) > MAX_DESCENT_TRIALS:
             return None, chosen
         points = [(0.0, 0.0)] + [(t.tau, t.energy_removed) for t in measured]
-        under = [t.tau for t in measured if e_nominal - t.energy_removed > self.window.high]
-        over = [
+        under = [
             t.tau
-            for t in at_fast
-            if t.stuck or (t.energy_back is not None and t.energy_back < self.window.low)
+            for t in measured
+            if e_nominal - t.energy_removed > top or self._held_too_fast(t)
         ]
+        over = [t.tau for t in at_fast if self._too_slow(t)]
         over += [t.tau for t in landed]  # landed with room to spare: less burn will do
         bracket_low, bracket_high = max(under, default=0.0), min(over, default=self.TAU_MAX)
         # The plant holds each command for a control period, so a burn lasts whole periods

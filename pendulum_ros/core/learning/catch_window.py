@@ -49,6 +49,11 @@ class CatchWindow:
         self.low = self.edge + margin
         self.high = self.edge + 0.5 * params.inertia * h**2 - margin
 
+    @property
+    def middle(self) -> float:
+        """Return the middle of the window (J)."""
+        return 0.5 * (self.low + self.high)
+
     def exit_energy(self, speed: float) -> float:
         """Return the energy error e0 (J) of a crossing at |theta'_0| = ``speed`` (rad/s)."""
         return 0.5 * self.params.inertia * speed**2 + self.edge

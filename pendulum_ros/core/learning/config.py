@@ -23,6 +23,11 @@ from .strategies import strategy_class
 from ..errors import PendulumError
 
 BIN_WIDTH = 0.4  # rad/s, the paper's
+#: How a trial's catch is judged: 'region' -- the return sample lies in the feedback
+#: region (the model's promise); 'settle' -- feedback then also holds the pendulum
+#: (mean of the last ``settle_samples`` samples within 0.01 rad and 0.05 rad/s of
+#: upright, within ``settle_time`` s, without leaving view): what the plant shows.
+ACCEPTANCE_RULES = ('region', 'settle')
 
 
 @dataclass(frozen=True)
@@ -47,12 +52,33 @@ class LearnerConfig:
     overdue_margin: float = 0.5  # s past the expected return before recovering
     max_trip_time: float = 6.0  # s: a trip longer than this is overdue whatever the model says
     min_bin_width: float = 0.05  # rad/s: bins are split no finer than this
+    # Learning on a plant that is not the model (docs/learning.md, "On the true plant"):
+    acceptance: str = 'region'  # 'region': caught = return in the region; 'settle': held too
+    settle_time: float = 2.0  # s after the return within which a catch must settle ('settle')
+    settle_samples: int = 25  # samples averaged to judge 'settled' ('settle')
+    # True: a trip the model says cannot return waits max_trip_time, and a recovery the
+    # model got wrong is followed by blind constant-torque swings (learning/recovery.py).
+    distrust_model: bool = False
+    # J: the cost descent lands a bin's fast edge this much further below the window's
+    # top (on a plant that is not the model the top is only the model's promise).
+    descent_reserve: float = 0.0
 
     def __post_init__(self) -> None:
         strategy_class(self.strategy)
+        if self.acceptance not in ACCEPTANCE_RULES:
+            raise PendulumError(
+                f"learner setting 'acceptance' = {self.acceptance!r} must be one of "
+                f'{", ".join(ACCEPTANCE_RULES)}'
+            )
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name == 'strategy':
+            if f.name in ('strategy', 'acceptance'):
+                continue
+            if f.name == 'distrust_model':
+                if not isinstance(value, bool):
+                    raise PendulumError(
+                        f"learner setting 'distrust_model' must be true or false, got {value!r}"
+                    )
                 continue
             if (
                 isinstance(value, bool)
@@ -69,6 +95,22 @@ class LearnerConfig:
             )
         if self.bin_width <= 0 or self.min_bin_width <= 0:
             raise PendulumError('bin_width and min_bin_width must be > 0 rad/s')
+        if self.settle_time <= 0 or self.settle_samples < 1 or self.settle_samples != int(
+            self.settle_samples
+        ):
+            raise PendulumError('settle_time must be > 0 s and settle_samples a whole number >= 1')
+
+    @classmethod
+    def for_true_plant(cls, **changes) -> 'LearnerConfig':
+        """
+        Return the configuration for a plant that is not the model (and a noisy sensor).
+
+        Catches judged by settling, the model's "cannot return" not trusted for the
+        deadline, a blind recovery after a dead-reckoned one, braking with a reserve
+        and the cost descent 0.15 J further inside the window; ``changes`` set any field.
+        """
+        defaults = {'acceptance': 'settle', 'distrust_model': True, 'descent_reserve': 0.15}
+        return cls(**{**defaults, **changes})
 
     def bins(self) -> list[tuple[float, float]]:
         """Return the bin edges over [v_min, v_max] (rad/s), the last one clipped at v_max."""

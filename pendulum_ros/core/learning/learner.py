@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from .acceptance import Judging, retire_below_floor, too_slow_without_burn
 from .catch_window import CatchWindow
 from .config import LearnerConfig
 from .pump import pump_command
@@ -55,6 +56,11 @@ from ..feedback import FeedbackController, FeedbackRegion
 from ..params import PendulumParams
 from ..protocols import ProtocolTable
 from ..sensing import Measurement
+
+#: The pump's brake reserve on a plant that is not the model (``distrust_model``): braking
+#: starts where 0.8 u_max would do, so an actuator gain down to 0.8 still brakes in time.
+BRAKE_RESERVE = 0.8
+
 
 #: A plan whose exit speed the pump has missed this many times in a row is given up
 #: (the bin stays unverified and is reported so) rather than tried forever.
@@ -95,6 +101,8 @@ class OnlineLearner:
         self.recovery: list[tuple[int, float]] = []  # (t_ns, torque) switch points, out of view
         self.command = 0.0  # N m, held by the plant between messages
         self.state_version = 0  # grows whenever state_document() changes: a node saves then
+        self.judging: Judging | None = None  # a returned trial waiting to be seen held
+        self.floor = 0.0  # rad/s: no exit at or below this speed can be caught (seen)
         self._advance_plan()
 
     # ------------------------------------------------------------- public API
@@ -102,22 +110,34 @@ class OnlineLearner:
     @property
     def finished(self) -> bool:
         """Tell whether every bin is done and no trip is out of view."""
-        return self.plan is None and self.trip is None
+        return self.plan is None and self.trip is None and self.judging is None
 
     def on_sample(self, m: Measurement) -> float:
         """Process a visible sample; return the learner's new command (N m)."""
         # The mirror trigger sees the sample with the table the feedforward node
         # has now; a table changed by this sample applies from the next one.
         firing = self.trigger.on_sample(m).fired
+        # A catch being judged that left view again (or never settled) is not one.
+        judged_away = self.judging is not None and firing is not None
         if self.trip is not None:
             self._close_trip(m)
+        elif self.judging is not None:
+            self._judge(m, left_view=firing is not None)
         self.recovery = []
         if firing is not None:
-            self._open_trip(m, firing)
+            self._open_trip(m, firing, free=judged_away)
             self.command = 0.0  # the trigger's exit estimate assumes no torque on this step
+        elif self.judging is not None:
+            self.command = 0.0  # feedback alone: is it held?
         else:
             self.command = pump_command(
-                m, self.plan, self.feedback, self.window, self.params, self.config.pump_tolerance
+                m,
+                self.plan,
+                self.feedback,
+                self.window,
+                self.params,
+                self.config.pump_tolerance,
+                BRAKE_RESERVE if self.config.distrust_model else 1.0,
             )
         return self.command
 
@@ -172,6 +192,8 @@ class OnlineLearner:
                 if self.strategy.verifies and b.protocol is not None and not b.verified
             ),
             'plans_given_up': len(self.abandoned),
+            # rad/s: seen too slow without a burn (only on a plant that loses energy)
+            **({'uncatchable_below': self.floor} if self.floor > 0.0 else {}),
             'bins': len(self.bins),
             'complete': all(b.protocol is not None for b in self.bins),
         }
@@ -234,6 +256,10 @@ class OnlineLearner:
             state = next((b for b in self.bins if not b.done), None)
             if state is None:
                 break
+            if self.floor > state.v_low and retire_below_floor(
+                self.bins, state, self.floor, self.config.min_bin_width
+            ):
+                continue
             plan = self.strategy.propose(state, self._rng())
             if plan is None:
                 self._maybe_split(state)
@@ -268,8 +294,8 @@ class OnlineLearner:
             BinState(middle, state.v_high),
         ]
 
-    def _open_trip(self, m: Measurement, firing: Firing) -> None:
-        plan = self.plan
+    def _open_trip(self, m: Measurement, firing: Firing, free: bool = False) -> None:
+        plan = None if free else self.plan  # free: fired with a table of a trial now stored
         low, high = burn_range(plan) if plan is not None else (0.0, 0.0)
         if plan is not None and not (
             low <= firing.boundary_speed < high and plan.direction in (0, firing.direction)
@@ -311,12 +337,29 @@ class OnlineLearner:
             trial.estimated_cost = estimate_trial_cost(
                 trial.energy_out, e1, trial.t1, trial.tau, trial.trip_time, self.params
             )
+        if trial.caught and trial.purpose != 'free' and self.config.acceptance == 'settle':
+            # Stored once feedback is seen to hold it. A free trip is not judged: the
+            # pump goes on from the return, adding energy pass after pass.
+            self.judging = Judging(trial, m.t_ns)
+            self.state_version += 1
+            return
         self._record(trial)
+
+    def _judge(self, m: Measurement, left_view: bool) -> None:
+        """Take one more sample of a catch being judged; store the trial once decided."""
+        held = self.judging.take(m, self.config, left_view)
+        if held is not None:
+            trial = self.judging.trial
+            self.judging = None
+            trial.caught = held
+            self._record(trial)
 
     def _record(self, trial: Trial) -> None:
         """Store a trial, tell the strategy, and plan the next one."""
         self.trials.append(trial)
         self.state_version += 1
+        if too_slow_without_burn(trial, self.window):
+            self.floor = max(self.floor, abs(trial.boundary_speed))
         if trial.tau == 0.0 and trial.energy_back is not None and not trial.stuck:
             self.strategy.observe_free_trip(trial.boundary_speed, trial.trip_time)
         if trial.purpose != 'free':
@@ -346,7 +389,11 @@ class OnlineLearner:
     def _start_recovery(self, t_ns: int) -> None:
         """Dead-reckon from the last sighting and plan energy pumping in phase with theta'."""
         self.recovery = recovery_schedule(
-            self.trip, t_ns, self.params, self.config.recovery_energy
+            self.trip,
+            t_ns,
+            self.params,
+            self.config.recovery_energy,
+            blind_fallback=self.config.distrust_model,
         )
         self.trip.recovery_from_ns = t_ns
         self.state_version += 1

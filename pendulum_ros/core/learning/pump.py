@@ -45,6 +45,7 @@ def pump_command(
     window: CatchWindow,
     params: PendulumParams,
     tolerance: float,
+    brake_reserve: float = 1.0,
 ) -> float:
     """
     Return the learner's relative command (N m) that steers toward the plan's exit energy.
@@ -54,6 +55,9 @@ def pump_command(
     the last stretch before the edge, where the pendulum moves fastest -- braking
     near the top could stall it (u_max = 3 N m beats gravity everywhere in the
     window, so late braking never does). ``tolerance`` (J) is close enough.
+    ``brake_reserve`` (<= 1) starts braking where ``brake_reserve`` u_max would
+    just remove the excess by the edge: below 1 leaves room for an actuator that
+    gives less than it is told (the later samples then brake less).
     """
     feedback_command = feedback.command(m.theta, m.omega)
     if plan is None:
@@ -85,7 +89,7 @@ def pump_command(
         pump = math.copysign(min(u_max, work / step_angle), m.omega)
     else:
         ahead = params.visible_half_width - offset * math.copysign(1.0, m.omega)
-        if u_max * (ahead - step_angle) <= -work:
+        if brake_reserve * u_max * (ahead - step_angle) <= -work:
             pump = -math.copysign(min(u_max, -work / step_angle), m.omega)
         else:
             pump = 0.0

@@ -35,6 +35,9 @@ from ..params import PendulumParams
 from ..sensing import is_visible, Measurement
 
 RECOVERY_HORIZON_NS = 20_000_000_000  # ns: the longest recovery planned
+BLIND_WAIT_NS = 2_000_000_000  # ns after a dead-reckoned recovery before the blind holds
+BLIND_HOLD_NS = 3_000_000_000  # ns of each blind constant-torque hold (about one swing)
+BLIND_HOLDS = 20  # holds, alternating in sign, before the recovery gives up
 
 
 @dataclass
@@ -95,18 +98,26 @@ def trip_deadline_ns(
     """
     Return when a trip is overdue (ns): its expected return plus ``overdue_margin``.
 
-    If the model says it cannot return, the end of the burn stands for the return;
-    either is capped by ``max_trip_time``.
+    If the model says it cannot return, the end of the burn stands for the return
+    (``config.distrust_model`` False) or ``max_trip_time`` does (True: the model
+    is not the plant, which may return with more energy than the model says, and
+    late); either is capped by ``max_trip_time``.
     """
     expected = expected_trip_ns(exit_sample, firing, params, window_edge, config.max_trip_time)
     if expected is None:
         expected = max(firing.burn_end_ns - firing.crossing_time_ns, 0)
+        if config.distrust_model:
+            expected = int(config.max_trip_time * 1e9)
     expected = min(expected, int(config.max_trip_time * 1e9))
     return firing.crossing_time_ns + expected + int(round(config.overdue_margin * 1e9))
 
 
 def recovery_schedule(
-    trip: Trip, t_ns: int, params: PendulumParams, target_energy: float
+    trip: Trip,
+    t_ns: int,
+    params: PendulumParams,
+    target_energy: float,
+    blind_fallback: bool = False,
 ) -> list[tuple[int, float]]:
     """
     Return the recovery planned at ``t_ns``: (t_ns, torque N m) switch points.
@@ -114,6 +125,14 @@ def recovery_schedule(
     Dead-reckon from the exit sample to ``t_ns``, then pump u_max in phase with the
     predicted theta' until the energy error reaches ``target_energy`` J; the last
     switch point turns the torque off.
+
+    ``blind_fallback``: on a plant that is not the model the dead reckoning may be
+    out of phase after a few seconds, and the pendulum may still not come back.
+    Then, :data:`BLIND_WAIT_NS` after the pumping, the schedule holds +u_max and
+    -u_max in turn for :data:`BLIND_HOLD_NS` each: a constant torque is a tilt of
+    the potential, so during a hold the swing reaches u_max times its angle swept
+    (several J) further in the torque's direction, whatever its phase -- into view.
+    The first sample cancels the rest of the schedule.
     """
     firing = trip.firing
     theta, omega = trip.exit_sample.theta, trip.exit_sample.omega
@@ -133,4 +152,10 @@ def recovery_schedule(
         theta, omega = rk4_step(theta, omega, torque, params)
         k_ns += dt_ns
     schedule.append((k_ns, 0.0))
+    if blind_fallback:
+        k_ns += BLIND_WAIT_NS
+        for hold in range(BLIND_HOLDS):
+            schedule.append((k_ns, params.max_torque * (1.0 if hold % 2 == 0 else -1.0)))
+            k_ns += BLIND_HOLD_NS
+        schedule.append((k_ns, 0.0))
     return schedule

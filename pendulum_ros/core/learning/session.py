@@ -41,6 +41,7 @@ from ..controller import applied_torque, FeedforwardTrigger
 from ..feedback import FeedbackController
 from ..params import PendulumParams
 from ..plant import Plant
+from ..uncertainty import Uncertainty
 
 TRAJECTORY_KEYS = ('t', 'theta', 'omega', 'torque', 'learner_torque')
 
@@ -68,6 +69,7 @@ def run_learning_session(
     record_every: int = 0,
     initial_state: tuple[float, float] = (math.pi, 0.0),
     restart: Callable[[OnlineLearner, int], bool] | None = None,
+    uncertainty: Uncertainty | None = None,
 ) -> LearningSessionResult:
     """
     Learn from rest upright until every bin is done (or ``max_sim_time`` s).
@@ -78,13 +80,17 @@ def run_learning_session(
     keeps every n-th step of the trajectory. ``restart(learner, t_ns)``, asked
     before each step: when True the learner is replaced by one resumed from its
     own state document, as a learner node killed and restarted there would be.
-    The strategy is the one ``config.strategy`` names.
+    The strategy is the one ``config.strategy`` names. ``uncertainty`` (default
+    none: the plant is the model) is the true plant the session learns on
+    (:class:`~pendulum_ros.core.world.UncertainWorld`): the learner, the feedback
+    and the trigger get only its delivered samples (noisy, late, possibly lost),
+    each in order, and keep the model ``params`` as their belief.
     """
     learner = learner or OnlineLearner(params, config)
     feedback = FeedbackController(params, learner.region)
     trigger = FeedforwardTrigger(params, learner.table)
     table_version = learner.table_version
-    plant = Plant(params, initial_state)
+    plant = Plant(params, initial_state, uncertainty=uncertainty)
     feedback_command = 0.0
     learner_command = 0.0
     steps = int(max_sim_time / params.control_period)
@@ -97,16 +103,21 @@ def run_learning_session(
         if restart is not None and restart(learner, t_ns):
             document = json.loads(json.dumps(learner.state_document()))  # the file's format
             learner = OnlineLearner.from_document(document, params, config)
-        _, m = plant.begin_tick()
-        if m is not None:
+        plant.begin_tick()
+        ended = False
+        for m in plant.delivered:  # late samples can arrive together: each in order
             feedback_command = feedback.command(m.theta, m.omega)
             trigger.on_sample(m)
             learner_command = learner.on_sample(m)
-        else:
+            if learner.table_version != table_version:
+                trigger.set_table(learner.table)
+                table_version = learner.table_version
+            ended = ended or session_end.judge(learner, m) is not None
+        if not plant.delivered:
             learner_command = learner.on_time(t_ns)
-        if learner.table_version != table_version:
-            trigger.set_table(learner.table)
-            table_version = learner.table_version
+            if learner.table_version != table_version:
+                trigger.set_table(learner.table)
+                table_version = learner.table_version
         torque = applied_torque(
             (feedback_command, trigger.torque_at(t_ns), learner_command), params
         )
@@ -121,7 +132,7 @@ def run_learning_session(
                 learner.save(state_path)
             if stop is not None and stop(learner):
                 break
-        if m is not None and session_end.judge(learner, m) is not None:
+        if ended:
             break
     trajectory = {key: np.asarray(v) for key, v in recorded.items()} if record_every else None
     return LearningSessionResult(learner, (k + 1) * params.control_period, trajectory)

@@ -88,6 +88,7 @@ class BinState:
     verified: bool = False
     done: bool = False
     split_at: float | None = None  # rad/s: a done bin the strategy wants split here
+    uncatchable: bool = False  # done and uncovered: too slow for any protocol (learner floor)
 
 
 def estimate_trial_cost(
