@@ -23,14 +23,17 @@ optional rate random walk (``process_noise`` q, (rad/s)^2/s)::
 
     x <- rk4(x, u),   P <- F P F^T + q [[dt^3/3, dt^2/2], [dt^2/2, dt]]
 
-with u the feedback command held since the previous sample (the feedback law on
-the state the feedback controller used: its raw sample, or this estimate when
-the feedback is filtered), so the same filter serves the coasting passage and
-the stretch under feedback. A sample updates x and P with the sensor's believed
-noise, sigma_theta and sigma_omega times 1 + growth |theta - pi|. A passage
-starts afresh (x = the sample, P = its noise) at the first sample, after a gap
-of more than ``reset_gap`` s (the pendulum was out of view) and when a sample
-is further from the prediction than ``gate`` (normalised innovation squared: a
+with u the torque the controllers held since the previous sample: the feedback
+command (the feedback law on the state the feedback controller used: its raw
+sample, or this estimate when the feedback is filtered) plus the burn of the
+firing in force, saturated. So the same filter serves the coasting passage, the
+stretch under feedback and the swing out of view: the estimate is carried
+across it and the return into view starts from the prediction, not from one
+noisy sample. A sample updates x and P with the sensor's believed noise,
+sigma_theta and sigma_omega times 1 + growth |theta - pi|. A passage starts
+afresh (x = the sample, P = its noise) at the first sample, after a gap of more
+than ``reset_gap`` s (default 10 s: never in a run of ours) and when a sample is
+further from the prediction than ``gate`` (normalised innovation squared: a
 kick the model did not know). A sensor believed noiseless makes the estimate
 the sample itself: the paper's last-sample rule is this filter's zero-noise
 limit, and with zero noise both give bit for bit the same firings.
