@@ -216,13 +216,31 @@ watch_nodes() {
 }
 
 _watch_nodes() {
-  local main=$1 prog=$2 done_log=${3:-} done_pattern=${4:-}
+  local main=$1 prog=$2 done_log=${3:-} done_pattern=${4:-} grace
   while kill -0 "$main" 2>/dev/null; do
     if [ -n "$done_log" ] && grep -qa "$done_pattern" "$done_log" 2>/dev/null; then
       return 0  # the run is over: nodes may end with it
     fi
-    _dead_node "$main" "$prog" || return 2
+    if ! _all_alive "$main"; then
+      # A node that ends with the run (it saw the end first) is no fault: give the run's
+      # end a second to show before calling it one.
+      for grace in 1 2 3 4 5 6 7 8 9 10; do
+        kill -0 "$main" 2>/dev/null || return 0
+        [ -n "$done_log" ] && grep -qa "$done_pattern" "$done_log" 2>/dev/null && return 0
+        sleep 0.1
+      done
+      _dead_node "$main" "$prog" || return 2
+    fi
     sleep 0.1
+  done
+  return 0
+}
+
+# _all_alive MAIN: whether every tracked node besides MAIN still runs.
+_all_alive() {
+  local pid
+  for pid in "${!NODE_NAMES[@]}"; do
+    [ "$pid" = "$1" ] || kill -0 "$pid" 2>/dev/null || return 1
   done
   return 0
 }
