@@ -59,6 +59,11 @@ from .params import PendulumParams
 from .sensing import Measurement
 
 ESTIMATORS = ('last_sample', 'passage')
+SETTING_RANGES = {  # allowed [low, high] of each number of EstimatorSettings
+    'noise_angle': (0.0, 1.0), 'noise_rate': (0.0, 10.0), 'noise_growth': (0.0, 100.0),
+    'process_noise': (0.0, 1e3), 'margin': (0.0, 10.0), 'certainty': (0.0, 10.0),
+    'reset_gap': (1e-3, 10.0), 'gate': (1.0, 1e6),
+}
 LOOKAHEAD_STEPS = 60  # control periods searched ahead for the edge by a margin firing
 CERTAINTY_STEPS = 2000  # control periods searched ahead for the edge by a certain firing
 
@@ -95,17 +100,7 @@ class EstimatorSettings:
             raise ParameterError(
                 f"estimator must be one of {', '.join(ESTIMATORS)}, got {self.estimator!r}"
             )
-        limits = {
-            'noise_angle': (0.0, 1.0),
-            'noise_rate': (0.0, 10.0),
-            'noise_growth': (0.0, 100.0),
-            'process_noise': (0.0, 1e3),
-            'margin': (0.0, 10.0),
-            'certainty': (0.0, 10.0),
-            'reset_gap': (1e-3, 10.0),
-            'gate': (1.0, 1e6),
-        }
-        for name, (low, high) in limits.items():
+        for name, (low, high) in SETTING_RANGES.items():
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and low <= value <= high):
                 raise ParameterError(

@@ -39,19 +39,17 @@ from rcl_interfaces.msg import ParameterType
 from rclpy.node import Node
 
 from .parameters import float_descriptor, plain_descriptor, refuse_invalid_values
-from ..core.estimator import ESTIMATORS, EstimatorSettings
+from ..core.estimator import ESTIMATORS, EstimatorSettings, SETTING_RANGES
 
-DESCRIPTIONS = {
-    'noise_angle': ('believed sigma of the sensor noise on theta', 'rad', 0.0, 1.0),
-    'noise_rate': ("believed sigma of the sensor noise on theta'", 'rad/s', 0.0, 10.0),
-    'noise_growth': ('believed growth of the noise sigmas with |theta - pi|', '1/rad', 0, 100),
-    'process_noise': ("rate random walk of the estimator's model", 'rad^2/s^3', 0.0, 1e3),
-    'margin': ('fire a sample whose predicted next angle is this near the edge', 'sigma', 0, 10),
-    'certainty': (
-        'fire once the boundary-speed sigma is at most this (0: off)', 'rad/s', 0.0, 10.0
-    ),
-    'reset_gap': ('a passage restarts after a gap between samples longer than', 's', 1e-3, 10),
-    'gate': ('a passage restarts on a normalised innovation squared above', '1', 1.0, 1e6),
+DESCRIPTIONS = {  # name: (description, unit); ranges: core.estimator.SETTING_RANGES
+    'noise_angle': ('believed sigma of the sensor noise on theta', 'rad'),
+    'noise_rate': ("believed sigma of the sensor noise on theta'", 'rad/s'),
+    'noise_growth': ('believed growth of the noise sigmas with |theta - pi|', '1/rad'),
+    'process_noise': ("rate random walk of the estimator's model", 'rad^2/s^3'),
+    'margin': ('fire a sample whose predicted next angle is this near the edge', 'sigma'),
+    'certainty': ('fire once the boundary-speed sigma is at most this (0: off)', 'rad/s'),
+    'reset_gap': ('a passage restarts after a gap between samples longer than', 's'),
+    'gate': ('a passage restarts on a normalised innovation squared above', '1'),
 }
 
 
@@ -74,7 +72,8 @@ def declare_estimator_parameters(node: Node) -> EstimatorSettings:
             read_only=True,
         ),
     )
-    for name, (description, unit, low, high) in DESCRIPTIONS.items():
+    for name, (description, unit) in DESCRIPTIONS.items():
+        low, high = SETTING_RANGES[name]
         node.declare_parameter(
             f'estimator_{name}',
             float(getattr(default, name)),
