@@ -80,16 +80,12 @@ def register(subparsers) -> None:
 
 
 def sweep_folder(args: argparse.Namespace, spec) -> Path:
-    """Return the new sweep folder, created, or refuse it in one line."""
+    """Return the new sweep folder (not created yet), or refuse it in one line."""
     out = args.out or Path('runs') / f'sweep_{spec.name}_{datetime.now():%Y%m%d-%H%M%S}'
     if out.exists():
         raise UsageError(f'pendulum-ros sweep: error: {out} exists already; choose another --out')
     if not out.parent.is_dir() and args.out is not None:
         raise UsageError(f'pendulum-ros sweep: error: folder {str(out.parent)!r} does not exist')
-    try:
-        out.mkdir(parents=args.out is None)
-    except OSError as error:
-        raise UsageError(f'pendulum-ros sweep: error: {out}: {error.strerror}') from None
     return out
 
 
@@ -110,11 +106,18 @@ def run(args: argparse.Namespace) -> int:
     else:
         spec = load_sweep_spec(args.spec)
         folder = sweep_folder(args, spec)
-        atomic_write_text(folder / 'spec.yaml', Path(args.spec).read_text())
-    cells = len(spec.cells())
-    where = args.scheduler or f'a LocalCluster of {args.workers or "one worker per core"}'
-    print(f'sweep: {spec.kind}, {cells} cells, into {folder}, on {where}', flush=True)
-    with dask_client(args.scheduler, args.workers) as client:
+    with dask_client(args.scheduler, args.workers) as client:  # before anything is written
+        if args.resume is None:
+            try:
+                folder.mkdir(parents=args.out is None)
+            except OSError as error:
+                raise UsageError(
+                    f'pendulum-ros sweep: error: {folder}: {error.strerror}'
+                ) from None
+            atomic_write_text(folder / 'spec.yaml', Path(args.spec).read_text())
+        cells = len(spec.cells())
+        where = args.scheduler or f'a LocalCluster of {args.workers or "one worker per core"}'
+        print(f'sweep: {spec.kind}, {cells} cells, into {folder}, on {where}', flush=True)
         rows = run_sweep(spec, folder, client)
     failed = [row for row in rows if row['status'] != 'ok']
     print(

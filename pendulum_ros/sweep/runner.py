@@ -38,6 +38,7 @@ import uuid
 from .cell import failed_outcome, finished_cells, forget_cell, KINDS, write_cell
 from .results import table_rows, write_results, write_sweep_file
 from .spec import SweepSpec
+from ..core.errors import ParameterError
 
 
 class Progress:
@@ -84,7 +85,12 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
     from distributed import Client, LocalCluster
 
     if scheduler:
-        with Client(scheduler, timeout='20s') as client:
+        try:
+            client = Client(scheduler, timeout='20s')
+        except (OSError, TimeoutError) as error:
+            message = ' '.join(str(error).split())
+            raise ParameterError(f'cannot reach the Dask scheduler: {message}') from None
+        with client:
             yield client
         return
     with (
