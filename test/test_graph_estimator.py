@@ -20,7 +20,9 @@ world (fixed seed); the graph's samples, torques, modes and firings (their sigma
 included) must be the reference simulator's with the same settings.
 """
 
-from graph_harness import CATCHING_TABLE, run_graph
+import subprocess
+
+from graph_harness import CATCHING_TABLE, EXECUTABLES, run_graph
 import numpy as np
 from pendulum_ros.core.estimator import EstimatorSettings
 from pendulum_ros.core.graph_result import graph_result
@@ -29,6 +31,7 @@ from pendulum_ros.core.protocols import load_table
 from pendulum_ros.core.simulator import Kick, simulate
 from pendulum_ros.core.uncertainty import Uncertainty
 from pendulum_ros.paths import default_params_file
+import pytest
 from test_graph_lockstep import assert_equivalent
 
 DURATION = 3.0  # s
@@ -79,3 +82,24 @@ def test_lockstep_graph_equals_the_reference_with_the_passage_estimator(ros_env,
     )
     assert_equivalent(graph, ref)
     assert all(code == 0 for code in run.returncodes.values()), run.returncodes
+
+
+@pytest.mark.parametrize(
+    'node, rule, named',
+    [
+        ('feedforward', 'estimator:=kalman', "'estimator'"),
+        ('feedback', 'estimator_margin:=20.0', 'estimator_margin'),
+    ],
+)
+def test_a_bad_estimator_parameter_is_refused_in_one_line(node, rule, named, ros_env):
+    done = subprocess.run(
+        [str(EXECUTABLES / node), '--ros-args', '-p', rule],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=60.0,
+    )
+    lines = done.stderr.splitlines()
+    assert done.returncode == 2, done.stdout + done.stderr
+    assert len(lines) == 1 and 'Traceback' not in done.stderr, lines
+    assert lines[0].startswith(f'{node}: error: ') and named in lines[0], lines
