@@ -35,7 +35,8 @@ import pytest
 OUT_OF_RANGE = 'is out of range: allowed'
 
 # (argv, words the one line must hold). {d} is the case's folder, holding a FIFO
-# 'fifo', a symlink 'link' to a missing file, a folder 'adir' and binary 'junk.bin'.
+# 'fifo', a symlink 'link' to a missing file, a folder 'adir', binary 'junk.bin', a FIFO
+# 'fifo.json', 100000-deep JSON 'deep.json' and an optimize CSV with a NaN 'nan.csv'.
 CASES = [
     # simulate
     (['simulate', '--duration', '1e9'], ['--duration', "'1e9'", OUT_OF_RANGE, '3600] s']),
@@ -115,6 +116,11 @@ CASES = [
     (['plot', 'fig3', '--sweep', '{d}/adir', '--out', 'x.png'], ['--sweep', 'is a directory']),
     (['plot', 'fig3', '--table', '{d}/fifo', '--out', 'x.png'], ['--table', 'not a regular']),
     (['plot', 'fig1', '--dp', '{d}/junk.bin', '--out', 'x.png'], ['junk.bin', 'not a readable']),
+    (['plot', '{d}/fifo.json', '--out', 'x.png'], ['fifo.json', 'not a regular file']),
+    (['plot', '{d}/deep.json', '--out', 'x.png'], ['deep.json', 'nested too deep']),
+    (['plot', '{d}/junk.bin.json', '--out', 'x.png'], ['junk.bin.json', 'cannot read']),
+    (['plot', 'fig3', '--sweep', '{d}/junk.bin', '--out', 'x.png'], ['junk.bin', 'cannot read']),
+    (['plot', 'fig3', '--sweep', '{d}/nan.csv', '--out', 'x.png'], ['nan.csv', 'non-finite']),
     # inspect and replay (the recordings themselves: test_hostile_recordings.py)
     (['inspect', '/nope.mcap'], ['/nope.mcap', 'no such file']),
     (['inspect', '--table', '/nope', '{d}/junk.bin'], ['--table', "cannot read '/nope'"]),
@@ -143,6 +149,9 @@ def folder(tmp_path):
     (tmp_path / 'link').symlink_to(tmp_path / 'missing.csv')
     (tmp_path / 'adir').mkdir()
     (tmp_path / 'junk.bin').write_bytes(bytes(range(256)) * 8)
+    os.mkfifo(tmp_path / 'fifo.json')
+    (tmp_path / 'deep.json').write_text('[' * 100_000)
+    (tmp_path / 'nan.csv').write_text('theta_dot0,t1,tau,cost,caught\n1,nan,0,0,1\n')
     return tmp_path
 
 

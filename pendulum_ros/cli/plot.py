@@ -116,7 +116,11 @@ def run(args: argparse.Namespace) -> int:
     if args.figure.endswith('.mcap') or Path(args.figure).is_dir():
         return plot_recording(Path(args.figure), args)
     if args.figure.lower().endswith('.json'):
-        return plot_sweep(Path(args.figure), args)
+        try:  # a FIFO would block the read; a sweep is a regular file
+            sweep_path = input_file(args.figure)
+        except argparse.ArgumentTypeError as error:
+            raise UsageError(f'pendulum-ros plot: error: {error}') from None
+        return plot_sweep(sweep_path, args)
     if args.figure not in FIGURES:
         raise UsageError(
             f'pendulum-ros plot: error: unknown figure {args.figure!r}; '

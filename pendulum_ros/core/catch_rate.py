@@ -198,6 +198,8 @@ def load_sweep(path: str | Path) -> dict:
         raise ParameterError(f'{path}: cannot read the sweep: {error.strerror}') from None
     except (UnicodeDecodeError, json.JSONDecodeError) as error:
         raise ParameterError(f'{path}: not JSON ({error})') from None
+    except RecursionError:  # '[' * 100000: the decoder recurses once per level
+        raise ParameterError(f'{path}: not a catch-rate sweep (nested too deep)') from None
     if not isinstance(document, dict) or document.get('format') != SWEEP_FORMAT:
         raise ParameterError(f'{path}: not a catch-rate sweep ({SWEEP_FORMAT})')
     missing = [key for key in SWEEP_KEYS if key not in document]
