@@ -16,7 +16,7 @@
 Sweep speed-up from one to two Dask workers, against the serial loop in this process.
 
 Run: source scripts/env.sh && python -P bench/bench_sweep.py [--cells 8] [--trials 6000]
-     [--graph-cells 4] [--no-graph]
+     [--graph-cells 4] [--no-graph | --graph-only]
 
 For an in-process kind (robustness: ``--cells`` cells of ``--trials`` Monte
 Carlo trials each) and for the graph kind (``--graph-cells`` lockstep runs of
@@ -44,7 +44,7 @@ from pendulum_ros.sweep import spec_from_mapping  # noqa: E402
 from pendulum_ros.sweep.cell import KINDS, run_cell  # noqa: E402
 from pendulum_ros.sweep.runner import dask_client, run_sweep, tasks_of  # noqa: E402
 
-WHERE_AND_WHEN = ('wall_s', 'worker', 'domain_id', 'started', 'finished')
+WHERE_AND_WHEN = ('wall_s', 'worker', 'domain_id', 'started', 'finished', 'error')
 
 
 def load() -> str:
@@ -63,7 +63,10 @@ def serial(spec) -> tuple[float, list]:
     start = time.perf_counter()
     outcomes = [run_cell(task) for task in tasks_of(spec)]
     wall = time.perf_counter() - start
-    rows = [{'cell': o['cell'], **o['figures'], 'status': o['status']} for o in outcomes]
+    rows = [
+        {'cell': o['cell'], **o['figures'], 'status': o['status'], 'error': o['error']}
+        for o in outcomes
+    ]
     return wall, rows
 
 
@@ -81,7 +84,7 @@ def on_cluster(spec, warm_spec, workers: int) -> tuple[float, list]:
             start = time.perf_counter()
             rows = run_sweep(spec, Path(folder), client, stream=open(os.devnull, 'w'))
             wall = time.perf_counter() - start
-    keep = ['cell', *KINDS[spec.kind].columns(spec.settings), 'status']
+    keep = ['cell', *KINDS[spec.kind].columns(spec.settings), 'status', 'error']
     return wall, [{k: row[k] for k in keep} for row in rows]
 
 
@@ -101,6 +104,8 @@ def report(label: str, spec, warm_spec) -> None:
     )
     same = findings(serial_rows) == findings(one_rows) == findings(two_rows)
     print(f'  the three tables agree: {same}; load average after {load()}')
+    for rows in [] if same else (serial_rows, one_rows, two_rows):
+        print('   ', [(r['cell'], r['status'], r.get('error') or '') for r in rows])
 
 
 def main():
@@ -109,6 +114,7 @@ def main():
     parser.add_argument('--trials', type=int, default=6000)
     parser.add_argument('--graph-cells', type=int, default=4)
     parser.add_argument('--no-graph', action='store_true')
+    parser.add_argument('--graph-only', action='store_true')
     args = parser.parse_args()
     noise = [round(0.002 * i, 6) for i in range(args.cells)]
     robustness = {
@@ -123,7 +129,8 @@ def main():
         'axes': {'sensor_noise_angle': [0.0, 0.001]},
     }
     run_cell(tasks_of(spec_of(warm))[1])  # this process compiles (or loads) the kernels too
-    report(f'robustness, {args.trials} trials per cell', spec_of(robustness), spec_of(warm))
+    if not args.graph_only:
+        report(f'robustness, {args.trials} trials per cell', spec_of(robustness), spec_of(warm))
     if not args.no_graph:
         kicks = [round(2.5 + 0.25 * i, 6) for i in range(args.graph_cells)]
         graph = {

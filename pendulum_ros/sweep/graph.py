@@ -241,12 +241,22 @@ def start_figures(output: str) -> dict:
     (within its angle and rate tolerances); revolutions: bottoms crossed from
     the start upright. The monitor's story (in ``script.log``) is not used: it
     is built from what the monitor received, which may miss the end of a run
-    on a loaded host, while the plant's summary is the run itself.
+    on a loaded host, while the plant's summary is the run itself. A run in
+    which a controller went stale (no answer within the plant's wall-clock
+    ``stale_timeout``, so its command was zeroed) is refused: it is not the
+    lockstep scenario any more.
     """
     plant = next((line[7:] for line in output.splitlines() if line.startswith('plant: {')), None)
     if plant is None:
         raise RuntimeError('start.sh printed no plant summary (plant: {...})')
     summary = json.loads(plant)
+    if summary.get('stale'):  # a source that missed its answer was zeroed: not the scenario
+        first = summary['stale'][0]
+        raise RuntimeError(
+            f"the lockstep run went stale {len(summary['stale'])} time(s) (first: "
+            f"{first['source']} at t = {first['t']:.3f} s did not answer within the plant's "
+            'stale_timeout): the host is too loaded for this graph; --resume runs it again'
+        )
     theta, omega = summary['final_state']['theta'], summary['final_state']['omega']
     unwrapped = summary['final_theta_unwrapped']
     return {
