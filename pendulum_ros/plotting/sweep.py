@@ -109,7 +109,10 @@ def _trials_figure(rows, axes, title):
     figure, axis = plt.subplots(figsize=(6.4, 4.4))
     groups = _groups(rows, axes)
     data = [[float(r['trials']) for r in group] for group in groups.values()]
-    boxes = axis.boxplot(data, tick_labels=[label or 'all' for label in groups], patch_artist=True)
+    boxes = axis.boxplot(data, patch_artist=True)
+    # Tick labels set apart: boxplot's keyword is labels up to matplotlib 3.8 (3.6 in a
+    # ROS 2 Jazzy install) and tick_labels from 3.9 on.
+    axis.set_xticks(range(1, len(data) + 1), [label or 'all' for label in groups])
     for box, label in zip(boxes['boxes'], groups):
         box.set_gid(f'box:{label or "all"}')
         box.set_alpha(0.4)
