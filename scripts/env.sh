@@ -78,7 +78,25 @@ _pendulum_ros_prepend PYTHONPATH "$PENDULUM_ROS_ROOT/build$_pendulum_ros_suffix/
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
 # Own DDS domain per run (1..101 is safe on Linux) so parallel runs don't hear each
 # other; localhost-only discovery. Both keep a value the caller set.
-export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( $$ % 101 + 1 ))}"
+# The domain: the first free one from this shell's PID % 101 + 1 on. Domain d's
+# participants bind UDP ports 7400 + 250 d ... + 249 (the RTPS port mapping), so a
+# domain with a bound port there is in use on this host. Two graphs that still meet in
+# one domain (picked at the same instant, or chosen by hand) are refused by the plant.
+_pendulum_ros_free_domain() {
+  local used=" " hex port start d step
+  while read -r hex; do
+    port=$((16#$hex))
+    [ "$port" -ge 7400 ] && used+="$(( (port - 7400) / 250 )) "
+  done < <(awk 'FNR > 1 { split($2, a, ":"); print a[2] }' /proc/net/udp /proc/net/udp6 2>/dev/null)
+  start=$(( $$ % 101 ))
+  for step in $(seq 0 100); do
+    d=$(( (start + step) % 101 + 1 ))
+    case "$used" in *" $d "*) ;; *) echo "$d"; return ;; esac
+  done
+  echo $(( start + 1 ))  # all busy: the old rule
+}
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(_pendulum_ros_free_domain)}"
+unset -f _pendulum_ros_free_domain
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 export ROS_LOG_DIR="${ROS_LOG_DIR:-$PENDULUM_ROS_ROOT/log/ros}"
 # Fast DDS profile: reliable writers heartbeat every 0.1 s, not 3 s (config/fastdds.xml

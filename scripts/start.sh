@@ -162,8 +162,16 @@ if [ "$record" = 1 ]; then
   recorders=3
   recorded=1
 fi
-"$bin/monitor" --ros-args -p use_sim_time:=$sim -p table_file:="$table" 2>"$logs/monitor.err" &
+"$bin/monitor" --ros-args -p use_sim_time:=$sim -p table_file:="$table" >"$logs/monitor.out" 2>"$logs/monitor.err" &
 monitor=$!; pids+=("$monitor"); track monitor "$logs/monitor.err"
+tail -s 0.1 -n +1 -f --pid="$monitor" "$logs/monitor.out" &  # the story, live; kept for the exit status
+story=$!
+# The outcome the scenario should have: the in-process reference of the same options.
+reference_options=()
+for setting in "${world[@]}"; do reference_options+=("--${setting%%=*}" "${setting#*=}"); done
+"$bin/pendulum-ros" simulate --table "$table" --kick "$kick" --kick-time "$kick_time" \
+    --duration "$duration" "${reference_options[@]}" >"$logs/reference.out" 2>&1 &
+reference=$!; pids+=("$reference")
 # The pendulum for RViz and Foxglove (/pendulum/markers, 50 Hz of sim time); docs/viewing.md.
 "$bin/markers" --ros-args -p use_sim_time:=$sim >"$logs/markers.log" 2>&1 &
 pids+=($!); track markers "$logs/markers.log"
@@ -192,6 +200,17 @@ fi
 sleep 0.3  # the monitor's last messages
 kill -TERM "$monitor" 2>/dev/null || true
 wait_bounded "$monitor" 10 2>/dev/null || true
+wait "$story" 2>/dev/null || true
+# The exit status (docs/graph.md): 0 the story's outcome is the scenario's (the reference's),
+# 1 it is not (or was not told), 2 refused before the run, 3 as expected but the recording
+# is incomplete, 130/143 interrupted, else the plant's own status.
+outcome() { grep -o -m 1 -E '^(caught|NOT caught)' "$1" 2>/dev/null || echo 'no outcome'; }
+wait_bounded "$reference" 60 >/dev/null 2>&1 || true
+expected="$(outcome "$logs/reference.out")" told="$(outcome "$logs/monitor.out")"
+if [ "$status" -eq 0 ] && [ "$told" != "$expected" ]; then
+  echo "start: the run's outcome ($told) is not the scenario's ($expected, pendulum-ros simulate with the same options): exit 1" >&2
+  status=1
+fi
 grep '^PLANT_SUMMARY' "$logs/plant.log" | sed 's/^PLANT_SUMMARY /plant: /' || true
 echo "start: logs in $logs"
 if [ -n "$recorder" ]; then  # it takes what DDS still holds, then writes summary, index, metadata.yaml
@@ -199,5 +218,9 @@ if [ -n "$recorder" ]; then  # it takes what DDS still holds, then writes summar
   wait_bounded "$recorder" 10 || true
   recorder_summary
   recorder=""
+  if [ "$status" -eq 0 ] && [ ! -f "$run_dir/metadata.yaml" ]; then
+    echo "start: the recording is incomplete (the recorder ended during the run): exit 3" >&2
+    status=3
+  fi
 fi
 exit "$status"

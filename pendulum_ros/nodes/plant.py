@@ -39,7 +39,6 @@ from __future__ import annotations
 
 from functools import partial
 import json
-import math
 
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import SingleThreadedExecutor
@@ -52,8 +51,9 @@ from trajectory_msgs.msg import JointTrajectory
 from .lifecycle import run_node, wait_for_acks
 from .messages import ns_to_time, read_await_policy, read_command, read_next_effort
 from .plant_lockstep import CLOCK_PERIOD_NS, LockstepLoop
-from .plant_parameters import declare_plant_parameters
+from .plant_parameters import declare_plant_parameters, KICK_LIMIT, SPEED_LIMIT
 from .plant_realtime import on_liveliness, RealtimeLoop
+from .plant_start import GraphError
 from .plant_summary import plant_summary
 from .plant_world import announce_world
 from .qos import CLOCK_QOS, COMMAND_QOS, GROUND_TRUTH_QOS, KICK_QOS, SENSOR_QOS
@@ -142,11 +142,21 @@ class PlantNode(Node):
             self.get_logger().warning(f"command source '{source}' answers again: no longer stale")
 
     def on_kick(self, message: Float64) -> None:
-        """Queue a run-time kick (rad/s) for the next tick; refuse a non-finite one."""
-        if not math.isfinite(message.data):
-            self.get_logger().warning(f'refused kick {message.data!r}: not a finite rad/s value')
+        """Queue a run-time kick (rad/s) for the next tick; refuse one out of range (a line)."""
+        size = message.data
+        speed = self.plant.omega + self.plant.pending_kick + size
+        if not abs(size) <= KICK_LIMIT:
+            self.get_logger().warning(
+                f'refused kick {size!r} rad/s: outside [-{KICK_LIMIT:g}, {KICK_LIMIT:g}] rad/s'
+            )
             return
-        self.plant.kick_now(message.data)
+        if not abs(speed) <= SPEED_LIMIT:
+            self.get_logger().warning(
+                f'refused kick {size!r} rad/s: it would spin the pendulum at {speed:+.1f} rad/s, '
+                f'beyond [-{SPEED_LIMIT:g}, {SPEED_LIMIT:g}] rad/s'
+            )
+            return
+        self.plant.kick_now(size)
         self.get_logger().info(f'run-time kick {message.data:+.3f} rad/s queued for the next tick')
 
     # --- one tick ---------------------------------------------------------------------
@@ -203,22 +213,32 @@ class PlantNode(Node):
 
 
 def spin_plant(node: PlantNode) -> None:
-    """Run the node's clock mode; always print the summary and flush."""
+    """Run the node's clock mode; print the summary and flush (not if refused before tick 0)."""
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     loop = (LockstepLoop if node.mode == 'lockstep' else RealtimeLoop)(node, executor)
     try:
         loop.run()
-    finally:
-        summary = plant_summary(node, loop.started_wall, loop.figures())  # the run's wall time
-        flushed = node.flush()
-        node.get_logger().info(
-            f'stopped at t = {summary["simulated_s"]:.3f} s after {summary["ticks"]} ticks, '
-            f'{summary["samples"]} samples, {len(summary["stale"])} stale source(s); '
-            f'{flushed:.1f} s waiting for the readers to acknowledge the last samples'
-        )
-        print(f'PLANT_SUMMARY {json.dumps(summary)}', flush=True)
+    except GraphError:  # a second graph in the domain: no run, so no summary either
         executor.remove_node(node)
+        raise
+    except BaseException:
+        end_run(node, executor, loop)
+        raise
+    end_run(node, executor, loop)
+
+
+def end_run(node: PlantNode, executor: SingleThreadedExecutor, loop) -> None:
+    """Flush the last ticks to the readers and print the PLANT_SUMMARY line."""
+    summary = plant_summary(node, loop.started_wall, loop.figures())  # the run's wall time
+    flushed = node.flush()
+    node.get_logger().info(
+        f'stopped at t = {summary["simulated_s"]:.3f} s after {summary["ticks"]} ticks, '
+        f'{summary["samples"]} samples, {len(summary["stale"])} stale source(s); '
+        f'{flushed:.1f} s waiting for the readers to acknowledge the last samples'
+    )
+    print(f'PLANT_SUMMARY {json.dumps(summary)}', flush=True)
+    executor.remove_node(node)
 
 
 def main() -> int:

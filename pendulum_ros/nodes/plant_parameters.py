@@ -42,6 +42,8 @@ from ..core.params import PendulumParams
 from ..core.plant import Kick
 from ..core.uncertainty import Uncertainty
 
+KICK_LIMIT = 50.0  # rad/s: the largest kick, scenario or run-time (start.sh and live.sh agree)
+SPEED_LIMIT = 100.0  # rad/s: a run-time kick that would spin the pendulum faster is refused
 CLOCK_MODES = ('lockstep', 'realtime')
 
 
@@ -177,6 +179,14 @@ def read_plant_parameters(
             f"parameters 'kick_times' ({len(times)}) and 'kick_sizes' ({len(sizes)}) "
             'must have equal lengths'
         )
+    for index, (t, dv) in enumerate(zip(times, sizes)):
+        if not (math.isfinite(t) and t >= 0.0):
+            raise ParameterError(f"parameter 'kick_times'[{index}] = {t!r} s must be >= 0")
+        if not abs(dv) <= KICK_LIMIT:
+            raise ParameterError(
+                f"parameter 'kick_sizes'[{index}] = {dv!r} rad/s is outside "
+                f'[-{KICK_LIMIT:g}, {KICK_LIMIT:g}]'
+            )
     return PlantSettings(
         params=params,
         mode=mode,

@@ -25,6 +25,7 @@ events every ``SPIN_EVERY_TICKS`` ticks.
 from __future__ import annotations
 
 import math
+import os
 import time
 from typing import TYPE_CHECKING
 
@@ -32,6 +33,8 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from .lifecycle import stop_requested
 from .rclpy_adapter import take
+from ..core.errors import PendulumError
+from ..core.topics import GROUND_TRUTH_TOPIC
 
 if TYPE_CHECKING:
     from .plant import PlantNode
@@ -40,6 +43,10 @@ REPUBLISH_PERIOD = 0.1  # s wall: /clock is re-sent while waiting (rclpy subscri
 SPIN_EVERY_TICKS = 20  # ticks: kicks and parameter services are served this often
 HANDSHAKE_POLL = 0.02  # s wall between looks at the graph during the start-up handshake
 HANDSHAKE_LOG_PERIOD = 5.0  # s wall between "waiting for" lines
+
+
+class GraphError(PendulumError):
+    """The graph the plant found is not one it can run in (e.g. a second plant)."""
 
 
 def handshake(node: PlantNode, executor: SingleThreadedExecutor) -> None:
@@ -74,8 +81,41 @@ def handshake(node: PlantNode, executor: SingleThreadedExecutor) -> None:
             last_log = now
         if stop_requested():
             raise ExternalShutdownException()
+        refuse_a_second_graph(node)
         executor.spin_once(timeout_sec=HANDSHAKE_POLL)
+    refuse_a_second_graph(node)
     node.get_logger().info(f'all sources ready after {time.monotonic() - start:.2f} s: starting')
+
+
+def refuse_a_second_graph(node: PlantNode) -> None:
+    """
+    Refuse to run (GraphError) beside another plant or a second source of a command topic.
+
+    Two graphs in one ROS domain hear each other: each plant would sum the other's
+    commands and each monitor and recorder would mix both pendulums. The plant looks
+    before it starts: one writer of ground truth (itself), one per command topic.
+    """
+    domain = os.environ.get('ROS_DOMAIN_ID', '0')
+    writers = node.get_publishers_info_by_topic(GROUND_TRUTH_TOPIC)
+    if len(writers) > 1:
+        raise GraphError(
+            f'another plant publishes {GROUND_TRUTH_TOPIC} in ROS_DOMAIN_ID={domain} '
+            f'({len(writers)} writers, nodes {names(writers)}): two graphs in one domain would '
+            'steer each other; run this one with another ROS_DOMAIN_ID'
+        )
+    for source, subscription in node.command_subscriptions.items():
+        writers = node.get_publishers_info_by_topic(subscription.topic_name)
+        if len(writers) > 1:
+            raise GraphError(
+                f"command source '{source}' has {len(writers)} writers on "
+                f'{subscription.topic_name} in ROS_DOMAIN_ID={domain} (nodes {names(writers)}): '
+                'a second graph or a second node of that name; run one per domain'
+            )
+
+
+def names(endpoints) -> str:
+    """Return the nodes of rclpy TopicEndpointInfos, comma-separated."""
+    return ', '.join(sorted(f'{e.node_namespace.rstrip("/")}/{e.node_name}' for e in endpoints))
 
 
 def take_commands(node: PlantNode) -> None:
