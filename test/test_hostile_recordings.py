@@ -217,3 +217,62 @@ def test_fuzzed_runs_are_read_or_refused_with_recording_error(original, tmp_path
                 assert status in (0, 2) and 'Traceback' not in err, err
                 assert status == 0 or len(err.splitlines()) == 1, err
     assert outcomes['read'] > 20 and outcomes['refused'] > 20, outcomes  # both paths taken
+
+
+def run_carrying(folder: Path, topic: str, text: str) -> Path:
+    """Write a run whose ``topic`` (std_msgs/String) carries ``text``, beside ten samples."""
+    from pendulum_ros.recording.bag import RunWriter
+    from pendulum_ros.recording.mcap import ChunkPolicy
+    from recording_samples import joint_state_bytes
+
+    run = RunWriter(folder, ChunkPolicy(max_bytes=16 * 1024))
+    run.add_topic(topic, 'std_msgs/msg/String')
+    run.add_topic('/joint_states', 'sensor_msgs/msg/JointState')
+    run.write(topic, string_bytes(text), 1, 1)
+    for k in range(10):
+        run.write('/joint_states', joint_state_bytes(k), 2 + k, 2 + k)
+    run.close()
+    return folder
+
+
+POISON = {
+    '100000 [': '[' * 100_000,
+    'a YAML bomb': 'a: &a [1, 1]\nb: [*a, *a]\nprotocols: [*b, *b]\n',
+    'a repeated key': 'protocols: []\nprotocols: []\n',
+    'escape codes': '\x1b[2J\x00',
+}
+
+
+@pytest.mark.parametrize('command', ['inspect', 'replay --check'])
+@pytest.mark.parametrize('poison', list(POISON))
+def test_a_poison_table_in_a_run_is_not_used_and_the_run_is_read(
+    poison, command, tmp_path, capsys
+):
+    from pendulum_ros.core.topics import TABLE_TOPIC
+
+    folder = run_carrying(tmp_path / 'bag', TABLE_TOPIC, POISON[poison])
+    argv = [a.replace('{run}', str(folder)) for a in COMMANDS[command]]
+    with bounded():
+        assert main(argv) == 0
+    out, err = capsys.readouterr()
+    used = {'inspect': 'firings (derived from /joint_states', 'replay --check': 'protocols.yaml'}
+    assert err == '' and used[command] in out, out  # read with the shipped table
+
+
+@pytest.mark.parametrize('command', ['inspect', 'replay --check'])
+@pytest.mark.parametrize(
+    'poison, words',
+    [
+        ('100000 [', 'nested deeper than 32 levels'),
+        ('a YAML bomb', 'anchors and aliases'),
+        ('escape codes', 'not valid YAML'),
+        ('out of range', "'sensor_latency' = 5.0 is outside"),
+    ],
+)
+def test_a_poison_world_in_a_run_is_one_line_naming_it(poison, words, command, tmp_path, capsys):
+    from pendulum_ros.core.topics import WORLD_TOPIC
+
+    text = POISON.get(poison, 'sensor_latency: 5.0\n')
+    folder = run_carrying(tmp_path / 'bag', WORLD_TOPIC, text)
+    argv = [a.replace('{run}', str(folder)) for a in COMMANDS[command]]
+    cli_refuses(argv, capsys, tmp_path, str(folder), WORLD_TOPIC, words)
