@@ -220,17 +220,29 @@ def run_script(command: list[str], folder: Path, lease: DomainLease, timeout: fl
     return output
 
 
-def stop_group(process: subprocess.Popen) -> None:
-    """SIGTERM the script's process group (it stops its nodes), SIGKILL after 15 s."""
+def group_alive(process: subprocess.Popen) -> bool:
+    """Tell whether a process of the script's group is left (reaping the script itself)."""
+    process.poll()
     try:
-        os.killpg(process.pid, signal.SIGTERM)
-        process.wait(timeout=15)
-    except (ProcessLookupError, subprocess.TimeoutExpired):
+        os.killpg(process.pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def stop_group(process: subprocess.Popen, grace: float = 15.0) -> None:
+    """SIGTERM the script's group (it stops its nodes), SIGKILL what is left after grace s."""
+    for sig, wait in ((signal.SIGTERM, grace), (signal.SIGKILL, 5.0)):
         try:
-            os.killpg(process.pid, signal.SIGKILL)
+            os.killpg(process.pid, sig)
         except ProcessLookupError:
-            pass
-        process.wait()
+            break
+        deadline = time.monotonic() + wait
+        while group_alive(process) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        if not group_alive(process):
+            break
+    process.wait()
 
 
 def start_figures(output: str) -> dict:
@@ -253,7 +265,7 @@ def start_figures(output: str) -> dict:
     if summary.get('stale'):  # a source that missed its answer was zeroed: not the scenario
         first = summary['stale'][0]
         raise RuntimeError(
-            f"the lockstep run went stale {len(summary['stale'])} time(s) (first: "
+            f'the lockstep run went stale {len(summary["stale"])} time(s) (first: '
             f"{first['source']} at t = {first['t']:.3f} s did not answer within the plant's "
             'stale_timeout): the host is too loaded for this graph; --resume runs it again'
         )
