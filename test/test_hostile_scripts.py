@@ -276,3 +276,40 @@ def test_a_node_that_dies_at_start_up_ends_start_sh_at_once(ros_env, tmp_path):
     assert not (tmp_path / 'runs' / 'dies').exists()  # the run never started: no folder
     left = [p for p in Path('/proc').glob('[0-9]*') if str(tmp_path) in command_line(int(p.name))]
     assert not left, [command_line(int(p.name)) for p in left]  # every node was stopped
+
+
+def test_a_node_that_dies_at_start_up_ends_learn_sh_and_leaves_no_session(ros_env, tmp_path):
+    name = f'hostile_dies_{STAMP}'
+    env = {**ros_env, 'ROS_LOG_DIR': str(tmp_path / 'logs')}
+    script = subprocess.Popen(
+        [str(SCRIPTS / 'learn.sh'), '--name', name, '--no-cost'],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        stdin=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    try:
+        deadline = time.monotonic() + TIMEOUT_S
+        victim = None
+        while victim is None and time.monotonic() < deadline and script.poll() is None:
+            victim = next(
+                (p for p in children(script.pid) if '/feedforward ' in command_line(p)), None
+            )
+            time.sleep(0.02)
+        assert victim is not None, 'the feedforward node never started'
+        os.kill(victim, signal.SIGKILL)
+        out, err = script.communicate(timeout=TIMEOUT_S)
+    finally:
+        if script.poll() is None:
+            os.killpg(script.pid, signal.SIGKILL)
+            script.wait()
+    assert script.returncode == 2, (out, err)
+    lines = [line for line in err.splitlines() if not line.startswith('setup: ')]
+    assert len(lines) == 1, err
+    assert lines[0].startswith('learn: the feedforward node ended (exit 137) before the run did')
+    assert not (ROOT / 'runs' / name).exists()  # nothing learned: no session folder left
+    session = str(ROOT / 'runs' / name)
+    left = [p for p in Path('/proc').glob('[0-9]*') if session in command_line(int(p.name))]
+    assert not left, [command_line(int(p.name)) for p in left]  # every node was stopped
