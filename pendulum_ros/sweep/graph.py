@@ -162,7 +162,11 @@ def script_command(values: dict, folder: Path) -> tuple[list[str], Path | None]:
     if not (ROOT / 'scripts' / 'start.sh').is_file():
         raise RuntimeError(f'graph cells need the checkout with scripts/ ({ROOT} has none)')
     if values['scenario'] == 'start':
-        command = [str(ROOT / 'scripts' / 'start.sh'), '--kick', repr(get('kick') or 3.0)]
+        command = [
+            str(ROOT / 'scripts' / 'start.sh'),
+            '--kick',
+            repr(3.0 if get('kick') is None else get('kick')),
+        ]
         command += ['--kick-time', repr(0.5 if get('kick_time') is None else get('kick_time'))]
         command += ['--duration', repr(get('duration') or 4.0), '--seed', str(values['seed'])]
         if get('table'):
