@@ -266,13 +266,19 @@ def test_resume_reruns_only_unfinished_and_half_written_cells(sweeps):
     (folder / 'cells' / '00001' / 'done').unlink()  # half-written: no done marker
     shutil.rmtree(folder / 'cells' / '00002')  # never written
     (folder / 'cells' / '.00003.leftover').mkdir()  # a temporary folder of a killed client
-    assert sweep('--resume', folder, '--scheduler', sweeps['cluster'].address) == 0
+    failed = folder / 'cells' / '00003' / 'result.json'  # a finished, failed cell
+    failed.write_text(json.dumps({**json.loads(failed.read_text()), 'status': 'failed'}))
+    address = sweeps['cluster'].address
+    assert sweep('--resume', folder, '--scheduler', address) == 1  # cell 3 is still failed
     after = {row['cell']: row for row in read_parquet(folder)}
     assert sorted(after) == sorted(before)
     rerun = {c for c in after if after[c]['started'] != before[c]['started']}
-    assert rerun == {1, 2}
-    assert findings(list(after.values())) == findings(list(before.values()))
+    assert rerun == {1, 2} and after[3]['status'] == 'failed'
     assert not list((folder / 'cells').glob('.*'))
+    assert sweep('--resume', folder, '--retry-failed', '--scheduler', address) == 0
+    again = {row['cell']: row for row in read_parquet(folder)}
+    assert {c for c in again if again[c]['started'] != after[c]['started']} == {3}
+    assert findings(list(again.values())) == findings(list(before.values()))
 
 
 @pytest.mark.parametrize(

@@ -75,6 +75,7 @@ def test_a_bad_spec_is_one_line_naming_the_field_and_exit_2(text, expected, tmp_
         (['--resume', '{tmp}'], 'not a sweep folder'),
         (['{spec}', '--scheduler', 'localhost:8786'], 'tcp://HOST:PORT'),
         (['{spec}', '--workers', '0'], 'whole number of workers'),
+        (['{spec}', '--retry-failed'], '--retry-failed goes with --resume'),
         (['{spec}', '--out', '{tmp}'], 'exists already'),
         (['{spec}', '--out', '{tmp}/no/such/out'], 'does not exist'),
     ],

@@ -21,7 +21,8 @@ of one worker process per core, or with --scheduler tcp://HOST:8786 on an
 existing Dask cluster. Writes into the sweep folder: spec.yaml (the spec as
 given), sweep.json (as checked), cells/NNNNN/ (each cell's result and files)
 and the results table results.csv and results.parquet. --resume SWEEP_DIR runs
-the cells without a finished ok result again. Exit status 1 if a cell failed.
+the cells without a finished result (--retry-failed: and the failed ones).
+Exit status 1 if a cell failed.
 """
 
 from __future__ import annotations
@@ -62,7 +63,10 @@ def register(subparsers) -> None:
         help='the sweep folder, must not exist (default runs/sweep_<name>_<date-time>)',
     )
     parser.add_argument(
-        '--resume', type=Path, metavar='SWEEP_DIR', help='run the unfinished and failed cells'
+        '--resume', type=Path, metavar='SWEEP_DIR', help='run the cells without a finished result'
+    )
+    parser.add_argument(
+        '--retry-failed', action='store_true', help='with --resume: run the failed cells again too'
     )
     parser.add_argument(
         '--scheduler',
@@ -96,6 +100,8 @@ def run(args: argparse.Namespace) -> int:
 
     if (args.spec is None) == (args.resume is None):
         raise UsageError('pendulum-ros sweep: error: give either SPEC.yaml or --resume SWEEP_DIR')
+    if args.retry_failed and args.resume is None:
+        raise UsageError('pendulum-ros sweep: error: --retry-failed goes with --resume')
     if args.scheduler and args.workers:
         raise UsageError('pendulum-ros sweep: error: --workers is for the LocalCluster only')
     if args.resume is not None:
@@ -118,7 +124,7 @@ def run(args: argparse.Namespace) -> int:
         cells = len(spec.cells())
         where = args.scheduler or f'a LocalCluster of {args.workers or "one worker per core"}'
         print(f'sweep: {spec.kind}, {cells} cells, into {folder}, on {where}', flush=True)
-        rows = run_sweep(spec, folder, client)
+        rows = run_sweep(spec, folder, client, retry_failed=args.retry_failed)
     failed = [row for row in rows if row['status'] != 'ok']
     print(
         f'sweep: {len(rows) - len(failed)} of {len(rows)} cells ok, {len(failed)} failed; '

@@ -271,7 +271,8 @@ def start_figures(output: str) -> dict:
         raise RuntimeError(
             f'the lockstep run went stale {len(summary["stale"])} time(s) (first: '
             f"{first['source']} at t = {first['t']:.3f} s did not answer within the plant's "
-            'stale_timeout): the host is too loaded for this graph; --resume runs it again'
+            'stale_timeout): the host is too loaded for this graph; '
+            '--resume --retry-failed reruns it'
         )
     theta, omega = summary['final_state']['theta'], summary['final_state']['omega']
     unwrapped = summary['final_theta_unwrapped']

@@ -129,20 +129,25 @@ def run_sweep(
     sweep_dir: Path,
     client,
     stream=None,
+    retry_failed: bool = False,
 ) -> list[dict]:
     """
-    Run every cell of ``spec`` without a finished ``ok`` result in ``sweep_dir``.
+    Run every cell of ``spec`` without a finished result in ``sweep_dir``.
 
-    Failed and unfinished cells of an earlier run are run again; the rest
-    are kept. Writes ``sweep.json``, each cell's folder and the results table;
-    returns the table's rows.
+    The finished cells of an earlier run are kept (with ``retry_failed``
+    only the ``ok`` ones: failed cells run again too). Writes ``sweep.json``,
+    each cell's folder and the results table; returns the table's rows.
     """
     from distributed import as_completed
 
     sweep_dir = Path(sweep_dir)
     (sweep_dir / 'cells').mkdir(parents=True, exist_ok=True)
     write_sweep_file(sweep_dir, spec)
-    kept = {i: r for i, r in finished_cells(sweep_dir).items() if r['status'] == 'ok'}
+    kept = {
+        i: r
+        for i, r in finished_cells(sweep_dir).items()
+        if r['status'] == 'ok' or not retry_failed
+    }
     for leftover in (sweep_dir / 'cells').glob('.*'):
         shutil.rmtree(leftover, ignore_errors=True)
     tasks = [task for task in tasks_of(spec) if task['cell'] not in kept]
