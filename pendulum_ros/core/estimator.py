@@ -41,11 +41,12 @@ limit, and with zero noise both give bit for bit the same firings.
 :func:`crossing_ahead` carries an estimate forward, coasting, to the window
 edge: the boundary speed |theta'_0| at the edge (the tables' speed; the
 paper's rule takes the last sample's, up to |theta''| dt ~ 0.01 rad/s off), the
-crossing time, and their sigmas from P. :func:`energy_speed` is the boundary speed from energy conservation with its
-sigma, without stepping (what firing on certainty checks every sample).
+crossing time, and their sigmas from P. :func:`energy_speed` is the boundary
+speed from energy conservation with its sigma, without stepping (what firing on
+certainty checks every sample).
 
-The scalar functions take and return plain floats so that the compiled trial
-kernel (:mod:`pendulum_ros.core.passage_kernel`) compiles these very functions.
+The scalar functions take and return plain floats: the compiled trial kernel
+(:mod:`pendulum_ros.core.passage_kernel`) compiles these very functions.
 """
 
 from __future__ import annotations
@@ -63,7 +64,7 @@ SETTING_RANGES = {  # allowed [low, high] of each number of EstimatorSettings
     'noise_angle': (0.0, 1.0), 'noise_rate': (0.0, 10.0), 'noise_growth': (0.0, 100.0),
     'process_noise': (0.0, 1e3), 'margin': (0.0, 10.0), 'certainty': (0.0, 10.0),
     'reset_gap': (1e-3, 10.0), 'gate': (1.0, 1e6),
-}
+}  # fmt: skip
 LOOKAHEAD_STEPS = 60  # control periods searched ahead for the edge by a margin firing
 CERTAINTY_STEPS = 2000  # control periods searched ahead for the edge by a certain firing
 
@@ -98,7 +99,7 @@ class EstimatorSettings:
     def __post_init__(self) -> None:
         if self.estimator not in ESTIMATORS:
             raise ParameterError(
-                f"estimator must be one of {', '.join(ESTIMATORS)}, got {self.estimator!r}"
+                f'estimator must be one of {", ".join(ESTIMATORS)}, got {self.estimator!r}'
             )
         for name, (low, high) in SETTING_RANGES.items():
             value = getattr(self, name)
@@ -135,6 +136,11 @@ class Estimate:
     p01: float
     p11: float
     samples: int  # samples of this passage so far
+
+    @property
+    def state(self) -> tuple[float, float, float, float, float]:
+        """Return (theta, omega, p00, p01, p11), the scalar functions' first arguments."""
+        return self.theta, self.omega, self.p00, self.p01, self.p11
 
 
 @dataclass(frozen=True)
@@ -306,6 +312,8 @@ class PassageEstimator:
         self.feedback = FeedbackController(params, region)
         self.exact = settings.noise_angle == 0.0 and settings.noise_rate == 0.0
         self.gap_ns = int(round(settings.reset_gap * 1e9))
+        q = settings.process_noise  # the model's constants as tangent_step takes them
+        self.model = (params.gravity_over_length, params.inertia, params.control_period, q)
         self.estimate: Estimate | None = None
         self.held_torque = 0.0  # N m, the feedback command since the last sample
         self.started = False  # the last update began a new passage
@@ -321,19 +329,15 @@ class PassageEstimator:
         s, p = self.settings, self.params
         dt_ns = p.control_period_ns
         previous = self.estimate
-        r_theta, r_omega = measurement_variances(
-            sample.theta - math.pi, s.noise_angle, s.noise_rate, s.noise_growth
-        )
+        noise = (s.noise_angle, s.noise_rate, s.noise_growth)
         fresh = (
             self.exact
             or previous is None
             or sample.t_ns <= previous.t_ns
             or sample.t_ns - previous.t_ns > self.gap_ns
         )
-        state = None
         if not fresh:
-            theta, omega = previous.theta, previous.omega
-            p00, p01, p11 = previous.p00, previous.p01, previous.p11
+            theta, omega, p00, p01, p11 = previous.state
             t_ns = previous.t_ns
             for _ in range((sample.t_ns - previous.t_ns) // dt_ns):
                 torque = self.held_torque
@@ -341,23 +345,24 @@ class PassageEstimator:
                     torque = torque + burn.torque
                 torque = min(max(torque, -p.max_torque), p.max_torque)
                 theta, omega, p00, p01, p11 = tangent_step(
-                    theta, omega, p00, p01, p11, torque,
-                    p.gravity_over_length, p.inertia, p.control_period, s.process_noise,
+                    theta, omega, p00, p01, p11, torque, *self.model
                 )
                 t_ns += dt_ns
+            # The noise's growth at the prediction (at the sample's own angle the weights
+            # would follow the noise: a bias toward upright).
+            r_theta, r_omega = measurement_variances(theta % (2.0 * math.pi) - math.pi, *noise)
             state = kalman_update(
                 theta, omega, p00, p01, p11, sample.theta, sample.omega, r_theta, r_omega, s.gate
             )
             fresh = state[2] < 0.0
         if fresh:
+            r_theta, r_omega = measurement_variances(sample.theta - math.pi, *noise)
             state = (sample.theta, sample.omega, r_theta, 0.0, r_omega)
         count = 1 if fresh else previous.samples + 1
         self.started = fresh
         self.estimate = Estimate(sample.t_ns, *state, count)
-        used = (self.estimate.theta, self.estimate.omega) if s.feedback_filter else (
-            sample.theta, sample.omega
-        )
-        self.held_torque = self.feedback.command(*used)
+        used = self.estimate if s.feedback_filter else sample
+        self.held_torque = self.feedback.command(used.theta, used.omega)
         return self.estimate
 
     def feedback_state(self, sample: Measurement) -> tuple[float, float]:
@@ -369,19 +374,14 @@ class PassageEstimator:
     def near_edge(self) -> bool:
         """Tell whether the estimate's next step may leave the window (within the margin)."""
         e, p = self.estimate, self.params
-        theta, _, p00, _, _ = tangent_step(
-            e.theta, e.omega, e.p00, e.p01, e.p11, 0.0, p.gravity_over_length, p.inertia,
-            p.control_period, self.settings.process_noise,
-        )
+        theta, _, p00, _, _ = tangent_step(*e.state, 0.0, *self.model)
         offset = abs(theta % (2.0 * math.pi) - math.pi)
         return offset > p.visible_half_width - self.settings.margin * math.sqrt(max(p00, 0.0))
 
     def certain(self) -> bool:
         """Tell whether the estimate moves outward with boundary-speed sigma <= certainty."""
         e, p = self.estimate, self.params
-        _, sigma = energy_speed(
-            e.theta, e.omega, e.p00, e.p01, e.p11, p.gravity_over_length, p.visible_half_width
-        )
+        _, sigma = energy_speed(*e.state, p.gravity_over_length, p.visible_half_width)
         outward = (e.theta % (2.0 * math.pi) - math.pi) * e.omega > 0.0
         return outward and sigma <= self.settings.certainty
 
@@ -391,8 +391,7 @@ class PassageEstimator:
         if e is None:
             return None
         found, j, s, speed, sigma_time, sigma_speed = crossing_ahead(
-            e.theta, e.omega, e.p00, e.p01, e.p11, p.gravity_over_length, p.inertia,
-            p.control_period, self.settings.process_noise, p.visible_half_width, steps,
+            *e.state, *self.model, p.visible_half_width, steps
         )
         if not found:
             return None

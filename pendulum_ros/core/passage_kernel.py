@@ -231,9 +231,6 @@ def run_passage_trials(
                 head = (head + 1) % queue
                 count -= 1
                 # PassageEstimator.update
-                r_theta, r_omega = measurement_variances(
-                    z_theta - math.pi, ec[E_NOISE_ANGLE], ec[E_NOISE_RATE], ec[E_NOISE_GROWTH]
-                )
                 fresh = e_count == 0 or z_t <= e_t or z_t - e_t > ec[E_GAP_NS]
                 if not fresh:
                     step_ns = e_t
@@ -246,12 +243,19 @@ def run_passage_trials(
                             e_theta, e_omega, p00, p01, p11, torque, a, inertia, dt, q
                         )
                         step_ns += dt_ns
+                    r_theta, r_omega = measurement_variances(
+                        e_theta % (2.0 * math.pi) - math.pi,
+                        ec[E_NOISE_ANGLE], ec[E_NOISE_RATE], ec[E_NOISE_GROWTH],
+                    )
                     e_theta, e_omega, p00, p01, p11 = kalman_update(
                         e_theta, e_omega, p00, p01, p11, z_theta, z_omega, r_theta, r_omega,
                         ec[E_GATE],
                     )
                     fresh = p00 < 0.0
                 if fresh:
+                    r_theta, r_omega = measurement_variances(
+                        z_theta - math.pi, ec[E_NOISE_ANGLE], ec[E_NOISE_RATE], ec[E_NOISE_GROWTH]
+                    )
                     e_theta, e_omega, p00, p01, p11 = z_theta, z_omega, r_theta, 0.0, r_omega
                     e_count = 1
                 else:
