@@ -66,18 +66,18 @@ def true_crossing(theta, omega, t_ns):
         theta, omega, t = theta_next, omega_next, t + h
 
 
-def noisy_passage(rng, speed, sigma_angle, sigma_rate):
+def noisy_passage(rng, speed, sigma_angle, sigma_rate, growth):
     """Coast from upright at ``speed``; return the estimator after the last visible sample."""
-    estimator = PassageEstimator(
-        PARAMS, dataclasses.replace(PASSAGE, noise_angle=sigma_angle, noise_rate=sigma_rate)
-    )
+    believed = dict(noise_angle=sigma_angle, noise_rate=sigma_rate, noise_growth=growth)
+    estimator = PassageEstimator(PARAMS, dataclasses.replace(PASSAGE, **believed))
     theta, omega, t_ns = math.pi + 0.02, speed, 0
     dt_ns = PARAMS.control_period_ns
     while True:
+        scale = 1.0 + growth * abs(theta - math.pi)  # the sigmas grow away from upright
         sample = Measurement(
             t_ns,
-            theta + sigma_angle * rng.standard_normal(),
-            omega + sigma_rate * rng.standard_normal(),
+            theta + sigma_angle * scale * rng.standard_normal(),
+            omega + sigma_rate * scale * rng.standard_normal(),
         )
         estimator.update(sample)
         theta_next, omega_next = rk4_step(theta, omega, 0.0, PARAMS)
@@ -87,15 +87,17 @@ def noisy_passage(rng, speed, sigma_angle, sigma_rate):
 
 
 @pytest.mark.parametrize(
-    'speed, sigma_angle, sigma_rate', [(4.0, 0.03, 0.3), (2.5, 0.01, 0.1)], ids=['fast', 'slow']
+    'speed, sigma_angle, sigma_rate, growth',
+    [(4.0, 0.03, 0.3, 0.0), (2.5, 0.01, 0.1, 0.0), (3.0, 0.005, 0.05, 30.0)],
+    ids=['fast', 'slow', 'growing-noise'],
 )
 def test_the_boundary_speed_and_crossing_time_are_unbiased_with_the_reported_sigma(
-    speed, sigma_angle, sigma_rate
+    speed, sigma_angle, sigma_rate, growth
 ):
     rng = np.random.default_rng(7)
     speed_errors, time_errors, sigma_speed, sigma_time = [], [], [], []
     for _ in range(300):
-        estimator, last = noisy_passage(rng, speed, sigma_angle, sigma_rate)
+        estimator, last = noisy_passage(rng, speed, sigma_angle, sigma_rate, growth)
         crossing = estimator.crossing()
         t_true, v_true = true_crossing(*last)
         speed_errors.append(crossing.boundary_speed - v_true)
@@ -110,7 +112,7 @@ def test_the_boundary_speed_and_crossing_time_are_unbiased_with_the_reported_sig
         # Calibrated: the reported sigma is the spread, to the sampling error of 300 passages.
         assert 0.8 <= np.mean(sigmas) / spread <= 1.25, (np.mean(sigmas), spread)
     # ...and far better than one sample: at least 5x below the sensor's rate sigma.
-    assert np.std(speed_errors) < sigma_rate / 5
+    assert np.std(speed_errors) < sigma_rate * (1.0 + growth * 0.3) / 5
 
 
 @pytest.mark.parametrize(
