@@ -102,9 +102,10 @@ def test_count_set_has_no_more_rows_than_the_paper_grouping_with_the_same_margin
 
 
 def test_margin_set_has_at_least_the_margin_of_the_cost_set_at_equal_count(cmap, paper_set):
-    rows, built = widest_margin_rows(cmap, len(paper_set), TIMING, V_MAX)
+    rows, built, top = widest_margin_rows(cmap, len(paper_set), TIMING, V_MAX)
     table = rows_to_table(rows, cmap.dt, 'test')
     assert len(table) <= len(paper_set) and table.coverage == (0.0, V_MAX)
+    assert top == built  # 3 rad/s is far below the recoverable limit: no cap on top
     measured = worst(table)
     assert measured >= built - 1e-9
     assert measured >= worst(paper_set)

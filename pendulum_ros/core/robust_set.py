@@ -123,12 +123,14 @@ def fewest_rows(
     timing_margin: float,
     v_max: float | None = None,
     min_t1: float = 0.0,
+    top_margin: float | None = None,
 ) -> tuple[list[RobustRow], bool]:
     """
     Return the fewest robust rows from 0 rad/s (to ``v_max``, else as far as they go), reached.
 
     ``speed_margin`` (rad/s) and ``timing_margin`` (s) as in the module docstring;
-    no burning row starts before ``min_t1`` s after the crossing.
+    above ``v_max`` the last row keeps ``top_margin`` (default ``speed_margin``); no
+    burning row starts before ``min_t1`` s after the crossing.
     """
     grid, dt = cmap.speeds, cmap.dt
     cells = int(math.ceil(timing_margin / dt - 0.5 - 1e-9)) if timing_margin > 0 else 0
@@ -137,6 +139,9 @@ def fewest_rows(
     allowed = ((starts - 0.5) * dt >= min_t1 - 1e-12) & (starts >= 1)
     allowed &= starts <= cmap.starts - cells
     margin_cells = int(math.ceil(speed_margin / (grid[1] - grid[0]) - 1e-9))
+    top = speed_margin if top_margin is None else top_margin
+    top_cells = int(math.ceil(top / (grid[1] - grid[0]) - 1e-9))
+    goal = grid.size if v_max is None else int(np.searchsorted(grid, v_max - 1e-9))
     picks = []
     j = 0
     while True:
@@ -148,7 +153,7 @@ def fewest_rows(
         if reach == 0 or top <= (j + margin_cells if picks else 0):
             break
         picks.append((start, steps, j))
-        if v_max is not None and grid[top] >= v_max - 1e-9:
+        if j + reach - 1 - top_cells >= goal:
             break
         if j + reach >= grid.size:  # the grid's end, not the cell's: no further row
             break
@@ -158,8 +163,8 @@ def fewest_rows(
     edges = [0.0]
     for (_, hi_prev), (lo_next, _) in zip(spans[:-1], spans[1:]):
         edges.append(float(grid[(hi_prev + lo_next) // 2]))  # on the grid, mid-overlap
+    reached = v_max is None or (bool(spans) and spans[-1][1] - top_cells >= goal)
     last_top = float(grid[max(spans[-1][1] - margin_cells, 0)]) if spans else 0.0
-    reached = v_max is None or (bool(spans) and last_top >= v_max - 1e-12)
     edges.append(float(v_max) if v_max is not None and reached else round(last_top, 4))
     for k, ((start, steps, _), (lo, hi)) in enumerate(zip(picks, spans)):
         run = (0.0 if lo == 0 else float(grid[lo]), float(grid[hi]))
@@ -173,23 +178,33 @@ def widest_margin_rows(
     timing_margin: float,
     v_max: float,
     min_t1: float = 0.0,
-    resolution: float | None = None,
-) -> tuple[list[RobustRow], float]:
+) -> tuple[list[RobustRow], float, float]:
     """
     Return the rows of at most ``count`` covering 0..``v_max`` with the widest speed margin.
 
-    Bisection on the margin (steps of ``resolution`` rad/s, default the grid step);
-    returns the rows and the margin they were built for. PendulumError if even a zero
-    margin needs more than ``count`` rows.
+    Bisection on the margin in grid steps. Above ``v_max`` the margin is capped by
+    physics (no protocol catches far above the recoverable limit): the last row keeps
+    the smaller of the margin and the widest any cell allows there. Returns the rows,
+    the margin they were built for and that top margin (rad/s). PendulumError if even
+    a zero margin needs more than ``count`` rows.
     """
-    step = resolution or float(cmap.speeds[1] - cmap.speeds[0])
+    grid = cmap.speeds
+    step = float(grid[1] - grid[0])
+    cells = int(math.ceil(timing_margin / cmap.dt - 0.5 - 1e-9)) if timing_margin > 0 else 0
+    low_n, high_n = timing_window(cmap, cells)
+    starts = np.arange(cmap.starts + 1)
+    allowed = ((starts - 0.5) * cmap.dt >= min_t1 - 1e-12) & (starts >= 1)
+    goal = int(np.searchsorted(grid, v_max - 1e-9))
+    reach = _best_from(low_n, high_n, cmap.free_caught, goal, allowed)[0]
+    room = max(reach - 1, 0)  # grid steps above v_max the best cell still catches
 
-    def fits(cells: int):
-        rows, reached = fewest_rows(cmap, cells * step, timing_margin, v_max, min_t1)
+    def fits(margin_cells: int):
+        rows, reached = fewest_rows(
+            cmap, margin_cells * step, timing_margin, v_max, min_t1, min(margin_cells, room) * step
+        )
         return rows if reached and len(rows) <= count else None
 
-    best = fits(0)
-    if best is None:
+    if fits(0) is None:
         raise PendulumError(
             f'{count} protocols cannot cover 0..{v_max:g} rad/s even with no speed margin'
         )
@@ -199,7 +214,7 @@ def widest_margin_rows(
     while high - low > 1:
         middle = (low + high) // 2
         low, high = (middle, high) if fits(middle) is not None else (low, middle)
-    return fits(low), low * step
+    return fits(low), low * step, min(low, room) * step
 
 
 def rows_to_table(rows: list[RobustRow], dt: float, source: str) -> ProtocolTable:
@@ -336,10 +351,10 @@ def robust_table(
                 f'no robust set reaches {v_max:g} rad/s with speed margin {speed_margin:g} '
                 f'rad/s and timing margin {timing_margin:g} s: it ends at {top:g} rad/s'
             )
-        built = speed_margin
+        built = top = speed_margin
     elif objective == 'margin':
         report(f'minimal-set: bisecting the speed margin of {count} protocols')
-        rows, built = widest_margin_rows(cmap, int(count), timing_margin, v_max, min_t1)
+        rows, built, top = widest_margin_rows(cmap, int(count), timing_margin, v_max, min_t1)
     else:
         raise PendulumError(f"objective must be 'count' or 'margin', got {objective!r}")
     table = rows_to_table(rows, cmap.dt, source)
@@ -348,12 +363,14 @@ def robust_table(
     summary = {
         'objective': objective,
         'speed_margin': round(built, 9),
+        'top_margin': round(top, 9),
         'min_t1': min_t1,
         'map_worst_margin': float(worst_margin(rows)),
         **measured,
         'table': table.to_dict()['protocols'],
     }
+    inner = [m for pair in measured['margins'] for m in pair if m is not None][:-1]
     summary['exact_margin_ok'] = bool(
-        summary['worst_margin'] is None or summary['worst_margin'] >= built - 1e-9
+        all(m >= built - 1e-9 for m in inner) and measured['margins'][-1][1] >= top - 1e-9
     )
     return table, summary
