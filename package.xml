@@ -27,10 +27,14 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
-  <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
+  <!-- Supported: from a ROS 2 Jazzy install's own versions (Ubuntu 24.04: numpy 1.26.4,
+       scipy 1.11.4, PyYAML 6.0.1, matplotlib 3.6.3) up to the newest tested (numpy 2.4,
+       scipy 1.17, PyYAML 6.0.4, matplotlib 3.11); the suite runs at both ends
+       (the default and the compat test environment, docs/compat.md). -->
+  <exec_depend version_gte="1.26" version_lt="2.5">python3-numpy</exec_depend>
+  <exec_depend version_gte="1.11" version_lt="1.18">python3-scipy</exec_depend>
+  <exec_depend version_gte="6.0" version_lt="7">python3-yaml</exec_depend>
+  <exec_depend version_gte="3.6" version_lt="3.12">python3-matplotlib</exec_depend>
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>

@@ -54,14 +54,33 @@ setup(
             + ['config/foxglove_layout.json', 'config/pendulum.rviz'],
         ),
     ],
-    install_requires=['setuptools'],
+    # Supported ranges, tested at both ends: requirements.txt (the newest) and
+    # requirements-compat.txt (a ROS 2 Jazzy install's own; docs/compat.md). colcon installs
+    # none of them, rosdep those package.xml names; `pip install .[gym,sweep,viewers]` all.
+    install_requires=[
+        'setuptools',
+        'numpy>=1.26,<2.5',
+        'scipy>=1.11,<1.18',
+        'PyYAML>=6.0,<7',
+        'matplotlib>=3.6,<3.12',
+        'mcap>=1.6',
+        'mcap-ros2-support>=0.6',
+        'zstandard>=0.26',
+        'lz4>=4.4',
+    ],
     zip_safe=True,
     maintainer='pendulum_ros maintainers',
     maintainer_email='maintainers@users.noreply.pendulumros.example',
     description='Sensor-denied inverted pendulum with timing-based feedforward '
     '(after Mohren, Daniel & Brunton, IEEE L-CSS 2020).',
     license='Apache-2.0',
-    extras_require={'test': ['pytest']},
+    extras_require={
+        'compiled': ['numba>=0.68'],  # the catch-rate kernel; plain Python without it
+        'gym': ['gymnasium>=1.4,<2'],
+        'sweep': ['dask>=2026.11', 'distributed>=2026.11', 'pyarrow>=25', 'tqdm>=4.70'],
+        'viewers': ['foxglove-sdk>=0.30', 'pillow>=10.2', 'imageio-ffmpeg>=0.8'],
+        'test': ['pytest', 'rosbags>=0.11', 'websockets>=17'],
+    },
     entry_points={
         'console_scripts': CLI_EXECUTABLES + NODE_EXECUTABLES,
     },
