@@ -218,9 +218,11 @@ def run_script(command: list[str], folder: Path, lease: DomainLease, timeout: fl
             stop_group(process)
             raise TimeoutError(f'the graph did not finish within {timeout:g} s') from None
     output = log_path.read_text(errors='replace')
-    if status != 0:
-        last = output.strip().splitlines()[-1:] or ['(no output)']
-        raise RuntimeError(f'{Path(command[0]).name} exited with {status}: {last[0]}')
+    if status != 0:  # the script's own reason, and what its log ended with
+        lines = [line.strip() for line in output.splitlines() if line.strip()]
+        said = [line for line in lines if ' failed' in line or 'error' in line.lower()]
+        tail = ' | '.join((said[:1] + lines[-3:]) or ['(no output)'])
+        raise RuntimeError(f'{Path(command[0]).name} exited with {status}: {tail}')
     return output
 
 
