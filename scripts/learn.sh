@@ -87,6 +87,7 @@ trap 'cleanup; exit 143' TERM
 trap cleanup EXIT
 
 echo "learn: $strategy over ${v_min}-${v_max} rad/s, seed $seed, lockstep; session $session (ROS_DOMAIN_ID=$ROS_DOMAIN_ID)"
+quiet_jobs  # while the nodes run: a node that dies is said once, by dead_node
 sim=(--ros-args -p use_sim_time:=true)
 recorded=(-p wait_for_recorders:=1)  # controllers report ready once the recorder is matched
 "$bin/recorder" "${sim[@]}" -p output:="$session/recording" >"$logs/recorder.log" 2>&1 &
@@ -104,25 +105,22 @@ plant=$!; pids+=("$plant"); track plant "$logs/plant.log"
 
 started=$(date +%s)
 status=0
-# Progress every 30 s (wall) from the learner's state file, while it runs. Bash's own
-# line for a node killed by a signal is kept off stderr (2>/dev/null); our reasons go
-# to fd 3, the script's stderr.
+# Progress every 30 s (wall) from the learner's state file, while it runs.
 last=0
-{
-  while kill -0 "$learner" 2>/dev/null; do
-    sleep 1
-    if ! _dead_node "$learner" learn; then  # a node ended before the session did
-      [ -f "$session/learner_state.json" ] || discard=1  # nothing learned: leave nothing
-      exit 2
-    fi
-    if [ $(( $(date +%s) - last )) -ge 30 ] && [ -f "$session/learner_state.json" ]; then
-      last=$(date +%s)
-      python -P -c 'import json,sys; t=json.load(open(sys.argv[1]))["trials"]; print(f"learn:   {len(t)} trips so far, {sum(x["purpose"] != "free" for x in t)} designed trials", flush=True)' \
-          "$session/learner_state.json" || true
-    fi
-  done
-  wait "$learner" || status=$?
-} 3>&2 2>/dev/null
+while kill -0 "$learner" 2>/dev/null; do
+  sleep 1
+  if ! dead_node "$learner" learn; then  # a node ended before the session did
+    [ -f "$session/learner_state.json" ] || discard=1  # nothing learned: leave nothing
+    exit 2
+  fi
+  if [ $(( $(date +%s) - last )) -ge 30 ] && [ -f "$session/learner_state.json" ]; then
+    last=$(date +%s)
+    python -P -c 'import json,sys; t=json.load(open(sys.argv[1]))["trials"]; print(f"learn:   {len(t)} trips so far, {sum(x["purpose"] != "free" for x in t)} designed trials", flush=True)' \
+        "$session/learner_state.json" || true
+  fi
+done
+wait "$learner" || status=$?
+loud_jobs
 if [ "$status" -ne 0 ]; then
   [ -f "$session/learner_state.json" ] || discard=1  # refused at start-up: leave nothing
   echo "learn: the learner node ended (exit $status): $(node_reason "$logs/learner.log")" >&2

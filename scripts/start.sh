@@ -92,7 +92,9 @@ settings="$(world_settings "${world[@]}")" || exit 2  # one line on stderr, noth
 world_story="${settings%%$'\n'*}"
 mapfile -t world_parameters < <(printf '%s\n' "$settings" | tail -n +2)
 if [ "$record" = 1 ]; then  # last: it creates the folder if it is missing
-  record_dir="$(check_arguments start folder="${record_dir:-$root/runs}")" || exit 2
+  record_dir="$(check_arguments start folder="${record_dir:-$root/runs}" logdir="$ROS_LOG_DIR")" || exit 2
+else
+  check_arguments start logdir="$ROS_LOG_DIR" >/dev/null || exit 2
 fi
 bin="$PENDULUM_ROS_PREFIX/lib/pendulum_ros"
 sim=false
@@ -152,6 +154,7 @@ echo "start: $mode graph, kick ${kick} rad/s at ${kick_time} s, ${duration} s, t
 echo "start: uncertainty: $world_story"
 logs="$ROS_LOG_DIR/start-$$"
 mkdir -p "$logs"
+quiet_jobs  # until the run has started: a node that dies is said once, by watch_nodes
 recorders=2  # the monitor and the markers node subscribe the sensor and ground truth too
 recorded=0   # recorders the controllers wait for on their command and event topics
 if [ "$record" = 1 ]; then
@@ -191,6 +194,7 @@ status=0
 # nothing but the plant ends the run: a controller that dies is stale to the plant, an
 # observer (recorder, monitor, markers) that dies must not disturb it (docs/graph.md).
 watch_nodes "$plant" start "$logs/plant.log" 'all sources ready\|^PLANT_SUMMARY' || { discard=1; exit 2; }
+loud_jobs
 wait_for_plant "$plant" "$logs/plant.log" || status=$?
 if [ "$status" -ne 0 ]; then
   grep -q '^PLANT_SUMMARY' "$logs/plant.log" || discard=1  # it never ran

@@ -46,9 +46,9 @@ START = [
     (['--table', '{d}/junk.bin'], ['--table', 'junk.bin', 'not UTF-8']),
     (['--table', '{d}/fifo'], ['--table', 'fifo', 'not a regular file']),
     (['--table', '{d}/dup.yaml'], ["dup.yaml:2:1: duplicate key 'protocols'"]),
-    (['--record-dir', '{d}/readonly'], ['--record-dir', 'readonly', 'cannot create a run there']),
-    (['--record-dir', '{d}/junk.bin'], ['--record-dir', 'junk.bin', 'cannot create a run there']),
-    (['--record-dir', '/proc/x'], ["--record-dir '/proc/x'", 'cannot create a run there']),
+    (['--record-dir', '{d}/readonly'], ['--record-dir', 'readonly', 'cannot create a file there']),
+    (['--record-dir', '{d}/junk.bin'], ['--record-dir', 'junk.bin', 'cannot create a file there']),
+    (['--record-dir', '/proc/x'], ["--record-dir '/proc/x'", 'cannot create a file there']),
     (['--kick', 'abc'], ["--kick 'abc': not a number"]),
     (['--kick', 'nan'], ["--kick 'nan': not a finite number"]),
     (['--kick', 'inf'], ["--kick 'inf': not a finite number"]),
@@ -71,6 +71,7 @@ START = [
     (['--bogus'], ['unknown option --bogus']),
     (['ROS_DOMAIN_ID=999'], ["ROS_DOMAIN_ID '999': expected a whole number in [0, 232]"]),
     (['ROS_DOMAIN_ID=abc'], ["ROS_DOMAIN_ID 'abc'"]),
+    (['ROS_LOG_DIR=/proc/x'], ["ROS_LOG_DIR '/proc/x': cannot create a file there"]),
 ]
 LEARN = [
     (['--range', 'abc-2'], ["--range 'abc-2': speed 'abc': not a number"]),
@@ -137,8 +138,9 @@ def run_case(case, folder: Path, ros_env: dict) -> dict:
     logs = folder / f'logs-{uuid.uuid4().hex[:8]}'
     logs.mkdir()
     env = {**ros_env, 'ROS_LOG_DIR': str(logs)}
-    if arguments and arguments[0].startswith('ROS_DOMAIN_ID='):
-        env['ROS_DOMAIN_ID'] = arguments[0].split('=', 1)[1]
+    if arguments and arguments[0].startswith('ROS_'):  # an environment variable's case
+        variable, value = arguments[0].split('=', 1)
+        env[variable] = value
         arguments = ['--no-record']
     elif script == 'start.sh' and '--record-dir' not in arguments:
         arguments = ['--no-record', *arguments]

@@ -19,6 +19,7 @@
 #                                        a bad one: one line on stderr, exit status 2
 #   track NAME LOG                       after starting a node in the background: watch it
 #   dead_node PID PROG                   the same check as watch_nodes, once, not waiting
+#   quiet_jobs, loud_jobs                before starting the nodes, after watching them
 #   watch_nodes PID PROG [LOG PATTERN]   wait for PID (the node whose end is the run's end)
 #                                        or until its LOG has a line matching PATTERN; if
 #                                        another tracked node ends first, print its
@@ -31,6 +32,7 @@
 #   table=FILE    a protocol table that loads (core.protocols.load_table); printed absolute
 #   name=NAME     a run's folder name: letters, digits, '.', '_', '-', not starting with '.'
 #   folder=DIR    a folder for runs: created if missing, and a file can be created in it
+#   logdir=DIR    the same for ROS_LOG_DIR (the nodes' logs)
 #   range=A-B     boundary speeds to learn, 0 <= A < B <= 50 rad/s; printed as A then B
 #   strategy=S    a learner strategy (bisect, paper, package.module:ClassName)
 #   seed=N        a whole number in [0, 2^31-1]
@@ -122,16 +124,17 @@ def check(kind, text):
         except PendulumError as error:
             raise Refused(f'--table: {error}') from None
         return [str(Path(text).resolve())]
-    if kind == 'folder':
+    if kind in ('folder', 'logdir'):
         folder = Path(text)
+        what = '--record-dir' if kind == 'folder' else 'ROS_LOG_DIR'
         try:
             folder.mkdir(parents=True, exist_ok=True)
             handle, probe = tempfile.mkstemp(prefix='.probe.', dir=folder)
         except OSError as error:
-            raise Refused(f'--record-dir {text!r}: cannot create a run there ({error.strerror})')
+            raise Refused(f'{what} {text!r}: cannot create a file there ({error.strerror})')
         os.close(handle)
         os.unlink(probe)
-        return [str(folder.resolve())]
+        return [str(folder.resolve())] if kind == 'folder' else []
     if kind == 'range':
         from pendulum_ros.core.errors import PendulumError
         from pendulum_ros.core.learning import LearnerConfig
@@ -186,14 +189,20 @@ node_reason() {
   printf '%s' "${line:-no message (see $log)}"
 }
 
-# dead_node MAIN PROG: if a tracked node other than MAIN has ended, print its one-line
-# reason and return 2; else return 0 at once. Its stderr is closed while it looks (bash
-# reports a job killed by a signal in a line of its own); the reason goes to fd 3.
-dead_node() {
-  _dead_node "$@" 3>&2 2>/dev/null
+# quiet_jobs / loud_jobs: around the part of a script where its nodes run. Bash reports
+# a background job killed by a signal in a line of its own on stderr, whenever it reaps
+# it; quiet_jobs keeps the script's stderr in fd 3 and sends fd 2 to /dev/null, so that
+# a dead node is said once, in watch_nodes' or dead_node's line (written to fd 3).
+quiet_jobs() {
+  exec 3>&2 2>/dev/null
+}
+loud_jobs() {
+  exec 2>&3
 }
 
-_dead_node() {
+# dead_node MAIN PROG: if a tracked node other than MAIN has ended, print its one-line
+# reason (to fd 3: call quiet_jobs first) and return 2; else return 0 at once.
+dead_node() {
   local main=$1 prog=$2 pid status reason
   for pid in "${!NODE_NAMES[@]}"; do
     [ "$pid" = "$main" ] && continue
@@ -212,10 +221,6 @@ _dead_node() {
 }
 
 watch_nodes() {
-  _watch_nodes "$@" 3>&2 2>/dev/null
-}
-
-_watch_nodes() {
   local main=$1 prog=$2 done_log=${3:-} done_pattern=${4:-} grace
   while kill -0 "$main" 2>/dev/null; do
     if [ -n "$done_log" ] && grep -qa "$done_pattern" "$done_log" 2>/dev/null; then
@@ -229,7 +234,7 @@ _watch_nodes() {
         [ -n "$done_log" ] && grep -qa "$done_pattern" "$done_log" 2>/dev/null && return 0
         sleep 0.1
       done
-      _dead_node "$main" "$prog" || return 2
+      dead_node "$main" "$prog" || return 2
     fi
     sleep 0.1
   done
