@@ -25,26 +25,27 @@ every exit coasts back with its energy. On the true plant neither need hold:
 * a trial with no burn that comes back too slow, or not at all, shows that no
   protocol catches its exit speed nor any slower one (a burn only removes
   energy): the learner's *floor* (:func:`too_slow_without_burn`); bins below it are
-  retired uncovered (:func:`retire_below_floor`). On the model's plant no such
+  retired uncovered (:func:`~.bins.retire_below_floor`). On the model's plant no such
   trial exists (an unburnt trip keeps its energy).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-import math
 
 import numpy as np
 
 from .catch_window import CatchWindow
 from .config import LearnerConfig
-from .trials import BinState, Trial
+from .trials import Trial
 from ..dynamics import angle_from_upright
 from ..sensing import Measurement
 
 SETTLED_ANGLE = 0.01  # rad from upright
 SETTLED_RATE = 0.05  # rad/s
-FLOOR_RESOLUTION = 0.01  # rad/s: a bin is split at the floor rounded up to this
+#: With the passage estimator the trigger fires on several samples near the edge, each
+#: replacing the last: samples this soon after a firing (ns) are the same exit, not a return.
+REFIRE_GAP_NS = 200_000_000
 
 
 @dataclass
@@ -81,26 +82,3 @@ def too_slow_without_burn(trial: Trial, window: CatchWindow) -> bool:
         and not trial.caught
         and (trial.stuck or (back is not None and back < window.low))
     )
-
-
-def retire_below_floor(
-    bins: list[BinState], state: BinState, floor: float, min_width: float
-) -> bool:
-    """
-    Retire or split a bin that reaches down to ``floor`` (rad/s); tell whether it changed.
-
-    A bin wholly below the floor rounded up to :data:`FLOOR_RESOLUTION` (or within
-    ``min_width`` above it) is done and uncovered; a wider one is split there, in
-    ``bins``, its slow part to be retired next.
-    """
-    split = round(math.ceil(floor / FLOOR_RESOLUTION - 1e-9) * FLOOR_RESOLUTION, 6)
-    if split > state.v_high - min_width + 1e-9:
-        state.done = True
-        state.protocol = None
-        state.uncatchable = True
-        return True
-    if split <= state.v_low:
-        return False
-    index = bins.index(state)
-    bins[index:index + 1] = [BinState(state.v_low, split), BinState(split, state.v_high)]
-    return True

@@ -35,11 +35,12 @@ from typing import Any
 
 import numpy as np
 
-from .acceptance import Judging, retire_below_floor, too_slow_without_burn
+from .acceptance import Judging, REFIRE_GAP_NS, too_slow_without_burn
+from .bins import retire_below_floor, split_finished_bin
 from .catch_window import CatchWindow
 from .config import LearnerConfig
-from .pump import pump_command
-from .recovery import recovery_schedule, Trip, trip_deadline_ns
+from .pump import BRAKE_RESERVE, pump_command
+from .recovery import boost_schedule, recovery_schedule, Trip, trip_deadline_ns
 from .state_file import (
     parse_state_document,
     read_state_file,
@@ -52,15 +53,11 @@ from .tables import burn_range, learned_table, merged_table, working_table
 from .trials import BinState, estimate_trial_cost, Trial, TrialPlan
 from ..controller import FeedforwardTrigger, Firing
 from ..dynamics import energy_error
+from ..estimator import EstimatorSettings
 from ..feedback import FeedbackController, FeedbackRegion
 from ..params import PendulumParams
 from ..protocols import ProtocolTable
 from ..sensing import Measurement
-
-#: The pump's brake reserve on a plant that is not the model (``distrust_model``): braking
-#: starts where 0.8 u_max would do, so an actuator gain down to 0.8 still brakes in time.
-BRAKE_RESERVE = 0.8
-
 
 #: A plan whose exit speed the pump has missed this many times in a row is given up
 #: (the bin stays unverified and is reported so) rather than tried forever.
@@ -82,7 +79,11 @@ class OnlineLearner:
     """
 
     def __init__(
-        self, params: PendulumParams, config: LearnerConfig, region: FeedbackRegion | None = None
+        self,
+        params: PendulumParams,
+        config: LearnerConfig,
+        region: FeedbackRegion | None = None,
+        settings: EstimatorSettings | None = None,
     ):
         self.params = params
         self.config = config
@@ -96,7 +97,8 @@ class OnlineLearner:
         self.plan: TrialPlan | None = None
         self.table = working_table(None, self.bins)
         self.table_version = 0
-        self.trigger = FeedforwardTrigger(params, self.table)  # mirror of the feedforward node
+        # Mirror of the feedforward node (its estimator settings; default the paper's rule).
+        self.trigger = FeedforwardTrigger(params, self.table, settings, self.region)
         self.trip: Trip | None = None
         self.recovery: list[tuple[int, float]] = []  # (t_ns, torque) switch points, out of view
         self.command = 0.0  # N m, held by the plant between messages
@@ -117,6 +119,18 @@ class OnlineLearner:
         # The mirror trigger sees the sample with the table the feedforward node
         # has now; a table changed by this sample applies from the next one.
         firing = self.trigger.on_sample(m).fired
+        estimator = self.trigger.estimator
+        feedback_command = None
+        if estimator is not None and estimator.estimate is not None:
+            feedback_command = self.feedback.command(*estimator.feedback_state(m))
+            m = Measurement(m.t_ns, estimator.estimate.theta, estimator.estimate.omega)
+        if estimator is not None and self.trip is not None and (
+            m.t_ns - self.trip.exit_sample.t_ns < REFIRE_GAP_NS
+        ):
+            # The passage trigger fires on several samples near the edge, each
+            # replacing the last: a sample this soon is the same exit, not a return.
+            self.trip = None
+            self.state_version += 1
         # A catch being judged that left view again (or never settled) is not one.
         judged_away = self.judging is not None and firing is not None
         if self.trip is not None:
@@ -138,6 +152,7 @@ class OnlineLearner:
                 self.params,
                 self.config.pump_tolerance,
                 BRAKE_RESERVE if self.config.distrust_model else 1.0,
+                feedback_command,
             )
         return self.command
 
@@ -150,9 +165,10 @@ class OnlineLearner:
 
     def command_at(self, t_ns: int) -> float:
         """Return the learner's command in force at ``t_ns`` (N m)."""
-        if self.recovery:
-            torque = 0.0
-            for switch, value in self.recovery:
+        schedule = self.recovery or (self.trip.boost if self.trip is not None else [])
+        if schedule:
+            torque = 0.0 if self.recovery else self.command
+            for switch, value in schedule:
                 if switch <= t_ns:
                     torque = value
             return torque
@@ -160,7 +176,8 @@ class OnlineLearner:
 
     def next_wakeup_ns(self, t_ns: int) -> int | None:
         """Return the earliest time after ``t_ns`` the learner acts without a sample."""
-        candidates = [s for s, _ in self.recovery if s > t_ns]
+        schedule = self.recovery or (self.trip.boost if self.trip is not None else [])
+        candidates = [s for s, _ in schedule if s > t_ns]
         if self.trip is not None and not self.recovery and self.trip.deadline_ns > t_ns:
             candidates.append(self.trip.deadline_ns)
         return min(candidates) if candidates else None
@@ -226,10 +243,11 @@ class OnlineLearner:
         params: PendulumParams,
         config: LearnerConfig,
         origin: str = 'learner state',
+        settings: EstimatorSettings | None = None,
     ) -> 'OnlineLearner':
         """Return a learner that continues from a :meth:`state_document` (``origin`` names it)."""
         trials, trip = parse_state_document(document, params, config, origin)
-        learner = cls(params, config)
+        learner = cls(params, config, settings=settings)
         for trial in trials:
             learner._record(trial)
         if trip is not None:  # the same trip, deadline and recovery as before the restart
@@ -262,7 +280,9 @@ class OnlineLearner:
                 continue
             plan = self.strategy.propose(state, self._rng())
             if plan is None:
-                self._maybe_split(state)
+                split_finished_bin(
+                    self.bins, state, self.strategy.verifies, self.config.min_bin_width
+                )
         self.plan = plan
         # When every bin is done the trigger gets the learned (merged) table: it is
         # what the session produced, and it catches whatever the last trial left.
@@ -271,28 +291,6 @@ class OnlineLearner:
             self.table = table
             self.table_version += 1
             self.trigger.set_table(table)
-
-    def _maybe_split(self, state: BinState) -> None:
-        """
-        Split a finished bin where its strategy asks, or in two if its verification failed.
-
-        Halves are not made narrower than ``min_bin_width``.
-        """
-        if not state.done:
-            return
-        if state.split_at is not None:
-            middle = state.split_at
-        elif self.strategy.verifies and not state.verified and state.protocol is not None:
-            if state.v_high - state.v_low < 2 * self.config.min_bin_width - 1e-9:
-                return
-            middle = round(0.5 * (state.v_low + state.v_high), 6)
-        else:
-            return
-        index = self.bins.index(state)
-        self.bins[index:index + 1] = [
-            BinState(state.v_low, middle),
-            BinState(middle, state.v_high),
-        ]
 
     def _open_trip(self, m: Measurement, firing: Firing, free: bool = False) -> None:
         plan = None if free else self.plan  # free: fired with a table of a trial now stored
@@ -304,6 +302,9 @@ class OnlineLearner:
         deadline = trip_deadline_ns(m, firing, self.params, self.config, self.window.edge)
         energy_out = float(energy_error(m.theta, m.omega, self.params))
         self.trip = Trip(firing, m, energy_out, plan, deadline)
+        if self.config.distrust_model and plan is None and self.plan is not None:
+            target = self.window.exit_energy(self.plan.target_speed)
+            self.trip.boost = boost_schedule(m, firing, self.params, target)
         self.state_version += 1
 
     def _close_trip(self, m: Measurement) -> None:

@@ -36,6 +36,9 @@ AT_REST_SPEED = 0.05  # rad/s: slower than this the pendulum is taken as at rest
 NEAR_TOP_ANGLE = 0.1  # rad from upright: the pendulum is near the top
 UPRIGHT_ANGLE = 0.05  # rad from upright: close enough to push off the planned way
 UPRIGHT_SPEED = 0.1  # rad/s: slow enough to push off the planned way
+#: The brake reserve on a plant that is not the model (``LearnerConfig.distrust_model``):
+#: braking starts where 0.8 u_max would do, so a gain down to 0.8 still brakes in time.
+BRAKE_RESERVE = 0.8
 
 
 def pump_command(
@@ -46,6 +49,7 @@ def pump_command(
     params: PendulumParams,
     tolerance: float,
     brake_reserve: float = 1.0,
+    feedback_command: float | None = None,
 ) -> float:
     """
     Return the learner's relative command (N m) that steers toward the plan's exit energy.
@@ -58,8 +62,11 @@ def pump_command(
     ``brake_reserve`` (<= 1) starts braking where ``brake_reserve`` u_max would
     just remove the excess by the edge: below 1 leaves room for an actuator that
     gives less than it is told (the later samples then brake less).
+    ``feedback_command`` (N m): what the feedback node commands, when it does not act
+    on ``m`` itself (a filtered feedback); default ``feedback.command`` of ``m``.
     """
-    feedback_command = feedback.command(m.theta, m.omega)
+    if feedback_command is None:
+        feedback_command = feedback.command(m.theta, m.omega)
     if plan is None:
         return 0.0  # done: leave the pendulum to feedback
     target = window.exit_energy(plan.target_speed)

@@ -24,7 +24,7 @@ energy in phase with the predicted velocity until the pendulum must come back.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 import math
 
 from .config import LearnerConfig
@@ -38,6 +38,9 @@ RECOVERY_HORIZON_NS = 20_000_000_000  # ns: the longest recovery planned
 BLIND_WAIT_NS = 2_000_000_000  # ns after a dead-reckoned recovery before the blind holds
 BLIND_HOLD_NS = 3_000_000_000  # ns of each blind constant-torque hold (about one swing)
 BLIND_HOLDS = 20  # holds, alternating in sign, before the recovery gives up
+BOOST_CLEARANCE = 0.5  # rad: a boost out of view stops this far before the window
+BOOST_SHORTFALL = 0.5  # J short of the plan's exit energy before a free trip is boosted
+BOOST_EXTRA = 0.3  # J above the plan's exit energy that a boost aims at
 
 
 @dataclass
@@ -50,6 +53,7 @@ class Trip:
     plan: TrialPlan | None  # None: a free trip
     deadline_ns: int  # overdue when no sample has come by then
     recovery_from_ns: int | None = None  # when the recovery was planned (it is a function of this)
+    boost: list[tuple[int, float]] = field(default_factory=list)  # (t_ns, N m) switch points
 
 
 def burn_torque_at(firing: Firing, t_ns: int) -> float:
@@ -159,3 +163,44 @@ def recovery_schedule(
             k_ns += BLIND_HOLD_NS
         schedule.append((k_ns, 0.0))
     return schedule
+
+
+def boost_schedule(
+    exit_sample: Measurement, firing: Firing, params: PendulumParams, planned_energy: float
+) -> list[tuple[int, float]]:
+    """
+    Return a free trip's energy boost out of view: (t_ns, torque N m) switch points.
+
+    Only for an unburnt exit :data:`BOOST_SHORTFALL` J or more short of the plan's
+    exit energy ``planned_energy``; the boost aims :data:`BOOST_EXTRA` J above it
+    (the pump in view brakes the rest).
+
+    On a lossy plant the pump in view adds at most u_max times the window's width
+    per pass, which friction may take again out of view: fast exits are then out of
+    the pump's reach. Out of view a torque along theta' adds energy whatever the
+    phase (theta' keeps its sign on the way round), so the learner pushes along the
+    exit direction from the crossing until the dead-reckoned energy error reaches
+    that, stopping :data:`BOOST_CLEARANCE` rad before the far edge of the window at
+    the latest.
+    """
+    energy_out = float(energy_error(exit_sample.theta, exit_sample.omega, params))
+    if firing.burns or energy_out >= planned_energy - BOOST_SHORTFALL:
+        return []
+    target_energy = planned_energy + BOOST_EXTRA
+    torque = firing.direction * params.max_torque
+    theta, omega = exit_sample.theta, exit_sample.omega
+    dt_ns = params.control_period_ns
+    k_ns = exit_sample.t_ns
+    start = firing.crossing_time_ns
+    limit = exit_sample.t_ns + RECOVERY_HORIZON_NS
+    while k_ns < limit:
+        pushing = k_ns >= start
+        if pushing and float(energy_error(theta, omega, params)) >= target_energy:
+            break
+        ahead = (exit_sample.theta + firing.direction * 2.0 * math.pi) - theta
+        if firing.direction * ahead < 2.0 * params.visible_half_width + BOOST_CLEARANCE:
+            break  # nearly back at the window's far edge
+        theta, omega = rk4_step(theta, omega, torque if pushing else 0.0, params)
+        k_ns += dt_ns
+    end = max(k_ns, start)
+    return [(start, torque), (end, 0.0)] if end > start else []

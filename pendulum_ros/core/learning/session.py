@@ -38,6 +38,7 @@ from .config import LearnerConfig
 from .learner import OnlineLearner
 from .session_end import SessionEnd
 from ..controller import applied_torque, FeedforwardTrigger
+from ..estimator import EstimatorSettings
 from ..feedback import FeedbackController
 from ..params import PendulumParams
 from ..plant import Plant
@@ -70,6 +71,7 @@ def run_learning_session(
     initial_state: tuple[float, float] = (math.pi, 0.0),
     restart: Callable[[OnlineLearner, int], bool] | None = None,
     uncertainty: Uncertainty | None = None,
+    settings: EstimatorSettings | None = None,
 ) -> LearningSessionResult:
     """
     Learn from rest upright until every bin is done (or ``max_sim_time`` s).
@@ -84,11 +86,14 @@ def run_learning_session(
     none: the plant is the model) is the true plant the session learns on
     (:class:`~pendulum_ros.core.world.UncertainWorld`): the learner, the feedback
     and the trigger get only its delivered samples (noisy, late, possibly lost),
-    each in order, and keep the model ``params`` as their belief.
+    each in order, and keep the model ``params`` as their belief. ``settings``
+    (default: the paper's last-sample rule) are the trigger's estimator settings
+    (:class:`~pendulum_ros.core.estimator.EstimatorSettings`), the learner's mirror
+    trigger's too; with ``feedback_filter`` the feedback acts on the estimate.
     """
-    learner = learner or OnlineLearner(params, config)
+    learner = learner or OnlineLearner(params, config, settings=settings)
     feedback = FeedbackController(params, learner.region)
-    trigger = FeedforwardTrigger(params, learner.table)
+    trigger = FeedforwardTrigger(params, learner.table, settings, learner.region)
     table_version = learner.table_version
     plant = Plant(params, initial_state, uncertainty=uncertainty)
     feedback_command = 0.0
@@ -102,12 +107,15 @@ def run_learning_session(
         t_ns = plant.t_ns
         if restart is not None and restart(learner, t_ns):
             document = json.loads(json.dumps(learner.state_document()))  # the file's format
-            learner = OnlineLearner.from_document(document, params, config)
+            learner = OnlineLearner.from_document(document, params, config, settings=settings)
         plant.begin_tick()
         ended = False
         for m in plant.delivered:  # late samples can arrive together: each in order
-            feedback_command = feedback.command(m.theta, m.omega)
-            trigger.on_sample(m)
+            trigger.on_sample(m, t_ns)
+            state = (m.theta, m.omega)
+            if trigger.estimator is not None:
+                state = trigger.estimator.feedback_state(m)
+            feedback_command = feedback.command(*state)
             learner_command = learner.on_sample(m)
             if learner.table_version != table_version:
                 trigger.set_table(learner.table)
