@@ -47,7 +47,7 @@ def test_the_bob_hangs_down_at_zero_and_stands_up_at_pi(theta, expected):
 
 
 def angle_of(point):
-    """The pendulum angle (rad, [0, 2 pi)) of an x-z point: x = sin, z = -cos."""
+    """Return the pendulum angle (rad, [0, 2 pi)) of an x-z point: x = sin, z = -cos."""
     return math.atan2(point[0], -point[1]) % (2 * math.pi)
 
 
@@ -94,7 +94,7 @@ def test_phases_of_a_kicked_swing_round_and_catch():
         (math.pi, 0.0, False, 'caught'),
     ]
     assert [tracker.update(t, w, b) for t, w, b, _ in trajectory] == [e for *_, e in trajectory]
-    assert set(e for *_, e in trajectory) == set(PHASES)
+    assert {e for *_, e in trajectory} == set(PHASES)
     # back in view but outside the feedback region (too fast) is in view, not caught
     assert PhaseTracker(PARAMS).update(math.pi, 5.0, False) == 'in view'
 

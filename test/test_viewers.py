@@ -28,9 +28,11 @@ import math
 import os
 from pathlib import Path
 import re
+import signal
 import struct
 import subprocess
 import sys
+import threading
 
 import numpy as np
 from pendulum_ros.cli import main
@@ -46,7 +48,13 @@ BOB_RED = np.array([217, 26, 26])
 
 
 @pytest.fixture(scope='module')
-def recorded(tmp_path_factory, isolated_ros_world):
+def watched_run(tmp_path_factory, isolated_ros_world):
+    """
+    Record a start.sh run while ``live-view`` serves the graph to a WebSocket client.
+
+    Return the run folder and what the client received while the graph ran
+    (topic -> decoded messages).
+    """
     from conftest import fresh_domain_id
 
     folder = tmp_path_factory.mktemp('viewers')
@@ -54,24 +62,56 @@ def recorded(tmp_path_factory, isolated_ros_world):
         **os.environ,
         'ROS_DOMAIN_ID': str(fresh_domain_id()),
         'ROS_LOG_DIR': str(folder / 'log'),
+        'PYTHONUNBUFFERED': '1',
     }
-    done = subprocess.run(
-        [
-            str(ROOT / 'scripts' / 'start.sh'),
-            '--duration',
-            str(DURATION),
-            '--record-dir',
-            str(folder),
-            '--name',
-            'run',
-        ],
+    server = subprocess.Popen(
+        [sys.executable, '-m', 'pendulum_ros.cli', 'live-view', '--port', '0'],
         env=env,
-        capture_output=True,
+        stderr=subprocess.PIPE,
         text=True,
-        timeout=180,
     )
-    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
-    return folder / 'run'
+    client = None
+    try:
+        client = ServedMessages(server_port(server), {'/pendulum/markers'})
+        done = subprocess.run(
+            [
+                str(ROOT / 'scripts' / 'start.sh'),
+                '--duration',
+                str(DURATION),
+                '--record-dir',
+                str(folder),
+                '--name',
+                'run',
+            ],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=180,
+        )
+        assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
+        served = client.stop()
+        server.send_signal(signal.SIGINT)
+        assert server.wait(timeout=30) == 0  # Ctrl-C ends it cleanly
+    finally:
+        if client is not None:
+            client.stop()
+        server.kill()
+        server.wait()
+    return folder / 'run', served
+
+
+@pytest.fixture(scope='module')
+def recorded(watched_run):
+    return watched_run[0]
+
+
+def server_port(server: subprocess.Popen) -> int:
+    """Read the server's lines until the one naming its address; return the port."""
+    for line in server.stderr:
+        found = re.search(r'on ws://127\.0\.0\.1:(\d+)', line)
+        if found:
+            return int(found.group(1))
+    raise AssertionError(f'live-view ended without serving (exit {server.wait()})')
 
 
 def rosbags_messages(run: Path) -> dict[str, list]:
@@ -176,40 +216,88 @@ def test_every_topic_and_path_of_the_foxglove_layout_decodes_with_both_readers(r
         assert sorted(values) == sorted(expected), path  # same values; file order vs log order
 
 
-def served_messages(port: int, topics: set[str], wanted: int) -> dict[str, list]:
-    """Subscribe ``topics`` of a Foxglove WebSocket server; return the decoded CDR payloads."""
-    from rosbags.typesys import get_typestore, Stores
-    import websockets
+class ServedMessages:
+    """
+    A Foxglove WebSocket client in a thread: subscribes ``topics``, decodes what arrives.
 
-    store = get_typestore(Stores.ROS2_JAZZY)
+    It subscribes each channel of those topics as the server advertises it and
+    decodes the CDR payloads with rosbags. :meth:`stop` (or ``wanted`` messages in
+    all) ends it and returns topic -> decoded messages.
+    """
 
-    async def client():
-        got: dict[str, list] = {}
-        async with websockets.connect(
-            f'ws://127.0.0.1:{port}', subprotocols=['foxglove.sdk.v1']
-        ) as socket:
-            subscribed = {}
-            while sum(len(v) for v in got.values()) < wanted:
-                frame = await asyncio.wait_for(socket.recv(), 30)
-                if isinstance(frame, str):
-                    text = json.loads(frame)
-                    if text.get('op') != 'advertise':
+    def __init__(self, port: int, topics: set[str], wanted: int | None = None):
+        from rosbags.typesys import get_typestore, Stores
+
+        self.port, self.topics, self.wanted = port, topics, wanted
+        self.store = get_typestore(Stores.ROS2_JAZZY)
+        self.got: dict[str, list] = {}
+        self.done = threading.Event()
+        self.error = None
+        self.thread = threading.Thread(target=lambda: asyncio.run(self.client()), daemon=True)
+        self.thread.start()
+
+    def count(self) -> int:
+        return sum(len(v) for v in self.got.values())
+
+    async def client(self):
+        import websockets
+
+        try:
+            async with websockets.connect(
+                f'ws://127.0.0.1:{self.port}', subprotocols=['foxglove.sdk.v1']
+            ) as socket:
+                subscribed = {}
+                while not self.done.is_set():
+                    try:
+                        frame = await asyncio.wait_for(socket.recv(), 0.2)
+                    except asyncio.TimeoutError:
                         continue
-                    requests = []
-                    for channel in text['channels']:
-                        if channel['topic'] in topics and channel['encoding'] == 'cdr':
-                            number = len(subscribed) + 1
-                            subscribed[number] = channel
-                            requests.append({'id': number, 'channelId': channel['id']})
-                    await socket.send(json.dumps({'op': 'subscribe', 'subscriptions': requests}))
-                elif frame[0] == 1:  # message data: opcode, subscription id, log time, payload
-                    number, _ = struct.unpack_from('<IQ', frame, 1)
-                    channel = subscribed[number]
-                    decoded = store.deserialize_cdr(bytes(frame[13:]), channel['schemaName'])
-                    got.setdefault(channel['topic'], []).append(decoded)
-        return got
+                    if isinstance(frame, str):
+                        await self.on_text(socket, json.loads(frame), subscribed)
+                    elif frame[0] == 1:  # message data: opcode, subscription, log time, CDR
+                        number, _ = struct.unpack_from('<IQ', frame, 1)
+                        channel = subscribed[number]
+                        decoded = self.store.deserialize_cdr(
+                            bytes(frame[13:]), channel['schemaName']
+                        )
+                        self.got.setdefault(channel['topic'], []).append(decoded)
+                        if self.wanted is not None and self.count() >= self.wanted:
+                            self.done.set()
+        except Exception as error:  # noqa: B902 - handed to the test thread by stop()
+            self.error = error
 
-    return asyncio.run(client())
+    async def on_text(self, socket, text: dict, subscribed: dict) -> None:
+        if text.get('op') != 'advertise':
+            return
+        requests = []
+        for channel in text['channels']:
+            if channel['topic'] in self.topics and channel['encoding'] == 'cdr':
+                number = len(subscribed) + 1
+                subscribed[number] = channel
+                requests.append({'id': number, 'channelId': channel['id']})
+        if requests:
+            await socket.send(json.dumps({'op': 'subscribe', 'subscriptions': requests}))
+
+    def stop(self, timeout: float = 60.0) -> dict[str, list]:
+        self.thread.join(timeout if self.wanted is not None else 0.0)
+        self.done.set()
+        self.thread.join(10.0)
+        if self.error is not None:
+            raise self.error
+        return self.got
+
+
+def test_live_view_serves_the_running_graph_to_a_websocket_client(watched_run, messages):
+    _, served = watched_run
+    markers = served.get('/pendulum/markers', [])
+    truth = {stamp(m.header): m.position[0] for _, m in messages['/pendulum/ground_truth']}
+    recorded_stamps = [stamp(m.markers[0].header) for _, m in messages['/pendulum/markers']]
+    stamps = [stamp(m.markers[0].header) for m in markers]
+    assert len(markers) >= len(recorded_stamps) // 2  # the client joins as topics appear
+    assert stamps == recorded_stamps[len(recorded_stamps) - len(stamps):]  # then every one
+    for array, t in zip(markers, stamps):
+        bob = next(m for m in array.markers if m.ns == 'bob').pose.position
+        assert (bob.x, bob.z) == pytest.approx((math.sin(truth[t]), -math.cos(truth[t])))
 
 
 def test_live_view_plays_the_recording_to_a_websocket_client(recorded, messages, ros_env):
@@ -231,9 +319,8 @@ def test_live_view_plays_the_recording_to_a_websocket_client(recorded, messages,
         text=True,
     )
     try:
-        line = server.stderr.readline()
-        port = int(re.search(r'ws://127\.0\.0\.1:(\d+)', line).group(1))
-        got = served_messages(port, {'/pendulum/markers', '/joint_states'}, 200)
+        client = ServedMessages(server_port(server), {'/pendulum/markers', '/joint_states'}, 200)
+        got = client.stop()
         assert server.wait(timeout=60) == 0  # --once: one pass, then it ends by itself
     finally:
         server.kill()
@@ -251,34 +338,20 @@ def test_live_view_plays_the_recording_to_a_websocket_client(recorded, messages,
     ]
 
 
-def test_live_view_refuses_a_port_in_use_in_one_line(recorded, ros_env):
+def test_live_view_refuses_a_port_in_use_in_one_line(recorded, capsys):
     import socket
 
     with socket.socket() as taken:
         taken.bind(('127.0.0.1', 0))
         taken.listen()
         port = taken.getsockname()[1]
-        done = subprocess.run(
-            [
-                sys.executable,
-                '-m',
-                'pendulum_ros.cli',
-                'live-view',
-                str(recorded),
-                '--port',
-                str(port),
-            ],
-            env=ros_env,
-            capture_output=True,
-            text=True,
-            timeout=60,
-        )
-    assert done.returncode == 2
-    assert done.stderr.count('\n') == 1 and f'cannot serve on 127.0.0.1:{port}' in done.stderr
+        assert main(['live-view', str(recorded), '--port', str(port)]) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and f'cannot serve on 127.0.0.1:{port}' in err
 
 
 def bob_angle(frame: np.ndarray, color: np.ndarray) -> float | None:
-    """The pendulum angle (rad) of the bob of ``color`` in an RGB frame, from the pivot."""
+    """Return the pendulum angle (rad) of the bob of ``color`` in an RGB frame, about the pivot."""
     left = frame[:, : int(0.38 * frame.shape[1])].astype(int)
     bob = np.argwhere(np.abs(left - color).sum(axis=2) < 40)
     if len(bob) < 20:

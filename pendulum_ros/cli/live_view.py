@@ -144,8 +144,9 @@ def serve_run(args: argparse.Namespace) -> int:
     if not messages:
         raise UsageError(f'pendulum-ros live-view: error: {mcap.path}: the run has no messages')
     listener = first_subscription_listener()
-    server = start_server(args.host, args.port, listener)
+    server = None
     try:
+        server = start_server(args.host, args.port, listener)
         channels = {}
         for channel in mcap.channels.values():
             schema = mcap.definition_of(channel)
@@ -161,7 +162,8 @@ def serve_run(args: argparse.Namespace) -> int:
             if args.once:
                 break
     finally:
-        server.stop()
+        if server is not None:
+            server.stop()
     return truncation_status(mcap, 'pendulum-ros live-view')
 
 
@@ -182,13 +184,12 @@ def play(server, channels: dict, messages, speed: float) -> None:
 
 
 def serve_graph(args: argparse.Namespace) -> int:
-    """Serve every topic of the running graph (this ROS domain) until Ctrl-C."""
+    """Serve every topic of the running graph (this ROS domain) until Ctrl-C; return 0."""
     import rclpy
 
     from ..nodes.graph_tap import GraphTap, spin_tap
-    from ..nodes.lifecycle import init_rclpy
+    from ..nodes.lifecycle import init_rclpy, stop_requested
 
-    server = start_server(args.host, args.port)
     channels = {}
 
     def on_topic(topic: str, type_name: str, definition: str) -> None:
@@ -196,19 +197,22 @@ def serve_graph(args: argparse.Namespace) -> int:
         print(f'live-view: serving {topic} [{type_name}]', file=sys.stderr, flush=True)
 
     def on_message(topic: str, data: bytes) -> None:
-        now = time.time_ns()
-        channels[topic].log(bytes(data), log_time=now)
+        channels[topic].log(bytes(data), log_time=time.time_ns())
 
-    init_rclpy(own_signals=False)
-    tap = None
+    # Ctrl-C or SIGTERM from here on: a flag the loop reads, then a clean end (the
+    # server's threads would keep the process alive if a KeyboardInterrupt skipped its stop).
+    init_rclpy(own_signals=True)
+    server = tap = None
     try:
+        server = start_server(args.host, args.port)
         tap = GraphTap(on_topic, on_message)
         announce(server, args.host, 'the running graph')
-        spin_tap(tap, stop=lambda: not rclpy.ok())
+        spin_tap(tap, stop=lambda: stop_requested() or not rclpy.ok())
     finally:
         if tap is not None:
             tap.destroy_node()
-        server.stop()
+        if server is not None:
+            server.stop()
         if rclpy.ok():
             rclpy.shutdown()
     return 0
