@@ -139,8 +139,3 @@ class ProtocolChoice(gym.Wrapper, gym.utils.RecordConstructorArgs):
         measurement = self.measurement(observation)
         t_ns = self.tick * self.params.control_period_ns
         return self.controller.update(t_ns, measurement).torque
-
-
-def protocol_choice_env(**kwargs) -> ProtocolChoice:
-    """Return ``SensorDeniedPendulum-v0`` in :class:`ProtocolChoice` (kwargs: the env's)."""
-    return ProtocolChoice(gym.make('SensorDeniedPendulum-v0', **kwargs))
