@@ -46,7 +46,8 @@ START = [
     (['--table', '{d}/junk.bin'], ['--table', 'junk.bin', 'not UTF-8']),
     (['--table', '{d}/fifo'], ['--table', 'fifo', 'not a regular file']),
     (['--table', '{d}/dup.yaml'], ["dup.yaml:2:1: duplicate key 'protocols'"]),
-    (['--record-dir', '{d}/readonly'], ['--record-dir', 'readonly', 'cannot create a file there']),
+    (['--record-dir', '{ro}'], ['--record-dir', '{ro}', 'cannot create a file there']),
+    (['--record-dir', '/sys/pendulum_ros'], ["'/sys/pendulum_ros'", 'cannot create']),
     (['--record-dir', '{d}/junk.bin'], ['--record-dir', 'junk.bin', 'cannot create a file there']),
     (['--record-dir', '/proc/x'], ["--record-dir '/proc/x'", 'cannot create a file there']),
     (['--kick', 'abc'], ["--kick 'abc': not a number"]),
@@ -125,11 +126,20 @@ def inputs(tmp_path_factory):
     readonly.mkdir()
     readonly.chmod(0o555)
     if os.geteuid() == 0:  # root writes through permissions: make it immutable instead
-        subprocess.run(['chattr', '+i', str(readonly)], check=True)
+        subprocess.run(['chattr', '+i', str(readonly)], check=False, capture_output=True)
+    try:  # a file system without chattr (tmpfs): sysfs refuses new files even to root
+        (readonly / 'probe').touch()
+        (readonly / 'probe').unlink()
+        READ_ONLY['path'] = '/sys/kernel/pendulum_ros'
+    except OSError:
+        READ_ONLY['path'] = str(readonly)
     yield folder
     if os.geteuid() == 0:
-        subprocess.run(['chattr', '-i', str(readonly)], check=False)
+        subprocess.run(['chattr', '-i', str(readonly)], check=False, capture_output=True)
     readonly.chmod(0o755)
+
+
+READ_ONLY = {'path': ''}  # the read-only folder of the --record-dir case (set by inputs)
 
 
 def run_case(case, folder: Path, ros_env: dict) -> dict:
@@ -146,7 +156,9 @@ def run_case(case, folder: Path, ros_env: dict) -> dict:
         arguments = ['--no-record', *arguments]
     if script == 'learn.sh' and '--name' not in arguments and arguments[-1:] != ['--range']:
         arguments = [*arguments, '--name', f'hostile_{STAMP}']
-    arguments = [a.replace('{d}', str(folder)) for a in arguments]
+    arguments = [
+        a.replace('{d}', str(folder)).replace('{ro}', READ_ONLY['path']) for a in arguments
+    ]
     started = time.monotonic()
     done = subprocess.run(
         [str(SCRIPTS / script), *arguments],
@@ -189,7 +201,8 @@ def test_a_hostile_argument_is_refused_before_anything_starts(case, results, inp
     lines = [line for line in stderr.splitlines() if not line.startswith('setup: ')]
     assert len(lines) == 1 and lines[0].startswith(PREFIX[script]), stderr
     for word in words:
-        assert word.replace('{d}', str(inputs)) in lines[0], (word, lines[0])
+        word = word.replace('{d}', str(inputs)).replace('{ro}', READ_ONLY['path'])
+        assert word in lines[0], (word, lines[0])
     assert 'Traceback' not in stderr
     assert 'graph' not in outcome['stdout'] and 'learn: bisect' not in outcome['stdout']
     assert outcome['logs'] == []  # no node wrote a log: nothing was started
