@@ -62,7 +62,7 @@ def test_a_learned_table_on_a_mismatched_plant_beats_the_offline_table_there():
     assert learned >= 0.99  # ... the table learned on it does not
 
 
-def test_speeds_a_lossy_plant_cannot_bring_back_are_retired_after_a_no_burn_trial_and_none_catches():
+def test_speeds_a_lossy_plant_cannot_bring_back_are_retired_after_a_no_burn_trial():
     # With friction 0.05 N m s/rad a slow exit loses more energy out of view than it has
     # above the window's edge: the learner sees it not come back without a burn, recovers
     # it, and retires every bin at or below that speed uncovered.
