@@ -173,3 +173,30 @@ def test_a_domain_is_leased_once_and_held_by_every_process_of_its_graph(tmp_path
     lease.release()
     assert time.monotonic() - start < 20
     assert not domain_taken(lease.domain_id, tmp_path)
+
+
+def test_a_graph_that_meets_another_graph_in_its_domain_runs_on_another(tmp_path, monkeypatch):
+    from pendulum_ros.sweep import graph
+
+    monkeypatch.setenv(graph.DOMAIN_DIR_VARIABLE, str(tmp_path / 'locks'))
+    tried = tmp_path / 'tried'
+    script = tmp_path / 'fake_start.sh'
+    script.write_text(
+        '#!/bin/bash\n'
+        f'echo "domain $ROS_DOMAIN_ID"\n'
+        f'if [ ! -e {tried} ]; then touch {tried}\n'
+        '  echo "plant: error: another plant publishes /pendulum/ground_truth: two graphs in '
+        'one domain would steer each other"; exit 2\nfi\n'
+        'echo \'plant: {"ticks": 10, "samples": 3, "stale": [], "final_state": '
+        '{"theta": 3.141592653589793, "omega": 0.0}, "final_theta_unwrapped": 3.14159}\'\n'
+    )
+    script.chmod(0o755)
+    monkeypatch.setattr(graph, 'script_command', lambda values, folder: ([str(script)], None))
+    folder = tmp_path / 'cell'
+    folder.mkdir()
+    figures = graph.run_graph({'scenario': 'start'}, folder, timeout=60)
+    first = (folder / 'collision-1.log').read_text()
+    assert 'two graphs in one domain' in first
+    assert figures['ticks'] == 10 and figures['caught'] is True and figures['revolutions'] == 0
+    assert f'domain {figures["domain_id"]}\n' in (folder / 'script.log').read_text()
+    assert f'domain {figures["domain_id"]}\n' not in first  # another domain the second time

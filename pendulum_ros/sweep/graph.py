@@ -57,6 +57,8 @@ from ..core.uncertainty import Uncertainty
 #: collide with ephemeral ports on Linux).
 DOMAIN_POOL = range(1, 102)
 DOMAIN_DIR_VARIABLE = 'PENDULUM_ROS_DOMAIN_DIR'
+DOMAIN_ATTEMPTS = 3  # domains a graph cell tries when its plant finds another graph there
+DOMAIN_COLLISION_SIGNS = ('two graphs in one domain', 'a second graph or a second node')
 ROOT = Path(__file__).resolve().parent.parent.parent
 START_FIGURES = ('caught', 'revolutions', 'final_theta', 'final_omega', 'samples', 'ticks')
 LEARN_FIGURES = (
@@ -291,16 +293,48 @@ def start_figures(output: str) -> dict:
     }
 
 
+def collided(error: RuntimeError) -> bool:
+    """Tell whether a script failed because its plant found another graph in its domain."""
+    return any(sign in str(error) for sign in DOMAIN_COLLISION_SIGNS)
+
+
 def run_graph(values: dict, folder: Path, timeout: float) -> dict:
-    """Run the cell's graph on a leased domain; return its figures and ``domain_id``."""
-    command, session = script_command(values, folder)
-    lease = lease_domain()
+    """
+    Run the cell's graph on a leased domain; return its figures and ``domain_id``.
+
+    A graph started by anything but a sweep (a test, a hand-started script)
+    may hold a domain of the pool without its lock; the plant refuses to run
+    beside it. Then the run is tried again on another domain (at most
+    :data:`DOMAIN_ATTEMPTS` in all, within the cell's timeout); the refused
+    attempt's output is kept as ``collision-N.log``.
+    """
+    deadline = time.monotonic() + timeout
+    refused: list[DomainLease] = []  # held until the cell ends, so never leased again here
     try:
-        output = run_script(command, folder, lease, timeout)
+        for attempt in range(1, DOMAIN_ATTEMPTS + 1):
+            command, session = script_command(values, folder)
+            lease = lease_domain()
+            try:
+                output = run_script(command, folder, lease, max(deadline - time.monotonic(), 1.0))
+            except RuntimeError as error:
+                if not collided(error) or attempt == DOMAIN_ATTEMPTS:
+                    lease.release()
+                    raise
+                refused.append(lease)
+                os.replace(folder / 'script.log', folder / f'collision-{attempt}.log')
+                shutil.rmtree(folder / 'logs', ignore_errors=True)
+                shutil.rmtree(folder / 'run', ignore_errors=True)
+                if session is not None:
+                    shutil.rmtree(session, ignore_errors=True)
+                continue
+            finally:
+                if session is not None and session.is_dir():
+                    shutil.move(str(session), str(folder / 'session'))
+            lease.release()
+            break
     finally:
-        lease.release()
-        if session is not None and session.is_dir():
-            shutil.move(str(session), str(folder / 'session'))
+        for taken in refused:
+            taken.release()
     if session is None:
         figures = start_figures(output)
     else:
