@@ -457,3 +457,18 @@ def test_animate_refuses_bad_input_in_one_line_and_writes_nothing(
     err = capsys.readouterr().err
     assert message in err and err.count('\n') == 1
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_markers_node_refuses_a_bad_rate_in_one_line(ros_env):
+    from graph_harness import EXECUTABLES
+
+    done = subprocess.run(
+        [str(EXECUTABLES / 'markers'), '--ros-args', '-p', 'rate:=0.0'],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert done.returncode == 2
+    assert done.stderr.count('\n') == 1 and done.stderr.startswith('markers: error: ')
+    assert 'rate' in done.stderr and 'Min: 1.0, Max: 1000.0' in done.stderr
