@@ -172,8 +172,17 @@ story=$!
 # The outcome the scenario should have: the in-process reference of the same options.
 reference_options=()
 for setting in "${world[@]}"; do reference_options+=("--${setting%%=*}" "${setting#*=}"); done
-"$bin/pendulum-ros" simulate --table "$table" --kick "$kick" --kick-time "$kick_time" \
-    --duration "$duration" "${reference_options[@]}" >"$logs/reference.out" 2>&1 &
+(  # in a watcher that ends it if this script is killed (it is no node: no parent-death signal)
+  "$bin/pendulum-ros" simulate --table "$table" --kick "$kick" --kick-time "$kick_time" \
+      --duration "$duration" "${reference_options[@]}" >"$logs/reference.out" 2>&1 &
+  simulate=$!
+  trap 'kill -TERM "$simulate" 2>/dev/null; exit 143' TERM
+  while kill -0 "$simulate" 2>/dev/null; do
+    kill -0 $$ 2>/dev/null || { kill -TERM "$simulate"; break; }
+    sleep 0.2
+  done
+  wait "$simulate" 2>/dev/null
+) &
 reference=$!; pids+=("$reference")
 # The pendulum for RViz and Foxglove (/pendulum/markers, 50 Hz of sim time); docs/viewing.md.
 "$bin/markers" --ros-args -p use_sim_time:=$sim >"$logs/markers.log" 2>&1 &

@@ -115,7 +115,14 @@ def refuse_a_second_graph(node: PlantNode) -> None:
 
 def names(endpoints) -> str:
     """Return the nodes of rclpy TopicEndpointInfos, comma-separated."""
-    return ', '.join(sorted(f'{e.node_namespace.rstrip("/")}/{e.node_name}' for e in endpoints))
+    return ', '.join(
+        sorted(
+            f'{e.node_namespace.rstrip("/")}/{e.node_name}'
+            if '_UNKNOWN_' not in e.node_name
+            else '(not named yet)'
+            for e in endpoints
+        )
+    )
 
 
 def take_commands(node: PlantNode) -> None:
