@@ -108,3 +108,23 @@ def test_frame_times_are_real_time_by_default_and_refuse_nonsense():
         frame_times(2.0, 1.0, 10.0, 1.0)
     with pytest.raises(AnimationError, match='must be > 0'):
         frame_times(0.0, 1.0, 0.0, 1.0)
+
+
+def test_the_rviz_config_shows_every_shape_of_the_markers_topic_in_frame_world():
+    from pathlib import Path
+
+    from pendulum_ros.core.topics import MARKERS_TOPIC
+    import yaml
+
+    config = yaml.safe_load(
+        (Path(__file__).resolve().parent.parent / 'config' / 'pendulum.rviz').read_text()
+    )
+    manager = config['Visualization Manager']
+    assert manager['Global Options']['Fixed Frame'] == 'world'
+    (display,) = [d for d in manager['Displays'] if d['Class'].endswith('/MarkerArray')]
+    assert display['Enabled'] and display['Topic']['Value'] == MARKERS_TOPIC
+    assert display['Namespaces'] == {
+        s.name: True for s in scene(0.0, 0.0, False, 'in view', PARAMS)
+    }
+    view = manager['Views']['Current']  # an orbit camera on -y: the x-z plane, z up
+    assert view['Pitch'] == 0 and view['Yaw'] == pytest.approx(1.5 * math.pi)
