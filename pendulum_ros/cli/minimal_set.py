@@ -31,8 +31,6 @@ simulator; --measure FILE reports a table's margins and cost instead.
 from __future__ import annotations
 
 import argparse
-import json
-from pathlib import Path
 import sys
 
 import numpy as np
@@ -41,11 +39,11 @@ from .common import (
     add_output_arguments,
     add_params_argument,
     add_subcommand,
-    finite_float,
     in_range,
     input_file,
+    json_text,
     params_from_arguments,
-    positive_float,
+    SEED,
     stderr_progress,
     UsageError,
 )
@@ -73,27 +71,27 @@ def register(subparsers) -> None:
     )
     parser.add_argument(
         '--input',
-        type=Path,
+        type=input_file,
         metavar='FILE.csv',
         help='candidate protocols: an optimize result table',
     )
     parser.add_argument(
         '--v-max',
-        type=positive_float,
+        type=in_range(0.0, 50.0, 'rad/s', above=True),
         default=None,
         metavar='RAD_S',
         help='cover 0..RAD_S (default: as far as physics allows)',
     )
     parser.add_argument(
         '--pool-step',
-        type=positive_float,
+        type=in_range(1e-3, 1.0, 'rad/s'),
         default=0.05,
         metavar='RAD_S',
         help='speed step of the own candidate optimisation (default 0.05)',
     )
     parser.add_argument(
         '--pool-max',
-        type=positive_float,
+        type=in_range(0.5, 50.0, 'rad/s'),
         default=6.15,
         metavar='RAD_S',
         help='highest speed of the own candidate optimisation (default 6.15)',
@@ -107,14 +105,14 @@ def register(subparsers) -> None:
     )
     parser.add_argument(
         '--speed-margin',
-        type=finite_float,
+        type=in_range(0.0, 1.0, 'rad/s'),
         default=0.05,
         metavar='RAD_S',
         help="margin inside each protocol's catch interval (default 0.05)",
     )
     parser.add_argument(
         '--verify-step',
-        type=positive_float,
+        type=in_range(1e-3, 1.0, 'rad/s'),
         default=0.02,
         metavar='RAD_S',
         help='speed step of the reference-simulator check (default 0.02)',
@@ -123,7 +121,7 @@ def register(subparsers) -> None:
         '--no-verify', action='store_true', help='skip the reference-simulator check'
     )
     parser.add_argument(
-        '--seed', type=int, default=0, help='seed of the candidate optimisation (default 0)'
+        '--seed', type=SEED, default=0, help='seed of the candidate optimisation (default 0)'
     )
     parser.add_argument(
         '--objective',
@@ -193,7 +191,7 @@ def _measure(args: argparse.Namespace, params) -> int:
     report = table_report(table, params, args.timing_margin, args.grid_step)
     report['table'] = str(args.measure)
     if args.json:
-        print(json.dumps(report, indent=2))
+        print(json_text(report))
     else:
         for p, (below, above) in zip(table, report['margins']):
             print(
@@ -307,12 +305,12 @@ def _write(args: argparse.Namespace, params, table, summary: dict, prog: str) ->
                 file=sys.stderr,
             )
             if args.json:
-                print(json.dumps(summary, indent=2))
+                print(json_text(summary))
             return 1
     save_table(table, args.out)
     summary['out'] = str(args.out)
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(json_text(summary))
     else:
         for p in table:
             print(
