@@ -279,7 +279,8 @@ def table_margins(
         upper = missed[missed > p.v_max]
         below = p.v_min - lower.max() - step if lower.size else reach
         above = upper.min() - p.v_max - step if upper.size else reach
-        margins.append((math.inf if p.v_min == 0 else round(below, 9), round(above, 9)))
+        below, above = round(below, 9) + 0.0, round(above, 9) + 0.0  # + 0.0: never -0.0
+        margins.append((math.inf if p.v_min == 0 else below, above))
     return margins
 
 
