@@ -99,6 +99,11 @@ CASES = [
     (['minimal-set', '--grid-step', '1e-9', '--out', 't.yaml'], ['--grid-step', OUT_OF_RANGE]),
     (['minimal-set', '--out', '/proc/t.yaml'], ['--out', "'/proc'"]),
     (['minimal-set', '--out', '{d}/fifo'], ['--out', 'not a regular file']),
+    (['minimal-set', '--input', '{d}/fifo', '--out', 't.yaml'], ['--input', 'not a regular']),
+    (['minimal-set', '--pool-step', '0', '--out', 't.yaml'], ['--pool-step', OUT_OF_RANGE]),
+    (['minimal-set', '--speed-margin=-1', '--out', 't.yaml'], ['--speed-margin', OUT_OF_RANGE]),
+    (['minimal-set', '--v-max', '1e9', '--out', 't.yaml'], ['--v-max', OUT_OF_RANGE]),
+    (['minimal-set', '--seed=-1', '--out', 't.yaml'], ['--seed', OUT_OF_RANGE]),
     # dp
     (['dp', '--n-theta', '100000', '--n-omega', '100000'], ['--n-theta', OUT_OF_RANGE, '1001']),
     (['dp', '--n-omega', '100000'], ['--n-omega', OUT_OF_RANGE]),
