@@ -24,11 +24,13 @@ configuration, the reproduction's), then the catch-rate instrument (``batch_tria
 the compiled kernel) on the same plant for the shipped offline table
 (``config/protocols.yaml``, designed on the model) and for the session's learned table,
 on the same kicks. Kicks 1.0-4.85 rad/s, so that every boundary speed lies in the
-learned range (<= 5 rad/s). Prints one row per plant; asserts nothing.
+learned range (<= 5 rad/s). Under sensor noise every controller (the learner's mirror,
+the session's, the instrument's) uses the passage estimator with filtered feedback.
+Prints a line per session as it ends, then one row per plant; asserts nothing.
 """
 
 import argparse
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import as_completed, ProcessPoolExecutor
 from pathlib import Path
 import sys
 import time
@@ -38,6 +40,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from pendulum_ros.core.estimator import EstimatorSettings  # noqa: E402
 from pendulum_ros.core.learning import LearnerConfig  # noqa: E402
 from pendulum_ros.core.learning.session import run_learning_session  # noqa: E402
 from pendulum_ros.core.params import PendulumParams  # noqa: E402
@@ -65,38 +68,68 @@ PLANTS = {
     'noise 0.01,0.1': {'sensor_noise_angle': 0.01, 'sensor_noise_rate': 0.1},
     'latency 0.02': {'sensor_latency': 0.02},
 }
+#: Under sensor noise the controllers (and the learner's mirror) use the passage
+#: estimator believing the true sigmas, with filtered feedback; the offline table is
+#: judged with the same controllers.
+NOISY = {'noise 0.01,0.1'}
+NOISE_DESCENT_RESERVE = 0.4  # J: under noise the fast edge lands further inside the window
 SCENARIO = TrialScenario(kick_min=1.0, kick_max=4.85)  # boundary speeds <= 5 rad/s
 MAX_SIM_TIME = 3600.0  # s: a session still going after a simulated hour counts as stuck
+
+
+def settings_for(plant: str) -> EstimatorSettings | None:
+    """Return the controllers' estimator settings on a plant (None: the paper's rule)."""
+    if plant not in NOISY:
+        return None
+    world = PLANTS[plant]
+    return EstimatorSettings(
+        estimator='passage',
+        noise_angle=world['sensor_noise_angle'],
+        noise_rate=world['sensor_noise_rate'],
+        feedback_filter=True,
+    )
 
 
 def config_for(plant: str, seed: int) -> LearnerConfig:
     """Return the learner configuration of a plant's session."""
     if plant == 'nominal':
         return LearnerConfig(seed=seed)
+    if plant in NOISY:
+        return LearnerConfig.for_true_plant(seed=seed, descent_reserve=NOISE_DESCENT_RESERVE)
     return LearnerConfig.for_true_plant(seed=seed)
-
-
-def one_session(job):
-    plant, seed = job
-    params = PendulumParams()
-    uncertainty = Uncertainty(seed=seed, **PLANTS[plant])
-    start = time.perf_counter()
-    result = run_learning_session(
-        params, config_for(plant, seed), max_sim_time=MAX_SIM_TIME, uncertainty=uncertainty
-    )
-    summary = result.summary()
-    summary['wall_s'] = time.perf_counter() - start
-    summary['table'] = result.learner.minimal_table()
-    return plant, seed, summary
 
 
 def catch_rate(params, table, plant: str, trials: int) -> tuple[float, dict]:
     """Return the instrument's catch rate (%) of ``table`` on ``plant`` and its failures."""
     uncertainty = Uncertainty(seed=0, **PLANTS[plant])
     kicks = trial_kicks(0, trials, SCENARIO)
-    summary = summarise_trials(batch_trials(params, table, uncertainty, SCENARIO, kicks))
+    outcomes = batch_trials(
+        params, table, uncertainty, SCENARIO, kicks, settings=settings_for(plant)
+    )
+    summary = summarise_trials(outcomes)
     failures = {k: v for k, v in summary['outcomes'].items() if v and k != 'caught'}
     return 100.0 * summary['catch_rate'], failures
+
+
+def one_session(job):
+    """Learn on one plant with one seed; judge the learned and the offline table there."""
+    plant, seed, trials = job
+    params = PendulumParams()
+    uncertainty = Uncertainty(seed=seed, **PLANTS[plant])
+    start = time.perf_counter()
+    result = run_learning_session(
+        params,
+        config_for(plant, seed),
+        max_sim_time=MAX_SIM_TIME,
+        uncertainty=uncertainty,
+        settings=settings_for(plant),
+    )
+    summary = result.summary()
+    summary['wall_s'] = time.perf_counter() - start
+    summary['plant'] = plant
+    summary['learned'] = catch_rate(params, result.learner.minimal_table(), plant, trials)
+    summary['offline'] = catch_rate(params, load_table(default_table_file()), plant, trials)
+    return summary
 
 
 def main():
@@ -107,45 +140,43 @@ def main():
     parser.add_argument('--workers', type=int, default=2)
     args = parser.parse_args()
     seeds = [int(s) for s in args.seeds.split(',')]
-    params = PendulumParams()
-    offline = load_table(default_table_file())
-    jobs = [(plant, seed) for plant in args.plants for seed in seeds]
+    jobs = [(plant, seed, args.trials) for plant in args.plants for seed in seeds]
     start = time.perf_counter()
-    with ProcessPoolExecutor(args.workers) as pool:
-        results = list(pool.map(one_session, jobs))
     print(
-        f'{len(jobs)} sessions in {time.perf_counter() - start:.0f} s wall '
-        f'({args.workers} workers); instrument: {args.trials} trials per table, kicks '
-        f'{SCENARIO.kick_min}-{SCENARIO.kick_max} rad/s, seed 0'
+        f'instrument: {args.trials} trials per table, kicks {SCENARIO.kick_min}-'
+        f'{SCENARIO.kick_max} rad/s, seed 0; sessions bisect 0-5 rad/s', flush=True
     )
-    header = (
-        '| plant | offline table catch % | learned table catch %, median (min) | '
-        'trials, median (max) | stuck sessions | wall s per session, median |'
-    )
-    print(header)
-    print('|---|---|---|---|---|---|')
-    for plant in args.plants:
-        rows = [s for p, _, s in results if p == plant]
-        off_rate, off_fail = catch_rate(params, offline, plant, args.trials)
-        learned = [catch_rate(params, s['table'], plant, args.trials) for s in rows]
-        rates = [r for r, _ in learned]
-        stuck = [s['seed'] for s in rows if not s['complete'] or s['sim_time'] >= MAX_SIM_TIME]
-        trials = [s['trials'] for s in rows]
-        print(
-            f'| {plant} | {off_rate:.1f} | {np.median(rates):.1f} ({min(rates):.1f}) | '
-            f'{np.median(trials):.0f} ({max(trials)}) | {len(stuck)} | '
-            f'{np.median([s["wall_s"] for s in rows]):.0f} |'
-        )
-        for s, (rate, fail) in zip(rows, learned):
+    results = []
+    with ProcessPoolExecutor(args.workers) as pool:
+        for done in as_completed([pool.submit(one_session, job) for job in jobs]):
+            s = done.result()
+            results.append(s)
             floor = s.get('uncatchable_below')
             print(
-                f'    seed {s["seed"]}: {s["trials"]} trials, {s["trips"]} trips, '
-                f'{s["failed"]} failed, {s["stuck"]} stuck trips, '
+                f'  {s["plant"]}, seed {s["seed"]}: {s["trials"]} trials, {s["trips"]} trips, '
+                f'{s["failed"]} failed, {s["stuck"]}/{s["recovered"]} stuck/recovered trips, '
                 f'{s["bins_unverified"]} unverified bins, {s["plans_given_up"]} plans given up, '
-                f'{s["sim_time"]:.0f} s sim; learned {rate:.1f} % {fail or ""}'
-                + (f'; no catch below {floor:.3f} rad/s' if floor else '')
-                + f'; offline fails {off_fail or "none"}'
+                f'{s["sim_time"]:.0f} s sim, {s["wall_s"]:.0f} s wall; learned '
+                f'{s["learned"][0]:.1f} % {s["learned"][1] or ""}; offline '
+                f'{s["offline"][0]:.1f} % {s["offline"][1] or ""}'
+                + (f'; no catch below {floor:.3f} rad/s' if floor else ''),
+                flush=True,
             )
+    wall = time.perf_counter() - start
+    print(f'{len(jobs)} sessions in {wall:.0f} s wall ({args.workers} workers)')
+    print('| plant | offline table catch % | learned table catch %, median (min) | '
+          'trials, median (max) | stuck sessions | wall s per session, median |')
+    print('|---|---|---|---|---|---|')
+    for plant in args.plants:
+        rows = sorted((s for s in results if s['plant'] == plant), key=lambda s: s['seed'])
+        rates = [s['learned'][0] for s in rows]
+        stuck = [s for s in rows if s['sim_time'] >= MAX_SIM_TIME]
+        trials = [s['trials'] for s in rows]
+        print(
+            f'| {plant} | {rows[0]["offline"][0]:.1f} | {np.median(rates):.1f} ({min(rates):.1f}) '
+            f'| {np.median(trials):.0f} ({max(trials)}) | {len(stuck)} | '
+            f'{np.median([s["wall_s"] for s in rows]):.0f} |'
+        )
 
 
 if __name__ == '__main__':
