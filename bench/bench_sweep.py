@@ -16,7 +16,7 @@
 Sweep speed-up from one to two Dask workers, against the serial loop in this process.
 
 Run: source scripts/env.sh && python -P bench/bench_sweep.py [--cells 8] [--trials 6000]
-     [--graph-cells 4] [--no-graph | --graph-only]
+     [--graph-cells 4] [--no-graph | --graph-only] [--repeats 1]
 
 For an in-process kind (robustness: ``--cells`` cells of ``--trials`` Monte
 Carlo trials each) and for the graph kind (``--graph-cells`` lockstep runs of
@@ -88,12 +88,21 @@ def on_cluster(spec, warm_spec, workers: int) -> tuple[float, list]:
     return wall, [{k: row[k] for k in keep} for row in rows]
 
 
-def report(label: str, spec, warm_spec) -> None:
+def report(label: str, spec, warm_spec, repeats: int = 1) -> None:
     cells = len(spec.cells())
     print(f'{label}: {cells} cells; load average before {load()} on {os.cpu_count()} cores')
-    serial_s, serial_rows = serial(spec)
-    one_s, one_rows = on_cluster(spec, warm_spec, 1)
-    two_s, two_rows = on_cluster(spec, warm_spec, 2)
+    best = {}
+    for repeat in range(repeats):  # alternating order, the best of each: the load drifts
+        order = ('serial', 1, 2) if repeat % 2 == 0 else (2, 1, 'serial')
+        for what in order:
+            wall, rows = serial(spec) if what == 'serial' else on_cluster(spec, warm_spec, what)
+            if what not in best or wall < best[what][0]:
+                best[what] = (wall, rows)
+    (serial_s, serial_rows), (one_s, one_rows), (two_s, two_rows) = (
+        best['serial'],
+        best[1],
+        best[2],
+    )
     print(f'  serial loop in this process  {serial_s:7.1f} s')
     print(
         f'  LocalCluster, 1 worker       {one_s:7.1f} s  ({serial_s / one_s:.2f}x the serial loop)'
@@ -115,6 +124,7 @@ def main():
     parser.add_argument('--graph-cells', type=int, default=4)
     parser.add_argument('--no-graph', action='store_true')
     parser.add_argument('--graph-only', action='store_true')
+    parser.add_argument('--repeats', type=int, default=1, help='best of N, in alternating order')
     args = parser.parse_args()
     noise = [round(0.002 * i, 6) for i in range(args.cells)]
     robustness = {
@@ -130,7 +140,12 @@ def main():
     }
     run_cell(tasks_of(spec_of(warm))[1])  # this process compiles (or loads) the kernels too
     if not args.graph_only:
-        report(f'robustness, {args.trials} trials per cell', spec_of(robustness), spec_of(warm))
+        report(
+            f'robustness, {args.trials} trials per cell',
+            spec_of(robustness),
+            spec_of(warm),
+            args.repeats,
+        )
     if not args.no_graph:
         kicks = [round(2.5 + 0.25 * i, 6) for i in range(args.graph_cells)]
         graph = {
@@ -139,7 +154,8 @@ def main():
             'settings': {'duration': 3.0, 'record': False},
             'axes': {'kick': kicks},
         }
-        report('graph, lockstep start.sh runs of 3 s, no recording', spec_of(graph), spec_of(warm))
+        label = 'graph, lockstep start.sh runs of 3 s, no recording'
+        report(label, spec_of(graph), spec_of(warm), args.repeats)
 
 
 if __name__ == '__main__':
