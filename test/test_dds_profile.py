@@ -16,12 +16,14 @@
 The Fast DDS profile every pendulum_ros process loads, and how a participant stops.
 
 config/fastdds.xml shortens the reliable writers' heartbeat (repairs and the acks
-before exit take 0.1 s instead of 3 s). Fast DDS reports a profile it cannot parse
+before exit take 0.1 s instead of 3 s), the participant lease (2 s) and keeps every
+transport on loopback. Fast DDS reports a profile it cannot parse
 and carries on with its defaults, so a typo in the file would only make things
 slow; these tests catch that, and that the variable named is the one Fast DDS reads.
 """
 
 import os
+from pathlib import Path
 import signal
 import subprocess
 import sys
@@ -96,3 +98,65 @@ def test_a_controller_stopped_by_sigterm_or_sigint_exits_cleanly_while_it_waits_
         assert 'feedback K' in log.read_text(), log.read_text()
         assert stop(feedback, number, timeout=10.0) == 0, log.read_text()
         assert 'Traceback' not in log.read_text()
+
+
+def udp_addresses(pid: int) -> set[str]:
+    """Return the local IPv4/IPv6 addresses of every UDP socket of process ``pid`` (Linux)."""
+    inodes = set()
+    for fd in Path(f'/proc/{pid}/fd').iterdir():
+        try:
+            target = os.readlink(fd)
+        except OSError:
+            continue
+        if target.startswith('socket:['):
+            inodes.add(target[8:-1])
+    addresses = set()
+    for table, width in (('udp', 8), ('udp6', 32)):
+        for line in Path(f'/proc/{pid}/net/{table}').read_text().splitlines()[1:]:
+            fields = line.split()
+            if fields[9] in inodes:
+                hex_address = fields[1].split(':')[0]
+                if width == 8:  # little-endian IPv4
+                    addresses.add(
+                        '.'.join(str(int(hex_address[i:i + 2], 16)) for i in (6, 4, 2, 0))
+                    )
+                else:
+                    addresses.add('ipv6:' + hex_address)
+    return addresses
+
+
+def node_sockets(env: dict, tmp_path: Path, profile: str | None) -> set[str]:
+    """Start a feedback node as a plain `ros2 run` would (no env.sh) and list its UDP binds."""
+    env = {k: v for k, v in env.items() if k not in ('ROS_AUTOMATIC_DISCOVERY_RANGE',)}
+    env.pop(FASTDDS_PROFILE_VARIABLE, None)
+    if profile is not None:
+        env[FASTDDS_PROFILE_VARIABLE] = profile
+    tmp_path.mkdir(parents=True, exist_ok=True)
+    feedback = start('feedback', env, tmp_path)
+    try:
+        deadline = time.monotonic() + 30
+        log = tmp_path / 'feedback.log'
+        while 'feedback K' not in log.read_text() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        return udp_addresses(feedback.pid)
+    finally:
+        stop(feedback)
+
+
+def test_a_node_started_without_env_sh_binds_loopback_only(ros_env, tmp_path):
+    """
+    Keep a node's sockets on 127.0.0.1 without env.sh's localhost discovery.
+
+    The node points Fast DDS at config/fastdds.xml itself (shared memory and UDPv4 on
+    127.0.0.1 only): no socket on another interface or on all of them (0.0.0.0); the
+    multicast discovery group, if any, is joined on loopback. The shipped network
+    profile, the documented opt-out, does bind all interfaces: the check can fail.
+    """
+    mine = node_sockets(ros_env, tmp_path / 'shipped', None)
+    assert mine, 'no UDP socket found'
+    unicast = {a for a in mine if not 224 <= int(a.split('.')[0]) <= 239}
+    assert unicast == {'127.0.0.1'}, mine
+    network = node_sockets(
+        ros_env, tmp_path / 'network', str(fastdds_profile_file().with_name('fastdds_network.xml'))
+    )
+    assert '0.0.0.0' in network or any(a not in ('127.0.0.1',) for a in network), network

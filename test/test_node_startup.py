@@ -110,20 +110,41 @@ def test_the_error_names_the_executable_also_under_python_m(ros_env, tmp_path):
     assert line.startswith("plant: error: parameter 'clock_mode'"), line
 
 
-def test_a_parameters_file_rcl_cannot_parse_is_one_line_of_ours_and_exit_2(ros_env, tmp_path):
-    bad = tmp_path / 'bad.yaml'
-    bad.write_text('a: [\n')
-    done = subprocess.run(
-        [str(EXECUTABLES / 'feedback'), '--ros-args', '--params-file', str(bad)],
-        env=ros_env,
-        capture_output=True,
-        text=True,
-        timeout=START_TIMEOUT,
-    )
-    assert done.returncode == 2 and 'Traceback' not in done.stderr, done.stderr
-    ours = [line for line in done.stderr.splitlines() if not line.startswith('[ERROR] [')]
-    assert len(ours) == 1 and ours[0].startswith('feedback: error: '), done.stderr
-    assert str(bad) in ours[0] and ', at /' not in ours[0], ours
+PARAMETER_FILES = {  # name -> (content, what the one line must say)
+    'syntax': (b'a: [\n', 'not valid YAML'),
+    'binary': (bytes(range(128, 256)) * 4, 'not UTF-8'),
+    'bomb': (b'feedback:\n  ros__parameters:\n    a: &a [1, 2]\n    b: [*a, *a]\n', 'aliases'),
+    'deep': (b'feedback:\n  ros__parameters:\n    x: ' + b'[' * 100_000 + b'\n', 'deeper'),
+    'duplicate': (b'feedback:\n  ros__parameters:\n    a: 1\n    a: 2\n', 'a'),
+}
+
+
+@pytest.mark.parametrize('kind', sorted(PARAMETER_FILES))
+def test_a_parameters_file_we_refuse_is_one_line_and_exit_2_before_rcl_reads_it(
+    kind, ros_env, tmp_path
+):
+    content, said = PARAMETER_FILES[kind]
+    bad = tmp_path / f'{kind}.yaml'
+    bad.write_bytes(content)
+    command = [str(EXECUTABLES / 'feedback'), '--ros-args', '--params-file', str(bad)]
+    line = refused_start(command, ros_env)  # exactly one line: rcl's own is held back
+    assert line.startswith(f'feedback: error: {bad}') and said in line, line
+
+
+@pytest.mark.parametrize(
+    ('arguments', 'said'),
+    [
+        (['--params-file', '/nonexistent/params.yaml'], 'No such file'),
+        (['--params-file', '/'], 'not a regular file'),
+        (['-p', 'duration:='], "'-p duration:='"),
+        (['-p', ':=1.0'], "'-p :=1.0'"),
+        (['--remap'], 'error'),
+    ],
+)
+def test_arguments_rcl_cannot_parse_are_one_line_of_ours_and_exit_2(arguments, said, ros_env):
+    line = refused_start([str(EXECUTABLES / 'plant'), '--ros-args', *arguments], ros_env)
+    assert line.startswith('plant: error: ') and said in line, line
+    assert ', at /' not in line and 'error not set' not in line
 
 
 # --- which -p rules reach a node (no DDS) --------------------------------------------

@@ -47,7 +47,8 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from .rclpy_adapter import RCLError
-from ..core.errors import PendulumError
+from ..core.errors import ParameterError, PendulumError
+from ..core.yaml_files import load_yaml_file
 from ..paths import use_fastdds_profile
 
 FLUSH_BUDGET = 3.5  # s (wall) for all of a node's publishers together, see wait_for_acks
@@ -162,6 +163,18 @@ def wait_for_acks(publishers: Iterable, budget: float = FLUSH_BUDGET) -> float:
     return time.monotonic() - start
 
 
+def check_params_files(args: Sequence[str]) -> None:
+    """
+    Refuse a ``--params-file`` that our YAML loader refuses (ParameterError), before rcl.
+
+    rcl's parser takes minutes over a deeply nested file and reads any size; ours
+    refuses size, depth, aliases, duplicate keys and bad bytes at once, in one line.
+    """
+    for flag, path in zip(args, args[1:]):
+        if flag == '--params-file':
+            load_yaml_file(path, ParameterError, 'parameters file')
+
+
 def rcl_error_line(error: Exception) -> str:
     """Return an rcl error as one line, without rcl's source locations (``, at /...``)."""
     text = ' '.join(str(error).split())
@@ -197,7 +210,11 @@ def run_node(
     if own_signals is None:
         own_signals = finish is not None
     try:
+        check_params_files(sys.argv)
         init_rclpy(own_signals, sys.argv)
+    except PendulumError as error:
+        print(f'{program}: error: {error}', file=sys.stderr)
+        return 2
     except RCLError as error:  # rcl's own lines were held back: this one says it
         print(f'{program}: error: {rcl_error_line(error)}', file=sys.stderr)
         return 2
