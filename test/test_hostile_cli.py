@@ -271,3 +271,13 @@ def test_simulate_json_is_strict_json(capsys):
     assert main(['simulate', '--duration', '1', '--kick', '0', '--json']) == 0
     summary = strict_json(capsys.readouterr().out)
     assert summary['kicks'] == []  # no kick: the summary's times of events are null, not NaN
+
+
+def test_robustness_json_file_is_strict_json(tmp_path, capsys):
+    # No trial is caught on a pendulum 40 % short: the mean cost of the caught ones is null.
+    out = tmp_path / 'sweep.json'
+    assert main(['robustness', '--trials', '4', '--grid', 'length_ratio=0.6',
+                 '--json', str(out)]) == 0
+    capsys.readouterr()
+    document = strict_json(out.read_text())
+    assert document['points'][0]['mean_cost_caught'] is None

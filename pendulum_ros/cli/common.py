@@ -23,7 +23,6 @@ that every subcommand spells them alike.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 from pathlib import Path
@@ -31,6 +30,7 @@ import stat
 import sys
 import tempfile
 
+from ..core.files import json_text  # noqa: F401 - the subcommands' JSON, re-exported
 from ..core.params import eigenvector_aligned_rate_gain, load_params, PendulumParams
 from ..core.protocols import load_table, ProtocolTable
 from ..paths import default_params_file, default_table_file
@@ -161,25 +161,6 @@ def shown(text) -> str:
     """
     text = str(text)
     return text if text.isprintable() else text.encode('unicode_escape').decode('ascii')
-
-
-def json_text(document, indent: int | None = 2) -> str:
-    """
-    Return ``document`` as JSON text; a non-finite float (inf, nan) becomes ``null``.
-
-    ``json.dumps`` would write ``Infinity`` and ``NaN``, which are not JSON.
-    """
-
-    def finite(value):
-        if isinstance(value, float) and not math.isfinite(value):
-            return None
-        if isinstance(value, dict):
-            return {key: finite(item) for key, item in value.items()}
-        if isinstance(value, (list, tuple)):
-            return [finite(item) for item in value]
-        return value
-
-    return json.dumps(finite(document), indent=indent, allow_nan=False)
 
 
 def stderr_progress(message: str) -> None:

@@ -37,7 +37,7 @@ import numpy as np
 
 from .errors import ParameterError
 from .estimator import EstimatorSettings
-from .files import atomic_write_text
+from .files import atomic_write_text, json_text
 from .params import PendulumParams
 from .protocols import ProtocolTable
 from .robustness import (
@@ -179,7 +179,7 @@ def sweep_csv(document: dict) -> str:
 def write_sweep(document: dict, json_path: Path | None, csv_path: Path | None) -> None:
     """Write the sweep's JSON and/or CSV, each atomically."""
     if json_path is not None:
-        atomic_write_text(json_path, json.dumps(document, indent=2) + '\n')
+        atomic_write_text(json_path, json_text(document) + '\n')
     if csv_path is not None:
         atomic_write_text(csv_path, sweep_csv(document))
 

@@ -27,6 +27,8 @@ failure to write is an :class:`OutputError` naming the path, in one line.
 from __future__ import annotations
 
 from contextlib import contextmanager
+import json
+import math
 import os
 from pathlib import Path
 import stat
@@ -121,3 +123,22 @@ def atomic_write_text(path: str | Path, text: str) -> None:
     """Write ``text`` to ``path`` so that readers see the old or the new file, never half."""
     with atomic_output(path) as temporary:
         temporary.write_text(text, encoding='utf-8')
+
+
+def json_text(document, indent: int | None = 2) -> str:
+    """
+    Return ``document`` as JSON text; a non-finite float (inf, nan) becomes ``null``.
+
+    ``json.dumps`` would write ``Infinity`` and ``NaN``, which are not JSON.
+    """
+
+    def finite(value):
+        if isinstance(value, float) and not math.isfinite(value):
+            return None
+        if isinstance(value, dict):
+            return {key: finite(item) for key, item in value.items()}
+        if isinstance(value, (list, tuple)):
+            return [finite(item) for item in value]
+        return value
+
+    return json.dumps(finite(document), indent=indent, allow_nan=False)
