@@ -63,9 +63,9 @@ class FeedforwardNode(Node):
     def __init__(self):
         super().__init__('feedforward')
         self.params = declare_physical_parameters(self)
-        self.declare_parameter(
+        self.declare_parameter(  # the default is the shipped table's path: what is in use
             'table_file',
-            '',
+            str(default_table_file()),
             string_descriptor('protocol table YAML; empty: the shipped config/protocols.yaml'),
         )
         table_file = self.get_parameter('table_file').value or str(default_table_file())
