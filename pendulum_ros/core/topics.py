@@ -34,6 +34,7 @@ TABLE_TOPIC = '/pendulum/protocol_table'  # std_msgs/String: the table in force,
 CLOCK_TOPIC = '/clock'  # rosgraph_msgs/Clock: sim time, published by the lockstep plant
 WORLD_TOPIC = '/pendulum/world'  # std_msgs/String: the plant's uncertainty settings, as YAML
 MARKERS_TOPIC = '/pendulum/markers'  # visualization_msgs/MarkerArray: the picture, 50 Hz
+RUN_TOPIC = '/pendulum/run'  # std_msgs/String: the plant's tick 0 and the end of its run
 COMMAND_PREFIX = '/pendulum/command/'  # + source: trajectory_msgs/JointTrajectory
 
 
