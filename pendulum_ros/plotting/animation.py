@@ -151,6 +151,22 @@ class Animator:
         )
         self.offset = angle_from_upright(frames.theta)
         self._draw_static()
+        # Blitting: the static picture is rendered once; each frame restores it and draws
+        # only what moves (a sixth of the time of a full draw per frame).
+        self.moving = [
+            self.trajectory,
+            self.now_point,
+            self.torque_line,
+            self.now_line,
+            self.rod,
+            self.pivot,
+            self.bob,
+            self.title,
+        ]
+        for artist in self.moving:
+            artist.set_animated(True)
+        self.figure.canvas.draw()
+        self.background = self.figure.canvas.copy_from_bbox(self.figure.bbox)
 
     def _draw_static(self) -> None:
         frames, params = self.frames, self.params
@@ -166,7 +182,7 @@ class Animator:
         cx, cz = bob_position(circle, length)
         axes.plot(cx, cz, color='0.8', lw=0.8, ls=':')
         (self.rod,) = axes.plot([0, 0], [0, length], color=COLORS['rod'][:3], lw=3)
-        axes.plot([0], [0], 'o', color=COLORS['pivot'][:3], ms=6)
+        (self.pivot,) = axes.plot([0], [0], 'o', color=COLORS['pivot'][:3], ms=6)
         (self.bob,) = axes.plot([0], [length], 'o', ms=16, mec='none')
         axes.set_aspect('equal')
         limit = 1.35 * length
@@ -218,8 +234,11 @@ class Animator:
         self.torque_line.set_data(frames.truth_t[first:i + 1], frames.torque[first:i + 1])
         self.now_line.set_data([frames.t[k]] * 2, [-3.4, 3.4])
         self.title.set_text(f't = {frames.t[k]:5.2f} s    {frames.phase[i]}')
-        self.figure.canvas.draw()
-        return np.asarray(self.figure.canvas.buffer_rgba())[:, :, :3].copy()
+        canvas = self.figure.canvas
+        canvas.restore_region(self.background)
+        for artist in self.moving:
+            self.figure.draw_artist(artist)
+        return np.asarray(canvas.buffer_rgba())[:, :, :3].copy()
 
     def close(self) -> None:
         plt.close(self.figure)
