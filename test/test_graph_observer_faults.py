@@ -280,3 +280,43 @@ def test_a_kick_size_parameter_out_of_range_is_one_line_and_exit_2(ros_env, tmp_
         lines = done.stderr.strip().splitlines()
         assert done.returncode == 2 and len(lines) == 1 and needle in lines[0], done.stderr
         assert 'PLANT_SUMMARY' not in done.stdout
+
+
+def test_a_late_monitor_counts_from_the_plants_tick_0_and_every_node_ends_with_the_plant(
+    ros_env, tmp_path
+):
+    """
+    Start the monitor once the lockstep run is under way; end everybody with the plant.
+
+    Its times come from the plant's stamps and tick 0 (/pendulum/run), not from the first
+    message it got: the firing (latched on the events topic) is printed at the reference's
+    crossing time. With ``end_with_plant`` the controllers and the monitor stop by
+    themselves, cleanly, when the plant's run ends; the monitor prints its summary then.
+    """
+    params = load_params(default_params_file())
+    ref = simulate(params, load_table(CATCHING_TABLE), (np.pi, 0.0), 6.0, [Kick(0.5, 3.0)])
+    crossing = ref.firings[0].crossing_time_ns * 1e-9
+    common = {'use_sim_time': True, 'end_with_plant': True}
+    nodes = {
+        'feedback': start('feedback', ros_env, tmp_path, **common),
+        'feedforward': start(
+            'feedforward', ros_env, tmp_path, table_file=str(CATCHING_TABLE), **common
+        ),
+    }
+    nodes['plant'] = start(
+        'plant', ros_env, tmp_path, duration=6.0, kick_times=[0.5], kick_sizes=[3.0]
+    )
+    try:
+        plant_log = tmp_path / 'plant.log'
+        wait_until(lambda: 'starting' in plant_log.read_text(), timeout=60)
+        nodes['monitor'] = start('monitor', ros_env, tmp_path, **common)
+        for name, process in nodes.items():  # nobody is stopped by the test
+            process.wait(timeout=90)
+    finally:
+        codes = {name: stop(process) for name, process in nodes.items()}
+    assert codes == dict.fromkeys(nodes, 0), codes
+    monitor = (tmp_path / 'monitor.log').read_text()
+    assert f't = {crossing:7.3f} s  left view; fired: U4' in monitor, monitor
+    assert "summary, from the graph's topics" in monitor and 'caught at' in monitor, monitor
+    for name in ('feedback', 'feedforward'):
+        assert "the plant's run ended after 6000 ticks" in (tmp_path / f'{name}.log').read_text()

@@ -71,6 +71,11 @@ def install_stop_handlers() -> None:
         signal.signal(number, _note_stop_signal)
 
 
+def request_stop(number: int = signal.SIGTERM) -> None:
+    """Stop the process's loop as a SIGTERM would (with :func:`install_stop_handlers`)."""
+    _stop_signals.append(number)
+
+
 def stop_requested() -> bool:
     """Return True once a SIGINT or SIGTERM arrived (with :func:`install_stop_handlers`)."""
     return bool(_stop_signals)

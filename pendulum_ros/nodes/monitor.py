@@ -20,12 +20,18 @@ the pendulum was caught). Live lines: kicks, firings, returns into view; on
 shutdown (SIGINT/SIGTERM) the same summary text as ``pendulum-ros simulate``,
 built from the recorded topics by :mod:`pendulum_ros.core.graph_result`, in the
 world the plant announced on ``/pendulum/world`` (its ``uncertainty:`` line included).
+Times count from the plant's tick 0 as it announces it on ``/pendulum/run`` (a monitor
+started late tells the same times); with ``end_with_plant`` it prints the summary and
+stops once the plant's run has ended.
 """
 
 from __future__ import annotations
 
+import time
+
 from diagnostic_msgs.msg import DiagnosticArray
 import rclpy
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
@@ -35,9 +41,11 @@ from .lifecycle import run_node
 from .messages import time_to_ns
 from .parameters import (
     declare_physical_parameters,
+    read_only_descriptor,
     refuse_undeclared_parameters,
     string_descriptor,
 )
+from .plant_run import follow_the_plant
 from .qos import EVENTS_QOS, GROUND_TRUTH_QOS, KICK_QOS, SENSOR_QOS, WORLD_QOS
 from ..core.errors import ParameterError
 from ..core.feedback import FeedbackRegion
@@ -55,6 +63,8 @@ from ..core.topics import (
 from ..core.uncertainty import uncertainty_from_yaml
 from ..paths import default_table_file
 
+END_DRAIN = 0.5  # s (wall) the monitor still takes messages after the plant's run ended
+
 
 class MonitorNode(Node):
     """Prints the graph's events as they come and a summary at the end."""
@@ -67,13 +77,24 @@ class MonitorNode(Node):
             '',
             string_descriptor('the table the feedforward node uses (for the summary header)'),
         )
+        self.declare_parameter(
+            'end_with_plant',
+            False,
+            read_only_descriptor(
+                "print the summary and stop once the plant announces its run's end"
+            ),
+        )
         refuse_undeclared_parameters(self)
+        self.end_with_plant = bool(self.get_parameter('end_with_plant').value)
+        self.ended_at: float | None = None  # time.monotonic() when the plant's run ended
         self.table_path = self.get_parameter('table_file').value or str(default_table_file())
         self.table = load_table(self.table_path)
         self.region = FeedbackRegion.for_params(self.params)
         self.truth, self.samples, self.fired, self.kicks = [], {}, [], []
-        self.origin_ns = None
+        self.origin_ns = None  # the plant's tick 0 (/pendulum/run), else the first truth's
+        self.plant_origin = False
         self.last_sample_ns = None
+        follow_the_plant(self, self.on_run)
         self.create_subscription(JointState, GROUND_TRUTH_TOPIC, self.on_truth, GROUND_TRUTH_QOS)
         self.create_subscription(JointState, JOINT_STATES_TOPIC, self.on_sample, SENSOR_QOS)
         self.create_subscription(DiagnosticArray, EVENTS_TOPIC, self.on_event, EVENTS_QOS)
@@ -87,9 +108,14 @@ class MonitorNode(Node):
     def say(self, t_ns: int, text: str) -> None:
         print(f'  t = {self.seconds(t_ns):7.3f} s  {text}', flush=True)
 
+    def on_run(self, run: dict) -> None:
+        self.origin_ns, self.plant_origin = run['origin_ns'], True
+        if run['state'] == 'ended' and self.ended_at is None:
+            self.ended_at = time.monotonic()
+
     def on_truth(self, m: JointState) -> None:
         t = time_to_ns(m.header.stamp)
-        if self.origin_ns is None:
+        if not self.plant_origin and self.origin_ns is None:
             self.origin_ns = t
         self.truth.append((t, m.position[0], m.velocity[0], m.effort[0]))
 
@@ -150,10 +176,18 @@ class MonitorNode(Node):
 
 
 def spin_monitor(node: MonitorNode) -> None:
-    """Spin until stopped, then print the summary."""
+    """Spin until stopped (or the plant's run ended, ``end_with_plant``); print the summary."""
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
     try:
-        rclpy.spin(node)
+        while rclpy.ok() and not (
+            node.end_with_plant
+            and node.ended_at is not None
+            and time.monotonic() - node.ended_at > END_DRAIN
+        ):
+            executor.spin_once(timeout_sec=0.05)
     finally:
+        executor.remove_node(node)
         print(node.final_summary(), flush=True)
 
 

@@ -51,9 +51,10 @@ from rclpy.node import Node
 from rclpy.subscription import Subscription
 from rosgraph_msgs.msg import Clock as ClockMessage
 
-from .lifecycle import stop_requested, wait_for_acks
+from .lifecycle import request_stop, stop_requested, wait_for_acks
 from .messages import make_command, time_to_ns
-from .parameters import int_descriptor
+from .parameters import int_descriptor, read_only_descriptor
+from .plant_run import follow_the_plant
 from .rclpy_adapter import SubscriptionWaitSet, take
 from .timers import node_now_ns
 from ..core.topics import CLOCK_TOPIC
@@ -62,10 +63,20 @@ POLL_PERIOD = 0.02  # s, wall clock
 IDLE_WAIT_NS = 10_000_000  # ns (wall): with no sample for this long, the executor serves the rest
 SERVE_EVERY = 50  # samples: parameter services and the rest are served at least this often
 RECORDER_WAIT_PARAMETER = 'wait_for_recorders'
+END_WITH_PLANT_PARAMETER = 'end_with_plant'
 
 
 def declare_recorder_wait(node: Node) -> int:
-    """Declare (once) and read the participant's ``wait_for_recorders`` parameter."""
+    """Declare (once) and read ``wait_for_recorders``; declare ``end_with_plant`` too."""
+    if not node.has_parameter(END_WITH_PLANT_PARAMETER):
+        node.declare_parameter(
+            END_WITH_PLANT_PARAMETER,
+            False,
+            read_only_descriptor(
+                'stop (as on SIGTERM) once the plant announces the end of its run on '
+                '/pendulum/run'
+            ),
+        )
     if not node.has_parameter(RECORDER_WAIT_PARAMETER):
         node.declare_parameter(
             RECORDER_WAIT_PARAMETER,
@@ -113,6 +124,16 @@ class ReadyAnnouncer:
         self.timer = node.create_timer(
             POLL_PERIOD, self.poll, clock=Clock(clock_type=ClockType.STEADY_TIME)
         )
+        if node.get_parameter(END_WITH_PLANT_PARAMETER).value:
+            follow_the_plant(node, self.on_run)
+
+    def on_run(self, run: dict) -> None:
+        """Stop once the plant's run has ended (``end_with_plant``)."""
+        if run['state'] == 'ended' and not stop_requested():
+            self.node.get_logger().info(
+                f"the plant's run ended after {run['ticks']} ticks: stopping (end_with_plant)"
+            )
+            request_stop()
 
     def on_clock(self, message: ClockMessage) -> None:
         if self.first_clock_ns is None:

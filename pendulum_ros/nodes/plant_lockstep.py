@@ -37,6 +37,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from .lifecycle import stop_requested
+from .plant_run import publish_run
 from .plant_start import handshake, REPUBLISH_PERIOD, SPIN_EVERY_TICKS, take_commands
 from .rclpy_adapter import SubscriptionWaitSet
 
@@ -66,6 +67,7 @@ class LockstepLoop:
         """Tick until the duration is done, the context is gone or a stop signal came."""
         node, book = self.node, self.book
         handshake(node, self.executor)
+        publish_run(node, 'running')
         self.started_wall = time.monotonic()
         while rclpy.ok() and not node.done() and not stop_requested():
             t_ns = node.plant.t_ns
@@ -92,6 +94,7 @@ class LockstepLoop:
             node.end_tick(stamp)
         if node.done():
             node.publish_clock(node.plant.t_ns)
+        publish_run(node, 'ended')
 
     def wait_for(self, sources: list[str], mark: dict, t_ns: int, sample=None) -> None:
         """

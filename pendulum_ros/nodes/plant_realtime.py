@@ -36,6 +36,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.executors import SingleThreadedExecutor
 
 from .lifecycle import stop_requested
+from .plant_run import publish_run
 from .plant_start import handshake, SPIN_EVERY_TICKS, take_commands
 from .qos import COMMAND_LEASE_S
 from .rclpy_adapter import SubscriptionWaitSet
@@ -74,6 +75,7 @@ class RealtimeLoop:
         node.origin_ns = tick_at_or_after(now, dt_ns) + dt_ns
         self.started_wall = time.monotonic()
         wall_origin = wall.now().nanoseconds + (node.origin_ns - now)
+        publish_run(node, 'running')
         plant = node.plant
         while rclpy.ok() and not node.done() and not stop_requested():
             take_commands(node)
@@ -93,6 +95,7 @@ class RealtimeLoop:
             wait_ns = plant.tick * dt_ns - (wall.now().nanoseconds - wall_origin)
             if wait_ns > 0:
                 self.commands.wait(wait_ns)
+        publish_run(node, 'ended')
 
 
 def apply_switches(node: PlantNode) -> None:
