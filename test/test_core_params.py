@@ -15,6 +15,7 @@
 """Parameters: paper defaults, validation that names the field, the shared file."""
 
 import math
+import re
 
 import numpy as np
 from pendulum_ros.core.errors import ParameterError
@@ -66,7 +67,8 @@ def test_an_out_of_range_parameter_is_refused_naming_the_field_and_range(field, 
     message = str(error.value)
     assert f"'{field}'" in message
     spec = PARAMETER_SPECS[field]
-    assert f'{spec.minimum:g}' in message and f'{spec.maximum:g}' in message
+    low, high = re.search(r'\[(\S+), (\S+)\]', message).groups()  # the range as written
+    assert (float(low), float(high)) == (spec.minimum, spec.maximum)
 
 
 def test_a_non_number_parameter_is_refused():

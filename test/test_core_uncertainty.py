@@ -15,6 +15,7 @@
 """The uncertain world: off by default, validated, seeded, each effect doing what it says."""
 
 import math
+import re
 
 import numpy as np
 from pendulum_ros.core.dynamics import rk4_step
@@ -87,7 +88,8 @@ def test_a_bad_field_is_refused_in_one_line_naming_it_and_its_range(field, value
     message = str(error.value)
     spec = UNCERTAINTY_SPECS[field]
     assert '\n' not in message and f"'{field}'" in message
-    assert f'[{spec.minimum:g}, {spec.maximum:g}]' in message
+    low, high = re.search(r'\[(\S+), (\S+)\]', message).groups()  # the range as written
+    assert (float(low), float(high)) == (spec.minimum, spec.maximum)
 
 
 def test_an_unknown_field_in_the_file_group_is_refused(tmp_path):

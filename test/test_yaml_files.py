@@ -99,6 +99,24 @@ def test_the_shipped_yaml_files_load_to_the_same_values_as_safe_load(path):
     assert load_yaml_file(path) == yaml.safe_load(path.read_text())
 
 
+@pytest.mark.parametrize(
+    'text, value',
+    [('1e-9', 1e-9), ('2E3', 2000.0), ('-3e+2', -300.0), ('.5e1', 5.0), ('1.5e3', 1500.0),
+     ('"1e3"', '1e3'), ('e3', 'e3'), ('12', 12)],
+)
+def test_exponent_notation_is_a_float_as_in_yaml_1_2_and_rcl(text, value):
+    # PyYAML (YAML 1.1) reads a plain 1e-9 as the string '1e-9'; quoted text stays text.
+    loaded = load_yaml_text(f'x: {text}\n', 'doc')['x']
+    assert loaded == value and type(loaded) is type(value)
+
+
+def test_a_parameter_in_exponent_notation_is_read_as_a_number(tmp_path):
+    path = tmp_path / 'params.yaml'
+    path.write_text('mass: 2e-1\nlength: 5E-1\n')
+    params = load_params(path)
+    assert (params.mass, params.length) == (0.2, 0.5)
+
+
 def test_simulate_refuses_a_table_with_a_duplicate_key_in_one_line_and_exit_2(tmp_path):
     table = tmp_path / 'BAD.yaml'
     table.write_text(f'protocols:\n{ROW}protocols:\n{ROW}')

@@ -89,6 +89,13 @@ PARAMETER_SPECS: dict[str, ParameterSpec] = {
 }
 
 
+def bound_text(value: float) -> str:
+    """Return a range bound as people write it: ``2147483647``, ``0.001``, ``1e+06``."""
+    if float(value).is_integer() and abs(value) < 1e12:
+        return str(int(value))
+    return f'{value:g}'
+
+
 def checked_number(name: str, value: Any, specs: Mapping[str, ParameterSpec]) -> float:
     """
     Return ``value`` as a float if it is a finite number in the range of ``specs[name]``.
@@ -98,15 +105,16 @@ def checked_number(name: str, value: Any, specs: Mapping[str, ParameterSpec]) ->
     the uncertain world in :mod:`pendulum_ros.core.uncertainty`).
     """
     spec = specs[name]
+    unit = f' {spec.unit}' if spec.unit else ''
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ParameterError(
-            f"parameter '{name}' must be a number in [{spec.minimum:g}, "
-            f'{spec.maximum:g}] {spec.unit}, got {value!r}'
+            f"parameter '{name}' must be a number in [{bound_text(spec.minimum)}, "
+            f'{bound_text(spec.maximum)}]{unit}, got {value!r}'
         )
     if not math.isfinite(value) or not spec.minimum <= value <= spec.maximum:
         raise ParameterError(
             f"parameter '{name}' = {value!r} is outside the allowed range "
-            f'[{spec.minimum:g}, {spec.maximum:g}] {spec.unit}'
+            f'[{bound_text(spec.minimum)}, {bound_text(spec.maximum)}]{unit}'
         )
     return float(value)
 

@@ -23,7 +23,9 @@ never use them; refusing them stops every alias bomb), a key repeated in one
 mapping (YAML forbids it; PyYAML lets the last one win silently), and nesting
 deeper than :data:`MAX_YAML_DEPTH` (which would otherwise end in a
 RecursionError). A syntax error reads ``SOURCE:LINE:COLUMN: not valid YAML
-(problem)``.
+(problem)``. One reading differs from ``yaml.safe_load``: a plain scalar in
+exponent notation without a dot (``1e-9``, ``2E3``) is a float, as YAML 1.2 and
+rcl's parameter files read it, not the string PyYAML's YAML 1.1 rules make of it.
 
 The caller passes its own exception class (``error``), so a table stays a
 :class:`~pendulum_ros.core.errors.TableError` and a parameter file a
@@ -33,6 +35,7 @@ The caller passes its own exception class (``error``), so a table stays a
 from __future__ import annotations
 
 from pathlib import Path
+import re
 import stat
 from typing import Any
 
@@ -99,6 +102,14 @@ class _StrictLoader(yaml.SafeLoader):
                 )
             first_seen[key] = key_node.start_mark
         return super().construct_mapping(node, deep=deep)
+
+
+# YAML 1.1 (PyYAML) needs a dot in a float's mantissa; YAML 1.2 and rcl do not.
+_StrictLoader.add_implicit_resolver(
+    'tag:yaml.org,2002:float',
+    re.compile(r'^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$'),
+    list('-+0123456789.'),
+)
 
 
 def _one_line(text: str) -> str:
