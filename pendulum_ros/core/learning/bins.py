@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""How the learner's bins change: split where a strategy asks or a check failed, retired below the floor."""
+"""How the learner's bins change: split where asked or a check failed, retired below the floor."""
 
 from __future__ import annotations
 

@@ -39,7 +39,7 @@ from .acceptance import Judging, REFIRE_GAP_NS, too_slow_without_burn
 from .bins import retire_below_floor, split_finished_bin
 from .catch_window import CatchWindow
 from .config import LearnerConfig
-from .pump import BRAKE_RESERVE, pump_command
+from .pump import BRAKE_RESERVE, latency_pump
 from .recovery import boost_schedule, recovery_schedule, Trip, trip_deadline_ns
 from .state_file import (
     parse_state_document,
@@ -79,12 +79,9 @@ class OnlineLearner:
     """
 
     def __init__(
-        self,
-        params: PendulumParams,
-        config: LearnerConfig,
-        region: FeedbackRegion | None = None,
+        self, params: PendulumParams, config: LearnerConfig, region: FeedbackRegion | None = None,
         settings: EstimatorSettings | None = None,
-    ):
+    ):  # fmt: skip
         self.params = params
         self.config = config
         self.region = region or FeedbackRegion.for_params(params)
@@ -102,9 +99,10 @@ class OnlineLearner:
         self.trip: Trip | None = None
         self.recovery: list[tuple[int, float]] = []  # (t_ns, torque) switch points, out of view
         self.command = 0.0  # N m, held by the plant between messages
+        self.pump_torque = 0.0  # N m, the pump's absolute torque last commanded
         self.state_version = 0  # grows whenever state_document() changes: a node saves then
         self.judging: Judging | None = None  # a returned trial waiting to be seen held
-        self.floor = 0.0  # rad/s: no exit at or below this speed can be caught (seen)
+        self.floor = 0.0  # rad/s: no exit at or below this speed is caught (seen)
         self._advance_plan()
 
     # ------------------------------------------------------------- public API
@@ -114,8 +112,9 @@ class OnlineLearner:
         """Tell whether every bin is done and no trip is out of view."""
         return self.plan is None and self.trip is None and self.judging is None
 
-    def on_sample(self, m: Measurement) -> float:
-        """Process a visible sample; return the learner's new command (N m)."""
+    def on_sample(self, m: Measurement, now_ns: int | None = None) -> float:
+        """Process a visible sample at ``now_ns`` (default its stamp); return the command (N m)."""
+        lead_ns = 0 if now_ns is None else now_ns - m.t_ns
         # The mirror trigger sees the sample with the table the feedforward node
         # has now; a table changed by this sample applies from the next one.
         firing = self.trigger.on_sample(m).fired
@@ -144,16 +143,11 @@ class OnlineLearner:
         elif self.judging is not None:
             self.command = 0.0  # feedback alone: is it held?
         else:
-            self.command = pump_command(
-                m,
-                self.plan,
-                self.feedback,
-                self.window,
-                self.params,
-                self.config.pump_tolerance,
-                BRAKE_RESERVE if self.config.distrust_model else 1.0,
-                feedback_command,
-            )
+            reserve = BRAKE_RESERVE if self.config.distrust_model else 1.0
+            self.command, self.pump_torque = latency_pump(
+                m, self.plan, self.feedback, self.window, self.params, self.config.pump_tolerance,
+                reserve, feedback_command, lead_ns, self.pump_torque,
+            )  # fmt: skip
         return self.command
 
     def on_time(self, t_ns: int) -> float:

@@ -50,6 +50,7 @@ def pump_command(
     tolerance: float,
     brake_reserve: float = 1.0,
     feedback_command: float | None = None,
+    lead_ns: int = 0,
 ) -> float:
     """
     Return the learner's relative command (N m) that steers toward the plan's exit energy.
@@ -64,6 +65,8 @@ def pump_command(
     gives less than it is told (the later samples then brake less).
     ``feedback_command`` (N m): what the feedback node commands, when it does not act
     on ``m`` itself (a filtered feedback); default ``feedback.command`` of ``m``.
+    ``lead_ns``: how old ``m`` is when the command acts (sensor latency); the pump
+    stops if the pendulum may leave view within that time and one period.
     """
     if feedback_command is None:
         feedback_command = feedback.command(m.theta, m.omega)
@@ -100,7 +103,49 @@ def pump_command(
             pump = -math.copysign(min(u_max, -work / step_angle), m.omega)
         else:
             pump = 0.0
-    theta_next, _ = rk4_step(m.theta, m.omega, pump, params)
+    theta_next, omega_next = rk4_step(m.theta, m.omega, pump, params)
+    for _ in range(max(0, lead_ns) // params.control_period_ns):
+        if not is_visible(theta_next, params):
+            break
+        theta_next, omega_next = rk4_step(theta_next, omega_next, pump, params)
     if not is_visible(theta_next, params):
         pump = 0.0  # never push it across the edge: the trigger's exit estimate assumes no torque
     return pump - feedback_command
+
+
+def latency_pump(
+    m: Measurement,
+    plan: TrialPlan | None,
+    feedback: FeedbackController,
+    window: CatchWindow,
+    params: PendulumParams,
+    tolerance: float,
+    brake_reserve: float,
+    feedback_command: float | None,
+    lead_ns: int,
+    held_pump: float,
+) -> tuple[float, float]:
+    """
+    Return (relative command, absolute pump torque), both N m, for a sample ``lead_ns`` old.
+
+    A late sample (sensor latency) shows the pendulum where it was ``lead_ns`` ago:
+    the pump dead-reckons it to now with the pump torque it has held since
+    (``held_pump``) and steers from there, so that a servo behind the sensor does
+    not overshoot its target or push across the edge. The feedback node acts on the
+    late sample itself, so the command it cancels is the late sample's. With
+    ``lead_ns`` = 0 this is :func:`pump_command`.
+    """
+    if feedback_command is None:
+        feedback_command = feedback.command(m.theta, m.omega)
+    seen = m
+    if lead_ns > 0:
+        theta, omega = m.theta, m.omega
+        for _ in range(lead_ns // params.control_period_ns):
+            theta, omega = rk4_step(theta, omega, held_pump, params)
+        seen = Measurement(m.t_ns + lead_ns, float(theta), float(omega))
+        if not is_visible(seen.theta, params):
+            return -feedback_command, 0.0  # it has left view by now: no torque
+    command = pump_command(
+        seen, plan, feedback, window, params, tolerance, brake_reserve, feedback_command
+    )
+    return command, command + feedback_command

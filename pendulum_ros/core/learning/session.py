@@ -116,7 +116,7 @@ def run_learning_session(
             if trigger.estimator is not None:
                 state = trigger.estimator.feedback_state(m)
             feedback_command = feedback.command(*state)
-            learner_command = learner.on_sample(m)
+            learner_command = learner.on_sample(m, t_ns)
             if learner.table_version != table_version:
                 trigger.set_table(learner.table)
                 table_version = learner.table_version
