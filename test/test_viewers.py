@@ -244,7 +244,7 @@ class ServedMessages:
 
         try:
             async with websockets.connect(
-                f'ws://127.0.0.1:{self.port}', subprotocols=['foxglove.sdk.v1']
+                f'ws://127.0.0.1:{self.port}', subprotocols=['foxglove.sdk.v1'], close_timeout=1
             ) as socket:
                 subscribed = {}
                 while not self.done.is_set():
