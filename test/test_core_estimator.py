@@ -68,7 +68,7 @@ def true_crossing(theta, omega, t_ns):
 
 def noisy_passage(rng, speed, sigma_angle, sigma_rate, growth):
     """Coast from upright at ``speed``; return the estimator after the last visible sample."""
-    believed = dict(noise_angle=sigma_angle, noise_rate=sigma_rate, noise_growth=growth)
+    believed = {'noise_angle': sigma_angle, 'noise_rate': sigma_rate, 'noise_growth': growth}
     estimator = PassageEstimator(PARAMS, dataclasses.replace(PASSAGE, **believed))
     theta, omega, t_ns = math.pi + 0.02, speed, 0
     dt_ns = PARAMS.control_period_ns
