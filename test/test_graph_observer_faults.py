@@ -319,4 +319,4 @@ def test_a_late_monitor_counts_from_the_plants_tick_0_and_every_node_ends_with_t
     assert f't = {crossing:7.3f} s  left view; fired: U4' in monitor, monitor
     assert "summary, from the graph's topics" in monitor and 'caught at' in monitor, monitor
     for name in ('feedback', 'feedforward'):
-        assert "the plant's run ended after 6000 ticks" in (tmp_path / f'{name}.log').read_text()
+        assert "the plant's run ended at tick 6000" in (tmp_path / f'{name}.log').read_text()

@@ -63,6 +63,7 @@ POLL_PERIOD = 0.02  # s, wall clock
 IDLE_WAIT_NS = 10_000_000  # ns (wall): with no sample for this long, the executor serves the rest
 SERVE_EVERY = 50  # samples: parameter services and the rest are served at least this often
 RECORDER_WAIT_PARAMETER = 'wait_for_recorders'
+PLANT_NODE = 'plant'  # the node name of the plant, the reader a ready command is for
 END_WITH_PLANT_PARAMETER = 'end_with_plant'
 
 
@@ -72,10 +73,7 @@ def declare_recorder_wait(node: Node) -> int:
         node.declare_parameter(
             END_WITH_PLANT_PARAMETER,
             False,
-            read_only_descriptor(
-                'stop (as on SIGTERM) once the plant announces the end of its run on '
-                '/pendulum/run'
-            ),
+            read_only_descriptor('stop (as on SIGTERM) once /pendulum/run says the run ended'),
         )
     if not node.has_parameter(RECORDER_WAIT_PARAMETER):
         node.declare_parameter(
@@ -130,9 +128,7 @@ class ReadyAnnouncer:
     def on_run(self, run: dict) -> None:
         """Stop once the plant's run has ended (``end_with_plant``)."""
         if run['state'] == 'ended' and not stop_requested():
-            self.node.get_logger().info(
-                f"the plant's run ended after {run['ticks']} ticks: stopping (end_with_plant)"
-            )
+            self.node.get_logger().info(f"the plant's run ended at tick {run['ticks']}: stopping")
             request_stop()
 
     def on_clock(self, message: ClockMessage) -> None:
@@ -145,8 +141,16 @@ class ReadyAnnouncer:
         return self.first_clock_ns is not None and node_now_ns(self.node) >= self.first_clock_ns
 
     def matched(self) -> bool:
-        """Return True once the plant and the recorders are matched to the node's publishers."""
-        if self.publisher.get_subscription_count() < 1 + self.recorders:
+        """
+        Return True once the plant (by name) and the recorders are matched to the publishers.
+
+        Other readers (markers, a test's recorder) may match first: a ready command sent
+        before the plant's reader matched never reaches it, and the plant would wait forever.
+        """
+        readers = self.node.get_subscriptions_info_by_topic(self.publisher.topic_name)
+        if not any(reader.node_name == PLANT_NODE for reader in readers):
+            return False
+        if self.publisher.get_subscription_count() < max(1 + self.recorders, len(readers)):
             return False
         return all(p.get_subscription_count() >= self.recorders for p in self.recorded_publishers)
 
