@@ -27,8 +27,11 @@ the burn is on, a caption with the time and the phase.
 from __future__ import annotations
 
 from collections import deque
+import time
 
 from geometry_msgs.msg import Point
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA
@@ -40,15 +43,18 @@ from .messages import read_command, time_to_ns
 from .parameters import (
     declare_physical_parameters,
     float_descriptor,
+    read_only_descriptor,
     refuse_undeclared_parameters,
     string_descriptor,
 )
+from .plant_run import follow_the_plant
 from .qos import COMMAND_QOS, GROUND_TRUTH_QOS, keep_last, SENSOR_QOS
 from ..core.scene import PhaseTracker, scene, Shape
 from ..core.topics import command_topic, GROUND_TRUTH_TOPIC, JOINT_STATES_TOPIC, MARKERS_TOPIC
 
 MARKERS_QOS = keep_last(10)  # reliable, volatile: a viewer that joins late sees the next one
 NS_PER_S = 1_000_000_000
+END_DRAIN = 0.5  # s (wall) still taking the last ticks after the plant's run ended
 MARKER_TYPES = {
     'line': Marker.LINE_STRIP,
     'triangles': Marker.TRIANGLE_LIST,
@@ -93,14 +99,22 @@ class MarkersNode(Node):
         self.declare_parameter(
             'frame_id', 'world', string_descriptor('frame of the markers', read_only=True)
         )
+        self.declare_parameter(
+            'end_with_plant',
+            False,
+            read_only_descriptor("stop once the plant announces its run's end"),
+        )
         refuse_undeclared_parameters(self)
+        self.end_with_plant = bool(self.get_parameter('end_with_plant').value)
+        self.ended_at: float | None = None  # time.monotonic() when the plant's run ended
         self.period_ns = int(round(NS_PER_S / self.get_parameter('rate').value))
         self.frame_id = self.get_parameter('frame_id').value or 'world'
         self.tracker = PhaseTracker(self.params)
         self.pending = deque()  # (stamp ns, effort N m) of feedforward commands not yet in force
         self.burn_effort = 0.0  # N m, the feedforward command in force
         self.next_ns = None  # the stamp from which the next array is due
-        self.origin_ns = None
+        self.origin_ns = None  # the plant's tick 0 (from /pendulum/run), else the first tick seen
+        follow_the_plant(self, self.on_run)
         self.published = 0
         self.publisher = self.create_publisher(MarkerArray, MARKERS_TOPIC, MARKERS_QOS)
         self.create_subscription(JointState, GROUND_TRUTH_TOPIC, self.on_truth, GROUND_TRUTH_QOS)
@@ -114,6 +128,11 @@ class MarkersNode(Node):
 
     def on_sample(self, _message: JointState) -> None:
         self.samples += 1
+
+    def on_run(self, run: dict) -> None:
+        self.origin_ns = run['origin_ns']  # times from the plant's tick 0, also when late
+        if run['state'] == 'ended' and self.ended_at is None:
+            self.ended_at = time.monotonic()
 
     def on_command(self, message: JointTrajectory) -> None:
         try:
@@ -133,7 +152,8 @@ class MarkersNode(Node):
             self.origin_ns = t_ns
         if self.next_ns is not None and t_ns < self.next_ns:
             return
-        self.next_ns = (t_ns // self.period_ns + 1) * self.period_ns
+        # every period of the plant's time since its tick 0
+        self.next_ns = t_ns + self.period_ns - (t_ns - self.origin_ns) % self.period_ns
         header = message.header
         header.frame_id = self.frame_id
         t = (t_ns - self.origin_ns) / NS_PER_S
@@ -144,9 +164,24 @@ class MarkersNode(Node):
         self.published += 1
 
 
+def spin_markers(node: MarkersNode) -> None:
+    """Spin until stopped, or with ``end_with_plant`` until shortly after the run's end."""
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        while rclpy.ok() and not (
+            node.end_with_plant
+            and node.ended_at is not None
+            and time.monotonic() - node.ended_at > END_DRAIN
+        ):
+            executor.spin_once(timeout_sec=0.05)
+    finally:
+        executor.remove_node(node)
+
+
 def main() -> int:
     """Run the markers node."""
-    return run_node(MarkersNode, program='markers')
+    return run_node(MarkersNode, spin_markers, program='markers')
 
 
 if __name__ == '__main__':
