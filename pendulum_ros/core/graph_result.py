@@ -31,7 +31,7 @@ its stamp, the instant it describes, and counts at the tick it was delivered
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -162,15 +162,9 @@ def delivery_ticks(
 def _shift(firing: Firing, origin_ns: int) -> Firing:
     if not origin_ns:
         return firing
-    return Firing(
-        protocol_index=firing.protocol_index,
-        protocol_name=firing.protocol_name,
-        boundary_speed=firing.boundary_speed,
-        direction=firing.direction,
+    return replace(
+        firing,
         crossing_time_ns=firing.crossing_time_ns - origin_ns,
-        t1=firing.t1,
-        tau=firing.tau,
         burn_start_ns=firing.burn_start_ns - origin_ns,
         burn_end_ns=firing.burn_end_ns - origin_ns,
-        torque=firing.torque,
     )
