@@ -179,7 +179,7 @@ def _check_options(args: argparse.Namespace, prog: str) -> None:
         raise UsageError(f'{prog}: error: --count is used only with --objective margin')
     if args.objective != 'cost' and args.input:
         raise UsageError(f'{prog}: error: --input is used only with --objective cost')
-    if args.v_max is not None and args.v_max > 6.5:
+    if args.objective != 'cost' and args.v_max is not None and args.v_max > 6.5:
         raise UsageError(
             f'{prog}: error: --v-max {args.v_max:g} is out of range: allowed (0, 6.5] rad/s'
         )
