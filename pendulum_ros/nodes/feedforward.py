@@ -23,6 +23,9 @@ may still be a tick behind the sample). A timer callback answers with the
 trigger's torque at its time and the next switch. The table comes from
 ``table_file`` (parameter, re-settable) and from ``/pendulum/protocol_table``
 (std_msgs/String, YAML); a bad table is refused with a logged reason, the old kept.
+With ``estimator:=passage`` (``nodes/estimator_parameters.py``) the trigger decides on
+the passage estimate and the node answers every sample; a firing decided after its
+burn was due is logged with how late, and its event carries ``burn_late_ns``.
 """
 
 from __future__ import annotations
