@@ -185,7 +185,7 @@ for setting in "${world[@]}"; do reference_options+=("--${setting%%=*}" "${setti
 ) &
 reference=$!; pids+=("$reference")
 # The pendulum for RViz and Foxglove (/pendulum/markers, 50 Hz of sim time); docs/viewing.md.
-"$bin/markers" --ros-args -p use_sim_time:=$sim >"$logs/markers.log" 2>&1 &
+"$bin/markers" --ros-args -p use_sim_time:=$sim -p wait_for_recorders:=$recorded >"$logs/markers.log" 2>&1 &
 pids+=($!); track markers "$logs/markers.log"
 "$bin/feedback" --ros-args -p use_sim_time:=$sim -p wait_for_recorders:=$recorded >"$logs/feedback.log" 2>&1 &
 pids+=($!); track feedback "$logs/feedback.log"

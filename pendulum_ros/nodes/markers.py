@@ -31,6 +31,7 @@ import time
 
 from geometry_msgs.msg import Point
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -43,6 +44,7 @@ from .messages import read_command, time_to_ns
 from .parameters import (
     declare_physical_parameters,
     float_descriptor,
+    int_descriptor,
     read_only_descriptor,
     refuse_undeclared_parameters,
     string_descriptor,
@@ -54,6 +56,7 @@ from ..core.topics import command_topic, GROUND_TRUTH_TOPIC, JOINT_STATES_TOPIC,
 
 MARKERS_QOS = keep_last(10)  # reliable, volatile: a viewer that joins late sees the next one
 NS_PER_S = 1_000_000_000
+MATCH_POLL = 0.05  # s (wall) between looks for the recorders of the markers
 END_DRAIN = 0.5  # s (wall) still taking the last ticks after the plant's run ended
 MARKER_TYPES = {
     'line': Marker.LINE_STRIP,
@@ -104,7 +107,18 @@ class MarkersNode(Node):
             False,
             read_only_descriptor("stop once the plant announces its run's end"),
         )
+        self.declare_parameter(
+            'wait_for_recorders',
+            0,
+            int_descriptor(
+                'subscribe the plant only once this many recorders subscribe the markers '
+                '(a plant waiting for this node then starts only when they see every array)',
+                0,
+                100,
+            ),
+        )
         refuse_undeclared_parameters(self)
+        self.recorders = int(self.get_parameter('wait_for_recorders').value)
         self.end_with_plant = bool(self.get_parameter('end_with_plant').value)
         self.ended_at: float | None = None  # time.monotonic() when the plant's run ended
         self.period_ns = int(round(NS_PER_S / self.get_parameter('rate').value))
@@ -117,13 +131,26 @@ class MarkersNode(Node):
         follow_the_plant(self, self.on_run)
         self.published = 0
         self.publisher = self.create_publisher(MarkerArray, MARKERS_TOPIC, MARKERS_QOS)
+        self.samples = 0
+        self.subscribed = False
+        # A wall-clock timer: sim time stands still until the plant starts.
+        self.match_timer = self.create_timer(
+            MATCH_POLL, self.subscribe_when_matched, clock=Clock(clock_type=ClockType.STEADY_TIME)
+        )
+        self.subscribe_when_matched()
+
+    def subscribe_when_matched(self) -> None:
+        """Subscribe the plant's topics once the markers' recorders are matched."""
+        if self.subscribed or self.publisher.get_subscription_count() < self.recorders:
+            return
+        self.subscribed = True
+        self.match_timer.cancel()
         self.create_subscription(JointState, GROUND_TRUTH_TOPIC, self.on_truth, GROUND_TRUTH_QOS)
         self.create_subscription(
             JointTrajectory, command_topic('feedforward'), self.on_command, COMMAND_QOS
         )
         # Subscribed like the monitor does, so that a plant told wait_for_recorders counts
         # this node on both of its topics and starts only once it sees the whole run.
-        self.samples = 0
         self.create_subscription(JointState, JOINT_STATES_TOPIC, self.on_sample, SENSOR_QOS)
 
     def on_sample(self, _message: JointState) -> None:
