@@ -330,3 +330,45 @@ def test_a_late_monitor_counts_from_the_plants_tick_0_and_every_node_ends_with_t
     assert "summary, from the graph's topics" in monitor and 'caught at' in monitor, monitor
     for name in ('feedback', 'feedforward'):
         assert "the plant's run ended at tick 6000" in (tmp_path / f'{name}.log').read_text()
+
+
+def test_a_poison_table_latched_on_its_topic_is_refused_again_by_a_restarted_node(
+    ros_env, tmp_path
+):
+    """
+    Publish poison on the transient-local table topic; a (re)started feedforward survives it.
+
+    Each refuses it in one line (and an ERROR event), keeps its table and keeps running,
+    also when it is started anew with the poison still latched on the topic.
+    """
+    from pendulum_ros.core import topics
+    from pendulum_ros.nodes import qos
+    import rclpy
+    from std_msgs.msg import String
+
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node('poisoner', context=context)
+    publisher = node.create_publisher(String, topics.TABLE_TOPIC, qos.TABLE_QOS)
+    poisons = ['[' * 100_000, 'protocols: &a [*a]', 'protocols: [{name: U0}]\nprotocols: []\n']
+    try:
+        for index, poison in enumerate(poisons):
+            publisher.publish(String(data=poison))  # latched: the last one stays on the topic
+            for attempt in ('first', 'restarted'):
+                folder = tmp_path / f'{index}-{attempt}'
+                folder.mkdir()
+                feedforward = start('feedforward', ros_env, folder, table_file=str(CATCHING_TABLE))
+                log = folder / 'feedforward.log'
+                try:
+                    wait_until(lambda: 'table refused' in log.read_text(), timeout=60)
+                    time.sleep(0.5)
+                    assert feedforward.poll() is None, log.read_text()  # still running
+                finally:
+                    code = stop(feedforward)
+                text = log.read_text()
+                assert code == 0 and 'Traceback' not in text, text[-2000:]
+                refused = [line for line in text.splitlines() if 'table refused' in line]
+                assert len(refused) == 1 and 'keeping the old one' in refused[0], refused
+    finally:
+        node.destroy_node()
+        rclpy.shutdown(context=context)
