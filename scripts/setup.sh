@@ -22,10 +22,12 @@
 # stack (requirements-compat.txt replaces those pins of requirements.txt) in
 # .venv-compat/, built into build-compat/ install-compat/ (the entry points' shebang
 # names the venv's python, so the two environments cannot share an install tree).
+# PENDULUM_ROS_COMPAT=1 in the environment (scripts/test.sh --compat sets it) means the
+# same, so start.sh, learn.sh and live.sh run inside a compat test set up that one.
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-suffix=""
+suffix="${PENDULUM_ROS_COMPAT:+-compat}"
 case "${1:-}" in
   "") ;;
   --compat) suffix="-compat" ;;
