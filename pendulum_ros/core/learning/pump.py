@@ -39,6 +39,7 @@ UPRIGHT_SPEED = 0.1  # rad/s: slow enough to push off the planned way
 #: The brake reserve on a plant that is not the model (``LearnerConfig.distrust_model``):
 #: braking starts where 0.8 u_max would do, so a gain down to 0.8 still brakes in time.
 BRAKE_RESERVE = 0.8
+BRAKE_RESERVE_SPEED = 1.0  # rad/s: planned exits slower than this brake without the reserve
 
 
 def pump_command(
@@ -99,7 +100,9 @@ def pump_command(
         pump = math.copysign(min(u_max, work / step_angle), m.omega)
     else:
         ahead = params.visible_half_width - offset * math.copysign(1.0, m.omega)
-        if brake_reserve * u_max * (ahead - step_angle) <= -work:
+        # The reserve only for fast exits: braking early on a slow one could stall it.
+        reserve = brake_reserve if plan.target_speed >= BRAKE_RESERVE_SPEED else 1.0
+        if reserve * u_max * (ahead - step_angle) <= -work:
             pump = -math.copysign(min(u_max, -work / step_angle), m.omega)
         else:
             pump = 0.0
