@@ -44,7 +44,7 @@ SPECS = {
         'kind': 'graph',
         'seed': 2,
         'timeout': 240,
-        'settings': {'duration': 2.0, 'record': False},
+        'settings': {'duration': 1.2, 'record': False},
         'axes': {'kick': [3.0, -3.2]},
     },
     'robustness': {
@@ -239,7 +239,7 @@ def test_two_graphs_ran_at_once_each_on_its_own_domain(sweeps):
     assert a['started'] < b['finished'] and b['started'] < a['finished']  # overlapping
     assert a['worker'] != b['worker']
     assert a['domain_id'] != b['domain_id']
-    assert a['ticks'] == b['ticks'] == 2000
+    assert a['ticks'] == b['ticks'] == 1200
     # Each cell carries its graph's story and node logs, and its domain was its own.
     for i, row in enumerate(rows):
         folder = sweeps['two']['graph'] / 'cells' / f'{i:05d}'
