@@ -327,7 +327,9 @@ def test_a_late_monitor_counts_from_the_plants_tick_0_and_every_node_ends_with_t
     assert codes == dict.fromkeys(nodes, 0), codes
     monitor = (tmp_path / 'monitor.log').read_text()
     assert f't = {crossing:7.3f} s  left view; fired: U4' in monitor, monitor
-    assert "summary, from the graph's topics" in monitor and 'caught at' in monitor, monitor
+    assert "summary, from the graph's topics" in monitor, monitor
+    joined = [line for line in monitor.splitlines() if line.startswith('monitor: joined the run')]
+    assert len(joined) == 1 and joined[0].endswith('-5.999 s only'), joined  # last tick 5.999
     for name in ('feedback', 'feedforward'):
         assert "the plant's run ended at tick 6000" in (tmp_path / f'{name}.log').read_text()
 

@@ -172,6 +172,12 @@ class MonitorNode(Node):
             uncertainty=self.world,
         )
         text = run_story(result, self.kicks, self.table, self.table_path, label='graph run')
+        first = self.seconds(self.truth[0][0])
+        if first > self.params.control_period:  # joined late: say what the story covers
+            text = (
+                f'monitor: joined the run at t = {first:.3f} s; this story covers '
+                f'{first:.3f}-{self.seconds(t_last):.3f} s only\n' + text
+            )
         return "summary, from the graph's topics:\n" + text
 
 
