@@ -160,3 +160,48 @@ def test_a_node_started_without_env_sh_binds_loopback_only(ros_env, tmp_path):
         ros_env, tmp_path / 'network', str(fastdds_profile_file().with_name('fastdds_network.xml'))
     )
     assert '0.0.0.0' in network or any(a not in ('127.0.0.1',) for a in network), network
+
+
+def test_env_sh_picks_a_domain_no_participant_on_this_host_uses():
+    """
+    Pick the ROS domain in env.sh: the first one whose RTPS ports are free on this host.
+
+    Domain d's participants bind UDP ports 7400 + 250 d ... + 249. With a port of every
+    domain but one bound, env.sh must pick that one; a caller's choice is kept.
+    """
+    import socket
+
+    root = Path(__file__).resolve().parent.parent
+    busy = set()  # domains with a UDP port bound now (another test run, another agent)
+    for table in ('/proc/net/udp', '/proc/net/udp6'):
+        for line in Path(table).read_text().splitlines()[1:]:
+            port = int(line.split()[1].split(':')[1], 16)
+            busy.add((port - 7400) // 250 if port >= 7400 else None)
+    free = next(d for d in range(42, 102) if d not in busy)  # the one left free
+    held = []
+    try:
+        for domain in range(1, 102):
+            if domain == free:
+                continue
+            held.append(socket.socket(socket.AF_INET, socket.SOCK_DGRAM))
+            try:
+                held[-1].bind(('127.0.0.1', 7400 + 250 * domain + 249))
+            except OSError:
+                pass  # bound by somebody else already: in use all the same
+        env = {k: v for k, v in os.environ.items() if k != 'ROS_DOMAIN_ID'}
+        script = f'set -euo pipefail; source {root}/scripts/env.sh; echo "$ROS_DOMAIN_ID"'
+        picked = subprocess.run(
+            ['bash', '-c', script], env=env, capture_output=True, text=True, timeout=60
+        )
+        kept = subprocess.run(
+            ['bash', '-c', script],
+            env={**env, 'ROS_DOMAIN_ID': '7'},
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+    finally:
+        for sock in held:
+            sock.close()
+    assert picked.stdout.strip() == str(free), picked.stdout + picked.stderr
+    assert kept.stdout.strip() == '7'
