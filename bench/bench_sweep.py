@@ -74,12 +74,13 @@ def on_cluster(spec, warm_spec, workers: int) -> tuple[float, list]:
     with dask_client(workers=workers) as client:
         client.wait_for_workers(workers)
         warm = tasks_of(warm_spec)
-        client.gather(
-            [
-                client.submit(run_cell, warm[i % len(warm)], pure=False, workers=[address])
-                for i, address in enumerate(client.scheduler_info()['workers'])
-            ]
-        )
+        for task in warm:  # every warm-up cell on every worker: each loads its kernels
+            client.gather(
+                [
+                    client.submit(run_cell, task, pure=False, workers=[address])
+                    for address in client.scheduler_info()['workers']
+                ]
+            )
         with tempfile.TemporaryDirectory(prefix='bench_sweep_') as folder:
             start = time.perf_counter()
             rows = run_sweep(spec, Path(folder), client, stream=open(os.devnull, 'w'))
@@ -138,7 +139,8 @@ def main():
         'settings': {'trials': 50},
         'axes': {'sensor_noise_angle': [0.0, 0.001]},
     }
-    run_cell(tasks_of(spec_of(warm))[1])  # this process compiles (or loads) the kernels too
+    for task in tasks_of(spec_of(warm)):  # this process loads the kernels too
+        run_cell(task)
     if not args.graph_only:
         report(
             f'robustness, {args.trials} trials per cell',
