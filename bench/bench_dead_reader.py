@@ -97,7 +97,8 @@ def main() -> None:
         old = Path(folder) / 'heartbeat_only.xml'
         old.write_text(HEARTBEAT_ONLY)
         print(
-            f'CPU ms per 1000 publish pairs, per {PHASE:g} s; the reader is killed at {KILL_AT:g} s'
+            f'CPU ms per 1000 publish pairs, per {PHASE:g} s; '
+            f'the reader is killed at {KILL_AT:g} s'
         )
         for name, profile in (
             ('heartbeat only (20 s lease)', old),
