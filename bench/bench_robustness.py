@@ -177,7 +177,8 @@ def sweep_section(trials, workers):
     loop = [run_cell(task) for task in tasks]
     loop_wall = time.perf_counter() - start
     with dask_client(workers=workers) as client, tempfile.TemporaryDirectory() as folder:
-        client.gather([client.submit(run_cell, tasks[0], pure=False) for _ in range(workers)])
+        for address in client.scheduler_info()['workers']:  # each loads the kernels, with noise
+            client.gather(client.submit(run_cell, tasks[-1], pure=False, workers=[address]))
         start = time.perf_counter()
         with open(os.devnull, 'w') as quiet:
             rows = run_sweep(spec, Path(folder), client, stream=quiet)
