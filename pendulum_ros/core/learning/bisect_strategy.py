@@ -75,7 +75,12 @@ class BisectStrategy(Strategy):
         low, high = self.window.removal_interval(state.v_low, state.v_high)
         target = low + REMOVAL_FRACTION * (high - low)
         searches = [t for t in state.trials if t.purpose == 'search']
-        if low <= 0.0:
+        # On a plant that is not the model an unburnt return the window promised may
+        # still come back too fast to hold: then the bin burns after all.
+        unburnt_too_fast = any(t.tau == 0.0 and self._too_fast(t) for t in state.trials)
+        if unburnt_too_fast and state.protocol == (0.0, 0.0):
+            state.protocol = None
+        if low <= 0.0 and not unburnt_too_fast:
             # Removing nothing lands the whole bin in the window: no burn (it also costs nothing).
             if not searches:
                 return TrialPlan(
