@@ -240,6 +240,7 @@ def test_two_graphs_ran_at_once_each_on_its_own_domain(sweeps):
     assert a['worker'] != b['worker']
     assert a['domain_id'] != b['domain_id']
     assert a['ticks'] == b['ticks'] == 1200
+    assert a['matches_reference'] and b['matches_reference']  # start.sh's exit status 0
     # Each cell carries its graph's story and node logs, and its domain was its own.
     for i, row in enumerate(rows):
         folder = sweeps['two']['graph'] / 'cells' / f'{i:05d}'

@@ -60,7 +60,18 @@ DOMAIN_DIR_VARIABLE = 'PENDULUM_ROS_DOMAIN_DIR'
 DOMAIN_ATTEMPTS = 3  # domains a graph cell tries when its plant finds another graph there
 DOMAIN_COLLISION_SIGNS = ('two graphs in one domain', 'a second graph or a second node')
 ROOT = Path(__file__).resolve().parent.parent.parent
-START_FIGURES = ('caught', 'revolutions', 'final_theta', 'final_omega', 'samples', 'ticks')
+START_FIGURES = (
+    'caught',
+    'revolutions',
+    'final_theta',
+    'final_omega',
+    'samples',
+    'ticks',
+    'matches_reference',
+)
+#: start.sh's exit statuses that are a run's outcome, not a failure (docs/graph.md): 0 the
+#: story is the reference's, 1 it is not, 3 as expected but the recording is incomplete.
+START_OUTCOMES = (0, 1, 3)
 LEARN_FIGURES = (
     'trials',
     'trips',
@@ -194,8 +205,18 @@ def script_command(values: dict, folder: Path) -> tuple[list[str], Path | None]:
     return command, ROOT / 'runs' / name
 
 
-def run_script(command: list[str], folder: Path, lease: DomainLease, timeout: float) -> str:
-    """Run a graph script on the lease's domain, up to ``timeout`` s; return its output."""
+def run_script(
+    command: list[str],
+    folder: Path,
+    lease: DomainLease,
+    timeout: float,
+    outcomes: tuple[int, ...] = (0,),
+) -> tuple[str, int]:
+    """
+    Run a graph script on the lease's domain, up to ``timeout`` s.
+
+    Return its output and exit status; a status not in ``outcomes`` raises.
+    """
     env = {
         **os.environ,
         'ROS_DOMAIN_ID': str(lease.domain_id),
@@ -220,12 +241,12 @@ def run_script(command: list[str], folder: Path, lease: DomainLease, timeout: fl
             stop_group(process)
             raise TimeoutError(f'the graph did not finish within {timeout:g} s') from None
     output = log_path.read_text(errors='replace')
-    if status != 0:  # the script's own reason, and what its log ended with
+    if status not in outcomes:  # the script's own reason, and what its log ended with
         lines = [line.strip() for line in output.splitlines() if line.strip()]
         said = [line for line in lines if ' failed' in line or 'error' in line.lower()]
         tail = ' | '.join((said[:1] + lines[-3:]) or ['(no output)'])
         raise RuntimeError(f'{Path(command[0]).name} exited with {status}: {tail}')
-    return output
+    return output, status
 
 
 def group_alive(process: subprocess.Popen) -> bool:
@@ -315,7 +336,13 @@ def run_graph(values: dict, folder: Path, timeout: float) -> dict:
             command, session = script_command(values, folder)
             lease = lease_domain()
             try:
-                output = run_script(command, folder, lease, max(deadline - time.monotonic(), 1.0))
+                output, status = run_script(
+                    command,
+                    folder,
+                    lease,
+                    max(deadline - time.monotonic(), 1.0),
+                    START_OUTCOMES if session is None else (0,),
+                )
             except RuntimeError as error:
                 if not collided(error) or attempt == DOMAIN_ATTEMPTS:
                     lease.release()
@@ -336,7 +363,7 @@ def run_graph(values: dict, folder: Path, timeout: float) -> dict:
         for taken in refused:
             taken.release()
     if session is None:
-        figures = start_figures(output)
+        figures = {**start_figures(output), 'matches_reference': status != 1}
     else:
         summary = json.loads((folder / 'session' / 'learner_summary.json').read_text())
         figures = {key: summary[key] for key in LEARN_FIGURES}
