@@ -55,6 +55,9 @@ def refused_start(command: list[str], env: dict) -> str:
         ('learner', ['strategy:=nope'], 'strategy'),
         ('recorder', ['topic:=[/a]'], "'topic'"),
         ('recorder', ["exclude:=['(']", 'output:=/nonexistent/never'], "'exclude'"),
+        # rcl types 1 as an integer: the line says how to write the float.
+        ('plant', ['mass:=1'], "'mass'"),
+        ('feedback', ['max_torque:=3'], 'decimal point'),
     ],
 )
 def test_a_bad_parameter_is_one_line_naming_it_and_exit_2(node, parameters, named, ros_env):

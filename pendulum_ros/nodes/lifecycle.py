@@ -233,7 +233,10 @@ def run_node(
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (PendulumError, ParameterException, FileExistsError) as error:
-        print(f'{program}: error: {error}', file=sys.stderr)
+        hint = '' if "'INTEGER', expecting type 'DOUBLE'" not in str(error) else (
+            ' (a float parameter: write it with a decimal point, 1.0; ROS reads 1 as an integer)'
+        )
+        print(f'{program}: error: {error}{hint}', file=sys.stderr)
         return 2
     finally:
         if node is not None:
