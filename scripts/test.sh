@@ -14,7 +14,8 @@
 # limitations under the License.
 
 # THE test command: set up the checkout, then run the whole pytest suite in its
-# environment. Extra arguments go to pytest (e.g. scripts/test.sh -k layout -x).
+# environment. Extra arguments go to pytest (e.g. scripts/test.sh -k layout -x); an
+# argument naming a path under test/ runs only that (scripts/test.sh test/test_layers.py).
 # A first argument --compat runs it in the second test environment instead, a ROS 2
 # Jazzy install's Python stack (.venv-compat/, requirements-compat.txt; docs/compat.md).
 set -euo pipefail
@@ -34,8 +35,14 @@ cd "$root"
 
 # -P: don't put the checkout root on sys.path, so the tests import pendulum_ros the
 # way every node process does, from the colcon install (PYTHONPATH), not by accident.
+targets=(test/)
+for argument in "$@"; do
+  case "$argument" in
+    test/*|./test/*) targets=() ;;  # the caller names what to run
+  esac
+done
 status=0
-python -P -m pytest test/ "$@" || status=$?
+python -P -m pytest "${targets[@]}" "$@" || status=$?
 
 if [ "$status" -eq 5 ]; then
   echo "test: ERROR: pytest collected no tests; a test command that tests nothing fails" >&2
