@@ -101,3 +101,20 @@ def test_a_session_under_sensor_noise_with_the_passage_estimator_finishes_and_is
     assert learner.finished and result.sim_time < 900.0
     assert summary['complete'] and summary['plans_given_up'] == 0
     assert summary['stuck'] == summary['recovered']
+
+
+def test_a_bin_the_model_says_needs_no_burn_burns_when_feedback_cannot_hold_its_return():
+    # With an actuator gain of 0.9 feedback cannot hold the fast end of the region: the
+    # unburnt returns of 1.6-1.85 rad/s that the model promises are caught fall out.
+    world = Uncertainty(seed=1, actuator_gain=0.9)
+    config = LearnerConfig.for_true_plant(v_min=1.6, v_max=2.0, seed=1)
+    learner = run_learning_session(PARAMS, config, max_sim_time=600.0, uncertainty=world).learner
+    assert learner.finished and learner.summary()['complete']
+    below_limit = learner.bins[0]
+    assert (below_limit.v_low, below_limit.v_high) == (1.6, 1.85)  # the model's no-burn part
+    assert below_limit.protocol[1] > 0.0 and below_limit.verified
+    scenario = TrialScenario(kick_min=1.35, kick_max=1.58)  # boundary speeds 1.6-1.84 rad/s
+    judged = Uncertainty(seed=0, actuator_gain=0.9)
+    offline = catch_rate(load_table(default_table_file()), judged, scenario)
+    learned = catch_rate(learner.minimal_table(), judged, scenario)
+    assert learned >= 0.99 and offline < learned
