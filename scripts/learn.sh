@@ -24,7 +24,8 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 usage() {
   cat <<USAGE
 Usage: scripts/learn.sh [--range V_MIN-V_MAX] [--strategy bisect|paper|MODULE:CLASS] [--seed N]
-                        [--name SESSION] [--no-cost] [--help]
+                        [--name SESSION] [--no-cost] [--true-plant] [--world-seed N]
+                        [uncertain world options] [--help]
 
 Learns feedforward protocols online from rest upright, in lockstep (sim time),
 with nothing but the sensor: the learner pumps energy in view, tries one (t1, tau)
@@ -37,13 +38,21 @@ the range has a verified protocol.
   --seed N        seed of the trial speeds (default 1)
   --name SESSION  folder runs/SESSION (default learn_<strategy>_s<seed>_<date-time>)
   --no-cost       skip the cost report (about 50 s for 0-5 rad/s)
+  --true-plant    learn for a plant that is not the model (LearnerConfig.for_true_plant)
+  --world-seed N  seed of the uncertain world's random streams (default: the file's)
+The uncertain world (off by default; the plant's, as in scripts/start.sh and
+pendulum-ros simulate): --sensor-noise RAD[,RAD_S] --noise-growth PER_RAD --latency S
+--jitter S --dropout P --actuator-delay S --actuator-gain G --torque-noise NM
+--disturbance NM --disturbance-time S --mass-ratio R --length-ratio R --gravity-ratio R
+--friction NMS_RAD.
 Writes into runs/SESSION/: recording/ (MCAP, rosbag2 folder), learner_state.json,
 learned_table.yaml, minimal_table.yaml, learner_summary.json, cost_report.txt, logs/.
 Figure 5 from it: pendulum-ros plot runs/SESSION/recording --out fig5.png
 USAGE
 }
 
-range="0-5" strategy=bisect seed=1 name="" cost=1
+range="0-5" strategy=bisect seed=1 name="" cost=1 true_plant=false
+world=()  # option=value of the uncertain world, checked by world_settings (lib/world.sh)
 need() { [ "$1" -ge 2 ] || { echo "learn: $2 needs a value (see --help)" >&2; exit 2; }; }
 while [ "$#" -gt 0 ]; do
   case "$1" in
@@ -53,6 +62,11 @@ while [ "$#" -gt 0 ]; do
     --seed) need "$#" "$1"; seed="$2"; shift 2 ;;
     --name) need "$#" "$1"; name="$2"; shift 2 ;;
     --no-cost) cost=0; shift ;;
+    --true-plant) true_plant=true; shift ;;
+    --world-seed) need "$#" "$1"; world+=("seed=$2"); shift 2 ;;
+    --sensor-noise|--noise-growth|--latency|--jitter|--dropout|--actuator-delay|--actuator-gain|--torque-noise|\
+    --disturbance|--disturbance-time|--mass-ratio|--length-ratio|--gravity-ratio|--friction)
+      need "$#" "$1"; world+=("${1#--}=$2"); shift 2 ;;
     *) echo "learn: unknown option $1 (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -68,6 +82,11 @@ name="${name:-learn_${strategy//[^A-Za-z0-9]/_}_s${seed}_$(date +%Y%m%d-%H%M%S)}
 checked="$(check_arguments learn seed="$seed" name="$name" domain="$ROS_DOMAIN_ID" \
   range="$range" strategy="$strategy" folder="$root/runs")" || exit 2
 mapfile -t checked <<<"$checked"
+# shellcheck source=scripts/lib/world.sh
+source "$root/scripts/lib/world.sh"
+settings="$(world_settings "${world[@]}" 2> >(sed 's/^start:/learn:/' >&2))" || exit 2
+world_story="${settings%%$'\n'*}"
+mapfile -t world_parameters < <(printf '%s\n' "$settings" | tail -n +2)
 v_min="${checked[2]}" v_max="${checked[3]}"
 session="$root/runs/$name"
 if [ -e "$session" ]; then echo "learn: $session exists; choose another --name" >&2; exit 2; fi
@@ -87,6 +106,7 @@ trap 'cleanup; exit 143' TERM
 trap cleanup EXIT
 
 echo "learn: $strategy over ${v_min}-${v_max} rad/s, seed $seed, lockstep; session $session (ROS_DOMAIN_ID=$ROS_DOMAIN_ID)"
+echo "learn: uncertainty: $world_story${world[*]:+; learner for the true plant: $true_plant}"
 quiet_jobs  # while the nodes run: a node that dies is said once, by dead_node
 sim=(--ros-args -p use_sim_time:=true)
 recorded=(-p wait_for_recorders:=1)  # controllers report ready once the recorder is matched
@@ -97,10 +117,11 @@ pids+=($!); track feedback "$logs/feedback.log"
 "$bin/feedforward" "${sim[@]}" "${recorded[@]}" >"$logs/feedforward.log" 2>&1 &
 pids+=($!); track feedforward "$logs/feedforward.log"
 "$bin/learner" "${sim[@]}" "${recorded[@]}" -p v_min:="$v_min" -p v_max:="$v_max" -p strategy:="$strategy" -p seed:="$seed" \
-    -p state_file:="$session/learner_state.json" -p output_dir:="$session" >"$logs/learner.log" 2>&1 &
+    -p state_file:="$session/learner_state.json" -p output_dir:="$session" -p true_plant:="$true_plant" \
+    >"$logs/learner.log" 2>&1 &
 learner=$!; pids+=("$learner"); track learner "$logs/learner.log"
 "$bin/plant" --ros-args -p clock_mode:=lockstep -p "command_sources:=[feedback,feedforward,learner]" \
-    -p stale_timeout:=30.0 -p wait_for_recorders:=1 >"$logs/plant.log" 2>&1 &
+    -p stale_timeout:=30.0 -p wait_for_recorders:=1 "${world_parameters[@]}" >"$logs/plant.log" 2>&1 &
 plant=$!; pids+=("$plant"); track plant "$logs/plant.log"
 
 started=$(date +%s)

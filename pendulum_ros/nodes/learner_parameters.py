@@ -147,6 +147,16 @@ def declare_learner_parameters(node: Node) -> LearnerSettings:
         string_descriptor('node whose table_file parameter the learner sets', read_only=True),
     )
     declare(
+        'true_plant',
+        False,
+        plain_descriptor(
+            ParameterType.PARAMETER_BOOL,
+            'learn for a plant that is not the model (LearnerConfig.for_true_plant: catches '
+            'judged by settling, no catch below an unburnt trial too slow, blind recovery)',
+            read_only=True,
+        ),
+    )
+    declare(
         'exit_when_done',
         True,
         plain_descriptor(
@@ -172,7 +182,8 @@ def read_learner_parameters(node: Node) -> LearnerSettings:
     def value(name: str):
         return node.get_parameter(name).value
 
-    config = LearnerConfig(
+    make = LearnerConfig.for_true_plant if value('true_plant') else LearnerConfig
+    config = make(
         v_min=value('v_min'),
         v_max=value('v_max'),
         bin_width=value('bin_width'),
