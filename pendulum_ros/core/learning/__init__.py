@@ -30,8 +30,8 @@ The modules, in the order a trial meets them:
 * :mod:`.learner` -- :class:`OnlineLearner`, the state machine the learner node
   runs, with :mod:`.pump` (in view), :mod:`.recovery` (out of view, overdue),
   :mod:`.acceptance` (on a plant that is not the model: a catch that holds, the
-  speeds nothing catches), :mod:`.tables` (the trigger's table) and
-  :mod:`.state_file` (persistence);
+  speeds nothing catches), :mod:`.bins` (bins split and retired), :mod:`.tables`
+  (the trigger's table) and :mod:`.state_file` (persistence);
 * :mod:`.session` -- a whole session in one process (the reference for the graph);
 * :mod:`.report` -- a learned table's true cost against the offline optima.
 
