@@ -25,7 +25,8 @@ the compiled kernel) on the same plant for the shipped offline table
 (``config/protocols.yaml``, designed on the model) and for the session's learned table,
 on the same kicks. Kicks 1.0-4.85 rad/s, so that every boundary speed lies in the
 learned range (<= 5 rad/s). Under sensor noise every controller (the learner's mirror,
-the session's, the instrument's) uses the passage estimator with filtered feedback.
+the session's, the instrument's) uses the passage estimator with filtered feedback, and
+the learner keeps wider margins (``NOISE_CONFIG``).
 Prints a line per session as it ends, then one row per plant; asserts nothing.
 """
 
@@ -72,7 +73,9 @@ PLANTS = {
 #: estimator believing the true sigmas, with filtered feedback; the offline table is
 #: judged with the same controllers.
 NOISY = {'noise 0.01,0.1'}
-NOISE_DESCENT_RESERVE = 0.4  # J: under noise the fast edge lands further inside the window
+#: Under noise the returns scatter: the fast edge lands further inside the window and the
+#: window keeps a wider margin (J); measured 98.0 % against 87.9 % with 0.4 J and 0.05 J.
+NOISE_CONFIG = {'descent_reserve': 0.6, 'energy_margin': 0.15}
 SCENARIO = TrialScenario(kick_min=1.0, kick_max=4.85)  # boundary speeds <= 5 rad/s
 MAX_SIM_TIME = 3600.0  # s: a session still going after a simulated hour counts as stuck
 
@@ -95,7 +98,7 @@ def config_for(plant: str, seed: int) -> LearnerConfig:
     if plant == 'nominal':
         return LearnerConfig(seed=seed)
     if plant in NOISY:
-        return LearnerConfig.for_true_plant(seed=seed, descent_reserve=NOISE_DESCENT_RESERVE)
+        return LearnerConfig.for_true_plant(seed=seed, **NOISE_CONFIG)
     return LearnerConfig.for_true_plant(seed=seed)
 
 
