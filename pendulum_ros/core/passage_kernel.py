@@ -200,7 +200,9 @@ def run_passage_trials(
                 decided[i] = k
                 break
             visible = abs(offset) <= window
-            # Sensor channel: the trial kernel's, unchanged.
+            # Sensor channel: the trial kernel's, unchanged. Written out in both kernels on
+            # purpose: as a shared njit helper (inlined by numba or left to LLVM) both ran
+            # 2-3x slower, with the same bits. The kernel == reference tests hold both.
             if visible and not (
                 c[C_DROPOUT] > 0.0 and randoms[stream_row[3], i, k] < c[C_DROPOUT]
             ):
