@@ -176,7 +176,7 @@ for setting in "${world[@]}"; do reference_options+=("--${setting%%=*}" "${setti
   "$bin/pendulum-ros" simulate --table "$table" --kick "$kick" --kick-time "$kick_time" \
       --duration "$duration" "${reference_options[@]}" >"$logs/reference.out" 2>&1 &
   simulate=$!
-  trap 'kill -TERM "$simulate" 2>/dev/null; exit 143' TERM
+  trap 'kill -TERM "$simulate" 2>/dev/null; wait "$simulate" 2>/dev/null; exit 143' TERM  # reaped: no zombie
   while kill -0 "$simulate" 2>/dev/null; do
     kill -0 $$ 2>/dev/null || { kill -TERM "$simulate"; break; }
     sleep 0.2
