@@ -41,7 +41,9 @@ import pytest
 pytest.importorskip('pendulum_ros.nodes.markers')
 ROOT = Path(__file__).resolve().parent.parent
 LAYOUT = ROOT / 'config' / 'foxglove_layout.json'
-DURATION = 5.0  # s simulated: kick at 0.5 s, burn at about 1.05-1.22 s, caught at 1.85 s
+DURATION = 10.0  # s simulated: kick at 0.5 s, burn at about 1.05-1.22 s, caught at 1.85 s;
+# held upright the rest, so that live-view (discovering topics every 0.1 s of wall time)
+# has a lockstep run of several wall seconds to find and serve the markers in.
 MARKER_PERIOD_NS = 20_000_000  # 50 Hz of sim time
 BOB_BLUE = np.array([31, 89, 191])  # core.scene COLORS, in 0..255 (the test's own copy)
 BOB_RED = np.array([217, 26, 26])

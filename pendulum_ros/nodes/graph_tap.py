@@ -35,7 +35,7 @@ from .recorded_topics import message_class, recording_qos
 from .recorder import DEFAULT_EXCLUDE
 from ..recording.schema import message_definition, SchemaError
 
-DISCOVERY_PERIOD = 0.5  # s (wall)
+DISCOVERY_PERIOD = 0.1  # s (wall): a lockstep run is over in seconds
 HISTORY_DEPTH = 100  # messages per topic DDS may hold for a slow viewer
 
 
