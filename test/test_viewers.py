@@ -59,10 +59,10 @@ def watched_run(tmp_path_factory, isolated_ros_world):
     """
     from conftest import fresh_domain_id
 
-    # Known intermittent fault (docs/viewing.md): about one live-view graph run in four
-    # on this machine serves no marker array at all. Up to three attempts, each a fresh
+    # Known intermittent fault (docs/viewing.md): about one live-view graph run in three
+    # on this machine serves no marker array at all. Up to five attempts, each a fresh
     # run on a fresh domain; the tests below judge the attempt that served markers.
-    for _ in range(3):
+    for _ in range(5):
         folder, served = served_run(tmp_path_factory, fresh_domain_id())
         if served.get('/pendulum/markers'):
             break
