@@ -51,10 +51,16 @@ def node_command(name: str, **parameters) -> list[str]:
     return command
 
 
-def start(name: str, env: dict, log_dir: Path, **parameters) -> subprocess.Popen:
+def start(
+    name: str, env: dict, log_dir: Path, params_file: Path | None = None, **parameters
+) -> subprocess.Popen:
+    """Start node ``name`` with ``-p`` ``parameters`` (and ``--params-file``, if given)."""
     log = open(log_dir / f'{name}.log', 'w')
+    command = node_command(name, **parameters)
+    if params_file is not None:
+        command += ['--params-file', str(params_file)]
     return subprocess.Popen(
-        node_command(name, **parameters), env=env, stdout=log, stderr=subprocess.STDOUT, text=True
+        command, env=env, stdout=log, stderr=subprocess.STDOUT, text=True
     )
 
 

@@ -24,7 +24,10 @@ The table it plans with reaches the feedforward node through that node's paramet
 service (:mod:`.learner_tables`); the sample that produced it is answered only after
 the reply, so the trigger decides the next crossing with the reference's table.
 
-It learns only from ``/joint_states`` (never the ground truth). It saves its state
+It learns only from ``/joint_states`` (never the ground truth), each sample as of
+the time it arrived (lockstep: the tick the plant says it delivered it at, realtime:
+the node's clock; ``messages.read_delivered_ns``), as the in-process session passes
+the tick: under sensor latency it acts on a sample as old as it is. It saves its state
 file whenever that changes (a trip left or ended, a trial, a recovery planned), before
 it answers the tick, so a restarted learner goes on with the same trip; it publishes
 one DiagnosticArray per trial on ``/pendulum/learner/events``. When every bin is done
@@ -55,7 +58,7 @@ from .participant import (
     spin_with_sample_fast_path,
 )
 from .qos import COMMAND_QOS, EVENTS_QOS, TABLE_QOS
-from .timers import DeadlineTimers
+from .timers import DeadlineTimers, node_now_ns
 from ..core.learning.session_end import Ending, MAX_TRIPS_AFTER_DONE, SessionEnd
 from ..core.protocols import table_to_yaml
 from ..core.sensing import Measurement
@@ -91,7 +94,7 @@ class LearnerNode(Node):
         )
         self.table_publisher = self.create_publisher(String, TABLE_TOPIC, TABLE_QOS)
         self.tables = TableHandshake(self, settings.feedforward_node)
-        self.samples = SampleInput(self, self.on_sample)
+        self.samples = SampleInput(self, self.on_sample, with_delivery=True)
         # Ready only once the feedforward node uses our table: the first sample must meet it.
         self.ready = None
         self.tables.push_once_served(
@@ -118,14 +121,16 @@ class LearnerNode(Node):
         self.store_state()
         self.answer(now_ns)
 
-    def on_sample(self, sample: Measurement) -> None:
-        """Learn from the sample; answer it (after a table push the learner asked for)."""
+    def on_sample(self, sample: Measurement, delivered_ns: int | None) -> None:
+        """Learn from the sample as of its arrival; answer it (after a table push it asked for)."""
         t_ns = sample.t_ns
         if self.done:
             self.answer(t_ns)
             return
         learner = self.learner
-        learner.on_sample(sample)
+        # Lockstep: the clock is never past the tick, the delivery tick is said if later.
+        arrived_ns = max(node_now_ns(self), t_ns if delivered_ns is None else delivered_ns)
+        learner.on_sample(sample, arrived_ns)
         self.store_state()
         ending = self.session_end.judge(learner, sample)
         if ending is not None:

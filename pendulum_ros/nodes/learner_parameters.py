@@ -17,7 +17,10 @@ The learner node's parameters: what to learn, how, and where its files go.
 
 ``strategy`` is ``'bisect'``, ``'paper'`` or ``'package.module:ClassName'``
 (resolved by :func:`pendulum_ros.core.learning.strategy_class`; a class from the
-node's ``PYTHONPATH``). A bad value is refused at start with one line naming it.
+node's ``PYTHONPATH``). The estimator's parameters are the feedback and feedforward
+nodes' (:mod:`.estimator_parameters`, same names: one ``/**`` parameters file sets
+all three); the learner's mirror of the trigger runs with them. A bad value is
+refused at start with one line naming it.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ from pathlib import Path
 from rcl_interfaces.msg import ParameterType
 from rclpy.node import Node
 
+from .estimator_parameters import declare_estimator_parameters, describe_estimator
 from .parameters import (
     float_descriptor,
     int_descriptor,
@@ -36,7 +40,9 @@ from .parameters import (
     string_descriptor,
 )
 from ..core.errors import PendulumError
+from ..core.estimator import EstimatorSettings
 from ..core.learning import LearnerConfig, OnlineLearner, STRATEGIES, strategy_class
+from ..core.learning.state_file import read_state_file
 from ..core.params import PendulumParams
 from ..core.protocols import MAX_BOUNDARY_SPEED
 
@@ -49,12 +55,15 @@ class LearnerSettings:
     state_file: Path | None  # JSON, resumed from if it exists; None: not kept
     output_dir: Path | None  # for the learned tables and summary; None: not written
     feedforward_node: str  # whose table_file parameter the learner sets
+    estimator: EstimatorSettings  # its mirror trigger's: the feedforward node's settings
 
     def start_learner(self, params: PendulumParams) -> OnlineLearner:
         """Return the learner resumed from the state file if there is one (refused if bad)."""
-        if self.state_file is not None and self.state_file.exists():
-            return OnlineLearner.resume(self.state_file, params, self.config)
-        return OnlineLearner(params, self.config)
+        path, config, settings = self.state_file, self.config, self.estimator
+        if path is not None and path.exists():
+            document = read_state_file(path)
+            return OnlineLearner.from_document(document, params, config, str(path), settings)
+        return OnlineLearner(params, config, settings=settings)
 
     def describe(self, learner: OnlineLearner) -> str:
         """Return the start-up line: what is learned, how, and what was resumed."""
@@ -62,7 +71,7 @@ class LearnerSettings:
         line = (
             f'learning {config.v_min:.2f}-{config.v_max:.2f} rad/s in '
             f'{learner.summary()["bins"]} bins of {config.bin_width:g} rad/s, '
-            f'strategy {config.strategy}, seed {config.seed}'
+            f'strategy {config.strategy}, seed {config.seed}; {describe_estimator(self.estimator)}'
         )
         if learner.trials or learner.trip is not None:
             trip = ' and the trip out of view in progress' if learner.trip is not None else ''
@@ -95,6 +104,7 @@ def check_directory(value) -> str | None:
 
 def declare_learner_parameters(node: Node) -> LearnerSettings:
     """Declare the learner's parameters on ``node`` and return them checked."""
+    estimator = declare_estimator_parameters(node)  # refuses a bad value first
     declare = node.declare_parameter
     for name, default, text in (
         ('v_min', 0.0, 'lowest boundary speed to learn'),
@@ -173,10 +183,10 @@ def declare_learner_parameters(node: Node) -> LearnerSettings:
             'output_dir': check_directory,
         },
     )
-    return read_learner_parameters(node)
+    return read_learner_parameters(node, estimator)
 
 
-def read_learner_parameters(node: Node) -> LearnerSettings:
+def read_learner_parameters(node: Node, estimator: EstimatorSettings) -> LearnerSettings:
     """Return the declared start-up parameters of ``node`` (PendulumError if they clash)."""
 
     def value(name: str):
@@ -197,4 +207,5 @@ def read_learner_parameters(node: Node) -> LearnerSettings:
         state_file=state_file,
         output_dir=Path(output) if output else None,
         feedforward_node=value('feedforward_node'),
+        estimator=estimator,
     )

@@ -37,6 +37,14 @@ topics is ever assumed (DDS gives none).
   ``core.lockstep.CommandBook.awaited_on_sample``). The source must still process
   every sample, in order, and answer at least those
   (``core.lockstep.near_edge_answer_owed``); it may leave out the others.
+
+The sample (``/joint_states``, ``sensor_msgs/JointState``): ``header.stamp`` is the
+instant it describes. A lockstep plant delivering it later (sensor latency, jitter)
+says when in ``header.frame_id``: :data:`DELIVERED_PREFIX` followed by the tick (ns of
+sim time) it went out at, the receiver's clock on arrival, which ``/clock`` cannot
+give (published only every few ticks, and on another topic: no order with the
+sample). Absent on a sample delivered at its own tick and in realtime, where the
+receiver's clock is its own (:func:`read_delivered_ns`).
 """
 
 from __future__ import annotations
@@ -56,6 +64,8 @@ from ..core.topics import JOINT_NAME, JOINT_STATES_TOPIC
 NS_PER_S = 1_000_000_000
 # header.frame_id of an answer that declares the near-edge waiting rule (module docstring).
 AWAIT_NEAR_EDGE = 'pendulum_ros/await:near_edge'
+# header.frame_id of a sample delivered after its stamp in lockstep, before the tick (ns).
+DELIVERED_PREFIX = 'pendulum_ros/delivered:'
 
 
 def ns_to_time(t_ns: int) -> Time:
@@ -88,16 +98,45 @@ def read_sample(message: JointState) -> Measurement | None:
     return Measurement(time_to_ns(message.header.stamp), theta, omega)
 
 
+def sample_message(m: Measurement, origin_ns: int = 0, tick_ns: int | None = None) -> JointState:
+    """
+    Return the sensor message of sample ``m``, stamped ``origin_ns`` + its instant.
+
+    ``tick_ns`` (same origin): when it is delivered (lockstep), said if later than ``m``.
+    """
+    message = JointState(name=[JOINT_NAME], position=[m.theta], velocity=[m.omega])
+    message.header.stamp = ns_to_time(origin_ns + m.t_ns)
+    if tick_ns is not None and tick_ns > m.t_ns:
+        message.header.frame_id = f'{DELIVERED_PREFIX}{origin_ns + tick_ns}'
+    return message
+
+
+def read_delivered_ns(message: JointState) -> int | None:
+    """Return the tick (ns) a lockstep plant says it delivered the sample at, or None."""
+    frame = message.header.frame_id
+    if not frame.startswith(DELIVERED_PREFIX):
+        return None
+    digits = frame[len(DELIVERED_PREFIX):]
+    if not digits.isdigit() or int(digits) < time_to_ns(message.header.stamp):
+        return None  # malformed, or before the instant it describes: not believed
+    return int(digits)
+
+
 class SampleInput:
     """
     A controller's subscription of ``/joint_states``: well-formed samples reach ``on_measurement``.
 
     A malformed or non-finite sample is dropped and counted in :attr:`dropped`.
     :attr:`subscription` is what ``participant.spin_with_sample_fast_path`` takes from.
+    ``with_delivery``: ``on_measurement(measurement, delivered_ns)`` with the tick the
+    plant says it delivered the sample at (:func:`read_delivered_ns`, None if unsaid).
     """
 
-    def __init__(self, node: Node, on_measurement: Callable[[Measurement], None]):
+    def __init__(
+        self, node: Node, on_measurement: Callable[..., None], with_delivery: bool = False
+    ):
         self.on_measurement = on_measurement
+        self.with_delivery = with_delivery
         self.dropped = 0
         self.subscription = node.create_subscription(
             JointState, JOINT_STATES_TOPIC, self.on_message, SENSOR_QOS
@@ -109,7 +148,10 @@ class SampleInput:
         if measurement is None:
             self.dropped += 1
             return
-        self.on_measurement(measurement)
+        if self.with_delivery:
+            self.on_measurement(measurement, read_delivered_ns(message))
+        else:
+            self.on_measurement(measurement)
 
 
 def make_command(

@@ -49,7 +49,13 @@ from std_msgs.msg import Float64, Header
 from trajectory_msgs.msg import JointTrajectory
 
 from .lifecycle import run_node, wait_for_acks
-from .messages import ns_to_time, read_await_policy, read_command, read_next_effort
+from .messages import (
+    ns_to_time,
+    read_await_policy,
+    read_command,
+    read_next_effort,
+    sample_message,
+)
 from .plant_lockstep import CLOCK_PERIOD_NS, LockstepLoop
 from .plant_parameters import declare_plant_parameters, KICK_LIMIT, SPEED_LIMIT
 from .plant_realtime import on_liveliness, RealtimeLoop
@@ -177,17 +183,11 @@ class PlantNode(Node):
             )
         return stamp
 
-    def publish_sample(self, measurement) -> None:
-        """Publish a delivered sample on ``/joint_states``, stamped with its instant."""
+    def publish_sample(self, m) -> None:
+        """Publish a delivered sample, stamped with its instant (lockstep: and the tick)."""
         self.stats['samples'] += 1
-        self.sample_publisher.publish(
-            JointState(
-                header=Header(stamp=ns_to_time(self.origin_ns + measurement.t_ns)),
-                name=[JOINT_NAME],
-                position=[measurement.theta],
-                velocity=[measurement.omega],
-            )
-        )
+        tick_ns = self.plant.t_ns if self.mode == 'lockstep' else None
+        self.sample_publisher.publish(sample_message(m, self.origin_ns, tick_ns))
 
     def end_tick(self, stamp) -> None:
         """End the tick: publish the ground truth, integrate with the saturated sum held."""
