@@ -30,9 +30,9 @@ import math
 
 import numpy as np
 
+from .seen_plant import SeenPlant
 from .strategy import search_speed, Strategy
 from .trials import BinState, Trial, TrialPlan
-from ..energy_budget import burn_time_to_remove
 
 TAU_MAX = 1.5  # s, longest burn tried
 ENERGY_TOLERANCE = 0.12  # J on the energy removed at the bin's speed
@@ -71,8 +71,21 @@ class BisectStrategy(Strategy):
     TAU_MAX = TAU_MAX
     ENERGY_TOLERANCE = ENERGY_TOLERANCE
 
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.seen = SeenPlant(self.params, self.config, self.window)  # model corrections
+
+    def record(self, state: BinState, trial: Trial) -> None:
+        """Take a trial into account, and what it shows of the plant (:mod:`.seen_plant`)."""
+        super().record(state, trial)
+        self.seen.record(trial, self._held_too_fast(trial))
+
+    def top(self) -> float:
+        """Return the highest return energy error (J) planned for (:meth:`SeenPlant.top`)."""
+        return self.seen.top()
+
     def propose(self, state: BinState, rng: np.random.Generator) -> TrialPlan | None:
-        low, high = self.window.removal_interval(state.v_low, state.v_high)
+        low, high = self.window.removal_interval(state.v_low, state.v_high, self.top())
         target = low + REMOVAL_FRACTION * (high - low)
         searches = [t for t in state.trials if t.purpose == 'search']
         # On a plant that is not the model an unburnt return the window promised may
@@ -82,6 +95,9 @@ class BisectStrategy(Strategy):
             state.protocol = None
         if low <= 0.0 and not unburnt_too_fast:
             # Removing nothing lands the whole bin in the window: no burn (it also costs nothing).
+            probe = self.seen.floor_probe(state.v_low, state.v_high)
+            if probe is not None:  # on a lossy plant, where the slowest catch lies
+                return TrialPlan(state.v_low, state.v_high, probe, 0.0, 0.0, 'search')
             if not searches:
                 return TrialPlan(
                     state.v_low, state.v_high, search_speed(state, rng), 0.0, 0.0, 'search'
@@ -124,7 +140,7 @@ class BisectStrategy(Strategy):
     def _next_tau(self, searches: list[Trial], target: float, speed: float) -> float | None:
         """Return tau (s) for the next search trial, or None when the last one hit the target."""
         burnt = [t for t in searches if t.tau > 0]
-        points = [(0.0, 0.0)] + [
+        points = [(0.0, self.seen.zero_burn_loss(speed))] + [
             (t.tau, t.energy_removed) for t in burnt if t.energy_removed is not None
         ]
         over = [t.tau for t in burnt if self._too_slow(t)]
@@ -142,7 +158,7 @@ class BisectStrategy(Strategy):
         bracket_low = max(under, default=0.0)
         bracket_high = min(over, default=self.TAU_MAX)
         if len(points) < 2:
-            guess = burn_time_to_remove(target, speed, self.params)
+            guess = self.seen.first_tau(target, speed)
         else:
             guess = _secant(points, target)
         if not bracket_low < guess < bracket_high:
@@ -250,7 +266,8 @@ class BisectStrategy(Strategy):
         if found[1] == 0.0:
             return None, found  # no burn: nothing to descend
         e_nominal = self.window.exit_energy(speed)
-        top = self.window.high - self.config.descent_reserve  # J, the highest return accepted
+        # J, the highest return accepted
+        top = min(self.window.high - self.config.descent_reserve, self.top())
         goal = e_nominal - (top - DESCENT_AIM)  # J to remove at the fast edge
         measured = [t for t in at_fast if t.energy_removed is not None and not t.stuck]
         landed = [t for t in measured if t.caught and e_nominal - t.energy_removed <= top]
@@ -259,7 +276,8 @@ class BisectStrategy(Strategy):
             return None, chosen
         if len(at_fast) > MAX_DESCENT_TRIALS:
             return None, chosen
-        points = [(0.0, 0.0)] + [(t.tau, t.energy_removed) for t in measured]
+        points = [(0.0, self.seen.zero_burn_loss(speed))]
+        points += [(t.tau, t.energy_removed) for t in measured]
         under = [
             t.tau
             for t in measured

@@ -58,9 +58,16 @@ class CatchWindow:
         """Return the energy error e0 (J) of a crossing at |theta'_0| = ``speed`` (rad/s)."""
         return 0.5 * self.params.inertia * speed**2 + self.edge
 
-    def removal_interval(self, v_low: float, v_high: float) -> tuple[float, float]:
-        """Return the energy (J) one protocol must remove for a whole bin to land inside."""
-        return (self.exit_energy(v_high) - self.high, self.exit_energy(v_low) - self.low)
+    def removal_interval(
+        self, v_low: float, v_high: float, high: float | None = None
+    ) -> tuple[float, float]:
+        """
+        Return the energy (J) one protocol must remove for a whole bin to land inside.
+
+        ``high`` (J): a lower top of the window than its own, e.g. one seen on the plant.
+        """
+        top = self.high if high is None else high
+        return (self.exit_energy(v_high) - top, self.exit_energy(v_low) - self.low)
 
     def max_coasting_exit_speed(self) -> float:
         """

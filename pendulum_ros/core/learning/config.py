@@ -28,6 +28,7 @@ BIN_WIDTH = 0.4  # rad/s, the paper's
 #: (mean of the last ``settle_samples`` samples within 0.01 rad and 0.05 rad/s of
 #: upright, within ``settle_time`` s, without leaving view): what the plant shows.
 ACCEPTANCE_RULES = ('region', 'settle')
+BOOL_FIELDS = ('distrust_model', 'floor_search', 'correct_model')
 
 
 @dataclass(frozen=True)
@@ -62,6 +63,17 @@ class LearnerConfig:
     # J: the cost descent lands a bin's fast edge this much further below the window's
     # top (on a plant that is not the model the top is only the model's promise).
     descent_reserve: float = 0.0
+    # True: once an unburnt exit has not come back (a lossy plant), find the slowest
+    # catchable exit with few trials: a bin's fast edge first, then the speed the energy
+    # lost per passage predicts, then bisection (learning/floor_search.py).
+    floor_search: bool = False
+    # J, or 0 for off: returns not held for being too fast lower the catch window's top
+    # (seen, in the model's energies) to this much below the lowest of them.
+    ceiling_reserve: float = 0.0
+    # True: the secant's zero-burn point is the energy unburnt trips are seen to lose,
+    # and a bin's first burn is scaled by how much the last burn removed against the
+    # model's word (learning/seen_plant.py).
+    correct_model: bool = False
 
     def __post_init__(self) -> None:
         strategy_class(self.strategy)
@@ -74,10 +86,10 @@ class LearnerConfig:
             value = getattr(self, f.name)
             if f.name in ('strategy', 'acceptance'):
                 continue
-            if f.name == 'distrust_model':
+            if f.name in BOOL_FIELDS:
                 if not isinstance(value, bool):
                     raise PendulumError(
-                        f"learner setting 'distrust_model' must be true or false, got {value!r}"
+                        f"learner setting '{f.name}' must be true or false, got {value!r}"
                     )
                 continue
             if (
@@ -95,6 +107,10 @@ class LearnerConfig:
             )
         if self.bin_width <= 0 or self.min_bin_width <= 0:
             raise PendulumError('bin_width and min_bin_width must be > 0 rad/s')
+        if self.ceiling_reserve < 0:
+            raise PendulumError(
+                f"learner setting 'ceiling_reserve' = {self.ceiling_reserve:g} J must be >= 0"
+            )
         if self.settle_time <= 0 or self.settle_samples < 1 or self.settle_samples != int(
             self.settle_samples
         ):
@@ -107,9 +123,18 @@ class LearnerConfig:
 
         Catches judged by settling, the model's "cannot return" not trusted for the
         deadline, a blind recovery after a dead-reckoned one, braking with a reserve
-        and the cost descent 0.15 J further inside the window; ``changes`` set any field.
+        and the cost descent 0.15 J further inside the window; the slowest catchable exit
+        found by a floor search, and the window's top lowered to 0.1 J below the returns
+        seen too fast to hold; ``changes`` set any field.
         """
-        defaults = {'acceptance': 'settle', 'distrust_model': True, 'descent_reserve': 0.15}
+        defaults = {
+            'acceptance': 'settle',
+            'distrust_model': True,
+            'descent_reserve': 0.15,
+            'floor_search': True,
+            'ceiling_reserve': 0.1,
+            'correct_model': True,
+        }
         return cls(**{**defaults, **changes})
 
     def bins(self) -> list[tuple[float, float]]:
