@@ -74,11 +74,29 @@ class Judging:
         return None
 
 
-def too_slow_without_burn(trial: Trial, window: CatchWindow) -> bool:
-    """Tell whether an unburnt trial came back too slow to catch, or not at all."""
+def too_slow_without_burn(trial: Trial, window: CatchWindow, slack: float = 0.0) -> bool:
+    """Tell whether an unburnt trial came back too slow (``slack`` J below), or not at all."""
     back = trial.energy_back
     return (
         trial.tau == 0.0
         and not trial.caught
-        and (trial.stuck or (back is not None and back < window.low))
+        and (trial.stuck or (back is not None and back < window.low - slack))
     )
+
+
+def seen_floor(
+    trials: list[Trial], window: CatchWindow, slack: float = 0.0, confirmations: int = 1
+) -> float:
+    """
+    Return the floor the trials show (rad/s; 0: none).
+
+    The speed of the ``confirmations``-th fastest unburnt trial that came back ``slack`` J
+    below the window, or not at all: with one, the fastest such trial (a noiseless
+    sensor); under noise one such trial may be a noisy judgement, and a second one at or
+    above its speed confirms it.
+    """
+    speeds = sorted(
+        (abs(t.boundary_speed) for t in trials if too_slow_without_burn(t, window, slack)),
+        reverse=True,
+    )
+    return speeds[confirmations - 1] if len(speeds) >= confirmations else 0.0

@@ -35,10 +35,11 @@ from typing import Any
 
 import numpy as np
 
-from .acceptance import Judging, REFIRE_GAP_NS, too_slow_without_burn
+from .acceptance import Judging, REFIRE_GAP_NS, seen_floor, too_slow_without_burn
 from .bins import retire_below_floor, split_finished_bin
 from .catch_window import CatchWindow
 from .config import LearnerConfig
+from .meter import floor_rule, TrialMeter
 from .pump import BRAKE_RESERVE, latency_pump
 from .recovery import boost_schedule, recovery_schedule, Trip, trip_deadline_ns
 from .state_file import (
@@ -50,7 +51,7 @@ from .state_file import (
 )
 from .strategies import strategy_class
 from .tables import burn_range, learned_table, merged_table, working_table
-from .trials import BinState, estimate_trial_cost, Trial, TrialPlan
+from .trials import BinState, estimate_trial_cost, free_trips_in_a_row, Trial, TrialPlan
 from ..controller import FeedforwardTrigger, Firing
 from ..dynamics import energy_error
 from ..estimator import EstimatorSettings
@@ -96,6 +97,7 @@ class OnlineLearner:
         self.table_version = 0
         # Mirror of the feedforward node (its estimator settings; default the paper's rule).
         self.trigger = FeedforwardTrigger(params, self.table, settings, self.region)
+        self.meter = TrialMeter.for_settings(params, settings, self.region)  # noisy: own estimate
         self.trip: Trip | None = None
         self.recovery: list[tuple[int, float]] = []  # (t_ns, torque) switch points, out of view
         self.command = 0.0  # N m, held by the plant between messages
@@ -114,7 +116,9 @@ class OnlineLearner:
 
     def on_sample(self, m: Measurement, now_ns: int | None = None) -> float:
         """Process a visible sample at ``now_ns`` (default its stamp); return the command (N m)."""
+        raw = (m.theta, m.omega)
         lead_ns = 0 if now_ns is None else now_ns - m.t_ns
+        burn = self.trigger.firing  # in force before this sample
         # The mirror trigger sees the sample with the table the feedforward node
         # has now; a table changed by this sample applies from the next one.
         firing = self.trigger.on_sample(m).fired
@@ -123,6 +127,9 @@ class OnlineLearner:
         if estimator is not None and estimator.estimate is not None:
             feedback_command = self.feedback.command(*estimator.feedback_state(m))
             m = Measurement(m.t_ns, estimator.estimate.theta, estimator.estimate.omega)
+        if self.meter is not None:
+            m = self.meter.update(Measurement(m.t_ns, *raw), burn)
+            firing = self.meter.exit_only(firing, m)
         if estimator is not None and self.trip is not None and (
             m.t_ns - self.trip.exit_sample.t_ns < REFIRE_GAP_NS
         ):
@@ -148,6 +155,8 @@ class OnlineLearner:
                 m, self.plan, self.feedback, self.window, self.params, self.config.pump_tolerance,
                 reserve, feedback_command, lead_ns, self.pump_torque,
             )  # fmt: skip
+        if self.meter is not None:
+            self.meter.hold(feedback_command or 0.0, self.command)
         return self.command
 
     def on_time(self, t_ns: int) -> float:
@@ -353,8 +362,9 @@ class OnlineLearner:
         """Store a trial, tell the strategy, and plan the next one."""
         self.trials.append(trial)
         self.state_version += 1
-        if too_slow_without_burn(trial, self.window):
-            self.floor = max(self.floor, abs(trial.boundary_speed))
+        slack, confirmations = floor_rule(self.meter, self.config)
+        if too_slow_without_burn(trial, self.window, slack):
+            self.floor = seen_floor(self.trials, self.window, slack, confirmations)
         if trial.tau == 0.0 and trial.energy_back is not None and not trial.stuck:
             self.strategy.observe_free_trip(trial.boundary_speed, trial.trip_time)
         if trial.purpose != 'free':
@@ -362,7 +372,9 @@ class OnlineLearner:
                 if state.v_low == trial.v_low and state.v_high == trial.v_high:
                     self.strategy.record(state, trial)
                     break
-        elif self.plan is not None and self._free_trips_in_a_row() >= MAX_FREE_TRIPS_PER_PLAN:
+        elif self.plan is not None and (
+            free_trips_in_a_row(self.trials, self.abandoned) >= MAX_FREE_TRIPS_PER_PLAN
+        ):
             # The pump keeps missing this plan's exit speed: give the plan up. Derived
             # from the stored trials alone, so a resumed learner does the same.
             for state in self.bins:
@@ -370,16 +382,6 @@ class OnlineLearner:
                     state.done = True
             self.abandoned.append(len(self.trials))
         self._advance_plan()
-
-    def _free_trips_in_a_row(self) -> int:
-        """Count the free trips since the last planned trial (or the last plan given up)."""
-        count = 0
-        start = self.abandoned[-1] if self.abandoned else 0
-        for trial in reversed(self.trials[start:]):
-            if trial.purpose != 'free':
-                break
-            count += 1
-        return count
 
     def _start_recovery(self, t_ns: int) -> None:
         """Dead-reckon from the last sighting and plan energy pumping in phase with theta'."""

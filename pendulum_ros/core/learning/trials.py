@@ -107,3 +107,14 @@ def estimate_trial_cost(
     after = max(trip_time - t1 - burn, 0.0)
     energy_term = e0**2 * before + burn * (e0**2 + e0 * e1 + e1**2) / 3.0 + e1**2 * after
     return params.energy_weight * energy_term + params.effort_weight * params.max_torque**2 * burn
+
+
+def free_trips_in_a_row(trials: list[Trial], abandoned: list[int]) -> int:
+    """Count the free trips since the last planned trial (or the last plan given up)."""
+    count = 0
+    start = abandoned[-1] if abandoned else 0
+    for trial in reversed(trials[start:]):
+        if trial.purpose != 'free':
+            break
+        count += 1
+    return count
