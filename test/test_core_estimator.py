@@ -214,6 +214,78 @@ def test_the_passage_kernel_and_the_reference_simulator_agree_trial_by_trial(wor
         assert cost == batch.cost[i]
 
 
+LATE_WORLDS = {
+    'latency': ({'seed': 4, 'sensor_latency': 0.02}, 'last_sample'),
+    'latency and noise': (
+        {
+            'seed': 6,
+            'sensor_noise_angle': 0.005,
+            'sensor_noise_rate': 0.05,
+            'sensor_latency': 0.015,
+            'sensor_jitter': 0.003,
+            'sensor_dropout': 0.05,
+        },
+        'passage',
+    ),
+}
+
+
+@pytest.mark.parametrize('world, estimator', LATE_WORLDS.values(), ids=list(LATE_WORLDS))
+def test_the_kernel_carries_late_samples_to_now_as_the_reference_simulator_does(world, estimator):
+    uncertainty = Uncertainty(**world)
+    scenario = TrialScenario(kick_min=0.5, kick_max=4.0)
+    template = EstimatorSettings(
+        estimator=estimator, feedback_filter=estimator == 'passage', feedback_predict=True
+    )
+    settings = instrument_settings(template, uncertainty)
+    kicks = trial_kicks(uncertainty.seed, 3, scenario)
+    batch = batch_trials(PARAMS, TABLE, uncertainty, scenario, kicks, settings=settings)
+    for i, kick in enumerate(kicks):
+        reason, tick, cost = reference_trial(
+            PARAMS, TABLE, uncertainty, scenario, kick, i, settings
+        )
+        assert (reason, tick) == (batch.reason[i], batch.decided_tick[i])
+        assert cost == batch.cost[i]
+    # The carrying is in use: without it the same trials settle at other ticks.
+    plain = batch_trials(
+        PARAMS, TABLE, uncertainty, scenario, kicks,
+        settings=dataclasses.replace(settings, feedback_predict=False),
+    )  # fmt: skip
+    assert (plain.decided_tick != batch.decided_tick).any()
+
+
+def late_hold(settings, latency=0.02, duration=4.0):
+    """Hold a pendulum released 0.05 rad from upright under sensor latency; return the run."""
+    world = Uncertainty(seed=1, sensor_latency=latency)
+    return simulate(
+        PARAMS, TABLE, (math.pi + 0.05, 0.0), duration, uncertainty=world, settings=settings
+    )
+
+
+def test_feedback_carried_to_now_comes_to_rest_where_the_raw_sample_chatters_at_u_max():
+    raw = late_hold(None)
+    carried = late_hold(EstimatorSettings(feedback_predict=True))
+    last_second = slice(-1000, None)
+    # K = [1000, 309.9] on a 20 ms old sample: a limit cycle, the command switching
+    # between the actuator's limits for ever.
+    assert np.std(raw.trajectory.torque[last_second]) > 1.0
+    assert np.abs(raw.trajectory.torque[last_second]).max() == PARAMS.max_torque
+    # Carried to the tick it acts at, the same law brings it to rest.
+    assert np.abs(carried.trajectory.torque[last_second]).max() < 1e-3
+    assert abs(carried.final_state[0] - math.pi) < 1e-5 and abs(carried.final_state[1]) < 1e-4
+
+
+def test_without_latency_carrying_the_sample_to_now_changes_nothing():
+    plain = simulate(PARAMS, TABLE, (math.pi, 0.0), 3.0, [Kick(0.0, 2.6)])
+    carried = simulate(
+        PARAMS, TABLE, (math.pi, 0.0), 3.0, [Kick(0.0, 2.6)],
+        settings=EstimatorSettings(feedback_predict=True),
+    )  # fmt: skip
+    assert plain.firings == carried.firings
+    assert np.array_equal(plain.trajectory.theta, carried.trajectory.theta)
+    assert np.array_equal(plain.trajectory.torque, carried.trajectory.torque)
+
+
 def test_the_filtered_feedback_holds_upright_with_far_less_command_noise():
     world = Uncertainty(seed=1, sensor_noise_angle=0.01, sensor_noise_rate=0.1)
     torques = {}
@@ -250,6 +322,7 @@ def test_firing_on_certainty_decides_before_the_edge_and_keeps_its_firing():
         ({'noise_angle': -0.1}, 'noise_angle'),
         ({'margin': 11.0}, 'margin'),
         ({'certainty': float('nan')}, 'certainty'),
+        ({'feedback_predict': 'yes'}, 'feedback_predict'),
     ],
 )
 def test_bad_estimator_settings_are_refused_naming_the_setting(changes, named):

@@ -44,6 +44,12 @@ def add_estimator_arguments(parser: argparse.ArgumentParser) -> None:
         help='with --estimator passage: the feedback acts on the estimate, not the raw sample',
     )
     group.add_argument(
+        '--feedback-predict',
+        action='store_true',
+        help='latency compensation: the feedback acts on the sample carried to the tick it '
+        'acts at (the model, the commands held since)',
+    )
+    group.add_argument(
         '--certainty',
         type=finite_float,
         default=0.0,
@@ -72,6 +78,7 @@ def estimator_from_arguments(args: argparse.Namespace, uncertainty) -> Estimator
         uncertainty,
         estimator=args.estimator,
         feedback_filter=args.feedback_filter,
+        feedback_predict=args.feedback_predict,
         certainty=args.certainty,
         margin=args.estimator_margin,
         process_noise=args.process_noise,

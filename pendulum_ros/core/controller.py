@@ -141,7 +141,9 @@ class FeedforwardTrigger:
     sample of a passage, moving outward, whose boundary-speed sigma is at most
     ``certainty`` rad/s, and keeps that firing for the rest of the passage.
     Burns are timed from the sample's stamp; a firing decided after its burn
-    was due carries how late (``Firing.late_ns``).
+    was due carries how late (``Firing.late_ns``). With ``feedback_predict`` the
+    :attr:`estimator` is kept under either rule: it carries each sample to
+    ``now_ns`` for the feedback (``estimator.feedback_state``).
     """
 
     def __init__(
@@ -156,7 +158,9 @@ class FeedforwardTrigger:
         self.firing: Firing | None = None
         self.settings = settings or EstimatorSettings()
         self.estimator = (
-            PassageEstimator(params, self.settings, region) if self.settings.passage else None
+            PassageEstimator(params, self.settings, region)
+            if self.settings.passage or self.settings.feedback_predict
+            else None
         )
         self.locked = False  # a firing on certainty holds for the rest of its passage
 
@@ -175,7 +179,7 @@ class FeedforwardTrigger:
         previous = self.firing
         estimator = self.estimator
         if estimator is not None:
-            estimator.update(measurement, previous)
+            estimator.update(measurement, previous, now_ns)
         if estimator is None or estimator.exact:
             crossing_ns = predicted_exit_time_ns(measurement, self.params)
             if crossing_ns is None:

@@ -45,7 +45,15 @@ crossing time, and their sigmas from P. :func:`energy_speed` is the boundary
 speed from energy conservation with its sigma, without stepping (what firing on
 certainty checks every sample).
 
-The scalar functions take and return plain floats: the compiled trial kernel
+With ``feedback_predict`` (latency compensation) the feedback acts not on the
+state at the sample's stamp but on that state carried to the tick it is acted
+at, by the same step with the torques the plant held meanwhile (the feedback's
+own commands by when they acted, and the burn in force); the model between
+samples holds those torques too. Either estimator: under the last-sample rule
+the carried state is the sample's.
+
+The scalar functions (here and in :mod:`~pendulum_ros.core.estimator_steps`)
+take and return plain floats: the compiled trial kernel
 (:mod:`pendulum_ros.core.passage_kernel`) compiles these very functions.
 """
 
@@ -55,7 +63,8 @@ from dataclasses import dataclass
 import math
 
 from .errors import ParameterError
-from .feedback import FeedbackController, FeedbackRegion
+from .estimator_steps import kalman_update, measurement_variances, tangent_step
+from .feedback import CommandHistory, FeedbackController, FeedbackRegion
 from .params import PendulumParams
 from .sensing import Measurement
 
@@ -83,6 +92,9 @@ class EstimatorSettings:
     the raw sample; ``certainty`` (rad/s, 0: off) fires once on the first
     sample whose boundary-speed sigma is at most this, keeping it for the
     passage; ``reset_gap`` (s) and ``gate`` (1) start a new passage.
+    ``feedback_predict`` (latency compensation, either estimator) carries the state
+    the feedback acts on from its stamp to the tick it is acted at, with the model
+    and the torques held since (:class:`~pendulum_ros.core.feedback.CommandHistory`).
     """
 
     estimator: str = 'last_sample'
@@ -95,12 +107,19 @@ class EstimatorSettings:
     certainty: float = 0.0  # rad/s, 0 = off
     reset_gap: float = 10.0  # s
     gate: float = 50.0  # normalised innovation squared
+    feedback_predict: bool = False
 
     def __post_init__(self) -> None:
         if self.estimator not in ESTIMATORS:
             raise ParameterError(
                 f'estimator must be one of {", ".join(ESTIMATORS)}, got {self.estimator!r}'
             )
+        for name in ('feedback_filter', 'feedback_predict'):
+            value = getattr(self, name)
+            if not isinstance(value, bool):
+                raise ParameterError(
+                    f"estimator setting '{name}' must be true or false, got {value!r}"
+                )
         for name, (low, high) in SETTING_RANGES.items():
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and low <= value <= high):
@@ -151,94 +170,6 @@ class Crossing:
     crossing_time_ns: int
     sigma_speed: float  # rad/s
     sigma_time: float  # s
-
-
-def tangent_step(theta, omega, p00, p01, p11, torque, a, inertia, dt, q):
-    """
-    Carry (theta, omega) one RK4 step with ``torque`` held, and P with its tangent map.
-
-    The state's arithmetic is :func:`~pendulum_ros.core.dynamics.rk4_step`'s.
-    Returns (theta, omega, p00, p01, p11).
-    """
-    b = torque / inertia
-    k1t = omega
-    k1w = a * math.sin(theta) + b
-    c1 = a * math.cos(theta)
-    # dk1 = A(theta) J1 with J1 = I: rows (0, 1), (c1, 0).
-    d1 = (0.0, 1.0, c1, 0.0)
-    t2 = theta + 0.5 * dt * k1t
-    k2t = omega + 0.5 * dt * k1w
-    k2w = a * math.sin(t2) + b
-    j2 = (1.0 + 0.5 * dt * d1[0], 0.5 * dt * d1[1], 0.5 * dt * d1[2], 1.0 + 0.5 * dt * d1[3])
-    c2 = a * math.cos(t2)
-    d2 = (j2[2], j2[3], c2 * j2[0], c2 * j2[1])
-    t3 = theta + 0.5 * dt * k2t
-    k3t = omega + 0.5 * dt * k2w
-    k3w = a * math.sin(t3) + b
-    j3 = (1.0 + 0.5 * dt * d2[0], 0.5 * dt * d2[1], 0.5 * dt * d2[2], 1.0 + 0.5 * dt * d2[3])
-    c3 = a * math.cos(t3)
-    d3 = (j3[2], j3[3], c3 * j3[0], c3 * j3[1])
-    t4 = theta + dt * k3t
-    k4t = omega + dt * k3w
-    k4w = a * math.sin(t4) + b
-    j4 = (1.0 + dt * d3[0], dt * d3[1], dt * d3[2], 1.0 + dt * d3[3])
-    c4 = a * math.cos(t4)
-    d4 = (j4[2], j4[3], c4 * j4[0], c4 * j4[1])
-    theta_next = theta + dt / 6.0 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t)
-    omega_next = omega + dt / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w)
-    f00 = 1.0 + dt / 6.0 * (d1[0] + 2.0 * d2[0] + 2.0 * d3[0] + d4[0])
-    f01 = dt / 6.0 * (d1[1] + 2.0 * d2[1] + 2.0 * d3[1] + d4[1])
-    f10 = dt / 6.0 * (d1[2] + 2.0 * d2[2] + 2.0 * d3[2] + d4[2])
-    f11 = 1.0 + dt / 6.0 * (d1[3] + 2.0 * d2[3] + 2.0 * d3[3] + d4[3])
-    # P <- F P F^T + Q
-    m00 = f00 * p00 + f01 * p01
-    m01 = f00 * p01 + f01 * p11
-    m10 = f10 * p00 + f11 * p01
-    m11 = f10 * p01 + f11 * p11
-    n00 = m00 * f00 + m01 * f01 + q * dt * dt * dt / 3.0
-    n01 = m00 * f10 + m01 * f11 + q * dt * dt / 2.0
-    n11 = m10 * f10 + m11 * f11 + q * dt
-    return theta_next, omega_next, n00, n01, n11
-
-
-def measurement_variances(offset, sigma_angle, sigma_rate, growth):
-    """Return the believed (angle, rate) noise variances of a sample at ``offset`` rad."""
-    scale = 1.0 + growth * abs(offset)
-    return (sigma_angle * scale) ** 2, (sigma_rate * scale) ** 2
-
-
-def kalman_update(theta, omega, p00, p01, p11, z_theta, z_omega, r_theta, r_omega, gate):
-    """
-    Update with one sample (z_theta rad, z_omega rad/s; variances r); -1.0 p00 if gated.
-
-    Returns (theta wrapped to [0, 2 pi), omega, p00, p01, p11). When the normalised innovation
-    squared exceeds ``gate`` the sample is refused: p00 = -1.0 asks the caller
-    to start a new passage from it.
-    """
-    s00 = p00 + r_theta
-    s01 = p01
-    s11 = p11 + r_omega
-    det = s00 * s11 - s01 * s01
-    e0 = (z_theta - theta + math.pi) % (2.0 * math.pi) - math.pi  # the state is not wrapped
-    e1 = z_omega - omega
-    if det <= 0.0 or (s11 * e0 * e0 - 2.0 * s01 * e0 * e1 + s00 * e1 * e1) / det > gate:
-        return theta, omega, -1.0, 0.0, 0.0
-    # The angle, then the rate: sequential scalar updates (R is diagonal).
-    s = p00 + max(r_theta, 1e-30)
-    k0 = p00 / s
-    k1 = p01 / s
-    theta = theta + k0 * e0
-    omega = omega + k1 * e0
-    q00 = p00 - k0 * p00
-    q01 = p01 - k0 * p01
-    q11 = p11 - k1 * p01
-    s = q11 + max(r_omega, 1e-30)
-    k0 = q01 / s
-    k1 = q11 / s
-    e1 = z_omega - omega
-    theta = (theta + k0 * e1) % (2.0 * math.pi)
-    omega = omega + k1 * e1
-    return theta, omega, q00 - k0 * q01, q01 - k0 * q11, q11 - k1 * q11
 
 
 def energy_speed(theta, omega, p00, p01, p11, a, window):
@@ -310,23 +241,29 @@ class PassageEstimator:
         self.params = params
         self.settings = settings
         self.feedback = FeedbackController(params, region)
-        self.exact = settings.noise_angle == 0.0 and settings.noise_rate == 0.0
+        # The last-sample rule (an estimate is its sample) also under ``feedback_predict``.
+        self.exact = not settings.passage or settings.noise_angle == settings.noise_rate == 0.0
         self.gap_ns = int(round(settings.reset_gap * 1e9))
         q = settings.process_noise  # the model's constants as tangent_step takes them
         self.model = (params.gravity_over_length, params.inertia, params.control_period, q)
         self.estimate: Estimate | None = None
         self.held_torque = 0.0  # N m, the feedback command since the last sample
+        self.history = CommandHistory() if settings.feedback_predict else None
+        self.acted = None  # (theta, omega): the state the feedback acts on (carried to now)
         self.started = False  # the last update began a new passage
 
-    def update(self, sample: Measurement, burn=None) -> Estimate:
+    def update(self, sample: Measurement, burn=None, now_ns: int | None = None) -> Estimate:
         """
-        Take one sample; return the estimate at its stamp.
+        Take one sample, acted on at ``now_ns`` (default: its stamp); return the estimate.
+
+        The estimate is the state at the sample's stamp.
 
         ``burn`` is the feedforward firing in force since the previous sample
         (a :class:`~pendulum_ros.core.controller.Firing`, None: none); its burn
         is part of the torque the model holds across the gap.
         """
         s, p = self.settings, self.params
+        history = self.history
         dt_ns = p.control_period_ns
         previous = self.estimate
         noise = (s.noise_angle, s.noise_rate, s.noise_growth)
@@ -337,17 +274,11 @@ class PassageEstimator:
             or sample.t_ns - previous.t_ns > self.gap_ns
         )
         if not fresh:
-            theta, omega, p00, p01, p11 = previous.state
-            t_ns = previous.t_ns
-            for _ in range((sample.t_ns - previous.t_ns) // dt_ns):
-                torque = self.held_torque
-                if burn is not None and burn.burn_start_ns <= t_ns < burn.burn_end_ns:
-                    torque = torque + burn.torque
-                torque = min(max(torque, -p.max_torque), p.max_torque)
-                theta, omega, p00, p01, p11 = tangent_step(
-                    theta, omega, p00, p01, p11, torque, *self.model
-                )
-                t_ns += dt_ns
+            steps = (sample.t_ns - previous.t_ns) // dt_ns
+            held = [self.held_torque] * steps
+            if history is not None:  # what the plant held: the commands by when they acted
+                held = history.torques(previous.t_ns, steps, dt_ns)
+            theta, omega, p00, p01, p11 = self._carry(previous.state, previous.t_ns, held, burn)
             # The noise's growth at the prediction (at the sample's own angle the weights
             # would follow the noise: a bias toward upright).
             r_theta, r_omega = measurement_variances(theta % (2.0 * math.pi) - math.pi, *noise)
@@ -362,13 +293,31 @@ class PassageEstimator:
         self.started = fresh
         self.estimate = Estimate(sample.t_ns, *state, count)
         used = self.estimate if s.feedback_filter else sample
-        self.held_torque = self.feedback.command(used.theta, used.omega)
+        self.acted = (used.theta, used.omega)
+        if history is not None:
+            now_ns = max(sample.t_ns, sample.t_ns if now_ns is None else now_ns)
+            held = history.torques(sample.t_ns, (now_ns - sample.t_ns) // dt_ns, dt_ns)
+            self.acted = self._carry((*self.acted, 0.0, 0.0, 0.0), sample.t_ns, held, burn)[:2]
+        self.held_torque = self.feedback.command(*self.acted)
+        if history is not None:
+            history.hold(now_ns, self.held_torque)
         return self.estimate
+
+    def _carry(self, state, t_ns: int, held: list[float], burn) -> tuple:
+        """Carry (theta, omega, P) from ``t_ns`` a period per ``held`` torque (plus ``burn``'s)."""
+        p = self.params
+        for torque in held:
+            if burn is not None and burn.burn_start_ns <= t_ns < burn.burn_end_ns:
+                torque = torque + burn.torque
+            torque = min(max(torque, -p.max_torque), p.max_torque)
+            state = tangent_step(*state, torque, *self.model)
+            t_ns += p.control_period_ns
+        return state
 
     def feedback_state(self, sample: Measurement) -> tuple[float, float]:
         """Return the (theta, omega) the feedback controller acts on for ``sample``."""
-        if self.settings.feedback_filter and self.estimate is not None:
-            return self.estimate.theta, self.estimate.omega
+        if (self.settings.feedback_filter or self.history is not None) and self.acted is not None:
+            return self.acted
         return sample.theta, sample.omega
 
     def near_edge(self) -> bool:

@@ -104,6 +104,38 @@ class FeedbackController:
         return float(feedback_law(theta, omega, self.params))
 
 
+class CommandHistory:
+    """
+    The torques a controller commanded, by the instant the plant holds each from (ns).
+
+    What carries a late sample (sensor latency) to the tick it is acted at: the
+    plant held, since the sample's stamp, what was commanded then, not what is
+    commanded now. Before the first command the torque is 0.
+    """
+
+    def __init__(self):
+        self.entries: list[tuple[int, float]] = [(-(2**62), 0.0)]  # (t_ns, N m), in time order
+
+    def hold(self, t_ns: int, torque: float) -> None:
+        """Record ``torque`` held from ``t_ns`` on (a later one at the same tick replaces it)."""
+        while len(self.entries) > 1 and self.entries[-1][0] >= t_ns:
+            self.entries.pop()
+        self.entries.append((t_ns, torque))
+
+    def torques(self, t_ns: int, steps: int, period_ns: int) -> list[float]:
+        """Return the torque (N m) held at each of ``steps`` periods from ``t_ns`` on (prunes)."""
+        entries = self.entries
+        while len(entries) > 1 and entries[1][0] <= t_ns:
+            entries.pop(0)
+        held = []
+        i = 0
+        for j in range(steps):
+            while i + 1 < len(entries) and entries[i + 1][0] <= t_ns + j * period_ns:
+                i += 1
+            held.append(entries[i][1])
+        return held
+
+
 @dataclass(frozen=True)
 class BasinMeasurement:
     """

@@ -89,8 +89,8 @@ crossing_ahead = njit(cache=True)(_with_compiled_globals(python_estimator.crossi
 
 # Layout of the estimator's constants (float array).
 (E_NOISE_ANGLE, E_NOISE_RATE, E_NOISE_GROWTH, E_PROCESS, E_MARGIN, E_CERTAINTY) = range(6)
-(E_GAP_NS, E_GATE, E_FILTER) = (6, 7, 8)
-ESTIMATOR_CONSTANTS = 9
+(E_GAP_NS, E_GATE, E_FILTER, E_PREDICT, E_EXACT) = (6, 7, 8, 9, 10)
+ESTIMATOR_CONSTANTS = 11
 
 
 def estimator_constants(settings) -> np.ndarray:
@@ -106,6 +106,10 @@ def estimator_constants(settings) -> np.ndarray:
             float(int(round(settings.reset_gap * 1e9))),
             settings.gate,
             1.0 if settings.feedback_filter else 0.0,
+            1.0 if settings.feedback_predict else 0.0,
+            # The last-sample rule: PassageEstimator.exact.
+            1.0 if not settings.passage or settings.noise_angle == settings.noise_rate == 0.0
+            else 0.0,
         ]
     )
 
@@ -160,6 +164,9 @@ def run_passage_trials(
     q_omega = np.empty(queue)
     commands = np.zeros(max(n_delay, 1))
     judge_state = np.zeros(3, dtype=np.int64)
+    exact = ec[E_EXACT] > 0.0
+    predict = ec[E_PREDICT] > 0.0
+    held_at = np.zeros(ic[I_MAX_TICKS])  # the feedback command the plant held at each tick
     for i in range(kick.shape[0]):
         theta = math.pi
         omega = 0.0
@@ -233,11 +240,11 @@ def run_passage_trials(
                 head = (head + 1) % queue
                 count -= 1
                 # PassageEstimator.update
-                fresh = e_count == 0 or z_t <= e_t or z_t - e_t > ec[E_GAP_NS]
+                fresh = exact or e_count == 0 or z_t <= e_t or z_t - e_t > ec[E_GAP_NS]
                 if not fresh:
                     step_ns = e_t
                     for _ in range((z_t - e_t) // dt_ns):
-                        torque = held
+                        torque = held_at[step_ns // dt_ns] if predict else held
                         if firing and burn_start <= step_ns < burn_end:
                             torque = torque + burn_torque
                         torque = min(max(torque, -c[C_MAX_TORQUE]), c[C_MAX_TORQUE])
@@ -264,10 +271,36 @@ def run_passage_trials(
                     e_count += 1
                 e_t = z_t
                 f_theta, f_omega = (e_theta, e_omega) if ec[E_FILTER] > 0.0 else (z_theta, z_omega)
+                if predict:  # carried to now with the torques held since (PassageEstimator._carry)
+                    step_ns = z_t
+                    for _ in range((t_ns - z_t) // dt_ns):
+                        torque = held_at[step_ns // dt_ns]
+                        if firing and burn_start <= step_ns < burn_end:
+                            torque = torque + burn_torque
+                        torque = min(max(torque, -c[C_MAX_TORQUE]), c[C_MAX_TORQUE])
+                        f_theta, f_omega, _, _, _ = tangent_step(
+                            f_theta, f_omega, 0.0, 0.0, 0.0, torque, a, inertia, dt, q
+                        )
+                        step_ns += dt_ns
                 in_region, held = region_command(f_theta, f_omega, c, jc)
-                # FeedforwardTrigger.on_sample (passage: certainty, then margin firing)
+                # FeedforwardTrigger.on_sample (the last-sample rule; passage: certainty,
+                # then margin firing)
                 keep = False
-                if ec[E_CERTAINTY] > 0.0:
+                if exact:  # predicted_exit_time_ns on the sample: the crossing within a step
+                    found, j, s, _, _, _ = crossing_ahead(
+                        z_theta, z_omega, 0.0, 0.0, 0.0, a, inertia, dt, 0.0, window, 1
+                    )
+                    speed = z_omega
+                    keep = True
+                    if found:
+                        crossing = z_t + int(np.rint(s * 1e9))
+                        t1_ns, tau_ns = lookup(abs(speed), table, table_ns)
+                        direction = 1.0 if speed > 0.0 else -1.0
+                        burn_start = crossing + t1_ns
+                        burn_end = burn_start + tau_ns
+                        burn_torque = -direction * c[C_MAX_TORQUE]
+                    firing = found
+                elif ec[E_CERTAINTY] > 0.0:
                     if fresh or region_command(e_theta, e_omega, c, jc)[0]:
                         locked = False
                     keep = locked
@@ -302,6 +335,7 @@ def run_passage_trials(
                         burn_torque = -direction * c[C_MAX_TORQUE]
                     firing = found
                 feedback_command = held
+            held_at[k] = feedback_command
             feedforward = burn_torque if firing and burn_start <= t_ns < burn_end else 0.0
             command = min(max(feedback_command + feedforward, -c[C_MAX_TORQUE]), c[C_MAX_TORQUE])
             sin_theta = math.sin(theta)

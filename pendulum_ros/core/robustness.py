@@ -219,10 +219,11 @@ def batch_trials(
     estimator; the passage estimator runs in its own compiled kernel
     (:mod:`~pendulum_ros.core.passage_kernel`), the last-sample rule (and a
     passage estimator that believes the sensor noiseless, which is the same
-    rule) in the trial kernel.
+    rule) in the trial kernel; ``feedback_predict`` (either rule) in the passage kernel.
     """
-    passage = settings is not None and settings.passage and not (
-        settings.noise_angle == 0.0 and settings.noise_rate == 0.0
+    passage = settings is not None and (
+        settings.feedback_predict
+        or (settings.passage and not (settings.noise_angle == 0.0 and settings.noise_rate == 0.0))
     )
     ec = estimator_constants(settings) if passage else None
     kicks = np.asarray(kicks, dtype=float)

@@ -31,6 +31,11 @@ same :class:`~pendulum_ros.core.estimator.PassageEstimator` on the same samples:
 | ``estimator_reset_gap``    | s         | 10            | [0.001, 10]              |
 | ``estimator_gate``         |           | 50            | [1, 1e6]                 |
 | ``feedback_filter``        |           | false         | true, false              |
+| ``feedback_predict``       |           | false         | true, false              |
+
+``feedback_predict`` (latency compensation, either estimator): the feedback acts on
+the state carried from the sample's stamp to the node's time, with the model and
+the commands it held since.
 """
 
 from __future__ import annotations
@@ -88,19 +93,31 @@ def declare_estimator_parameters(node: Node) -> EstimatorSettings:
             read_only=True,
         ),
     )
+    node.declare_parameter(
+        'feedback_predict',
+        default.feedback_predict,
+        plain_descriptor(
+            ParameterType.PARAMETER_BOOL,
+            'latency compensation: the feedback acts on the sample carried from its stamp to '
+            'now (the model, the commands held since)',
+            read_only=True,
+        ),
+    )
     refuse_invalid_values(node, {'estimator': check_estimator})
     values = {name: node.get_parameter(f'estimator_{name}').value for name in DESCRIPTIONS}
     return EstimatorSettings(
         estimator=node.get_parameter('estimator').value,
         feedback_filter=bool(node.get_parameter('feedback_filter').value),
+        feedback_predict=bool(node.get_parameter('feedback_predict').value),
         **values,
     )
 
 
 def describe_estimator(settings: EstimatorSettings) -> str:
     """Return one line on the estimator in use."""
+    carried = '; feedback carried to now' if settings.feedback_predict else ''
     if not settings.passage:
-        return "estimator last_sample (the paper's rule)"
+        return "estimator last_sample (the paper's rule)" + carried
     line = (
         f'estimator passage: believed noise {settings.noise_angle:g} rad, '
         f'{settings.noise_rate:g} rad/s, growth {settings.noise_growth:g} 1/rad; '
@@ -110,4 +127,4 @@ def describe_estimator(settings: EstimatorSettings) -> str:
         line += f'; fires on certainty {settings.certainty:g} rad/s'
     if settings.feedback_filter:
         line += '; feedback filtered'
-    return line
+    return line + carried

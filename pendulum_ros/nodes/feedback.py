@@ -21,7 +21,9 @@ Subscribes ``/joint_states``; answers every sample on ``/pendulum/command/feedba
 (:class:`~pendulum_ros.core.estimator.PassageEstimator`) instead of the raw sample;
 the estimator's model holds the feedforward burns, which the node learns from the
 firing events on ``/pendulum/events`` (the firing decided on the last sample before a
-gap is the one in force across it).
+gap is the one in force across it). With ``feedback_predict:=true`` (either estimator)
+it acts on the sample carried from its stamp to the node's time (latency compensation:
+the model with the commands it held since and the burn in force).
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ from .messages import make_command, SampleInput
 from .parameters import declare_physical_parameters, refuse_undeclared_parameters
 from .participant import finish_participant, ReadyAnnouncer, spin_with_sample_fast_path
 from .qos import COMMAND_QOS, EVENTS_QOS
+from .timers import node_now_ns
 from ..core.estimator import PassageEstimator
 from ..core.feedback import FeedbackController
 from ..core.sensing import Measurement
@@ -55,7 +58,9 @@ class FeedbackNode(Node):
         self.settings = declare_estimator_parameters(self)
         self.estimator = None
         self.firing = None  # (decision sample ns, Firing): the last firing event heard
-        if self.settings.passage and self.settings.feedback_filter:
+        if (self.settings.passage and self.settings.feedback_filter) or (
+            self.settings.feedback_predict
+        ):
             self.estimator = PassageEstimator(self.params, self.settings)
             self.create_subscription(DiagnosticArray, EVENTS_TOPIC, self.on_event, EVENTS_QOS)
         self.command_publisher = self.create_publisher(
@@ -90,7 +95,8 @@ class FeedbackNode(Node):
         """Answer the sample with the feedback torque (zero outside the region)."""
         theta, omega = sample.theta, sample.omega
         if self.estimator is not None:
-            self.estimator.update(sample, self.burn_in_force())
+            now_ns = max(node_now_ns(self), sample.t_ns)
+            self.estimator.update(sample, self.burn_in_force(), now_ns)
             theta, omega = self.estimator.feedback_state(sample)
         torque = self.controller.command(theta, omega)
         self.command_publisher.publish(make_command(sample.t_ns, torque))

@@ -28,7 +28,7 @@ import math
 from .catch_window import CatchWindow
 from .trials import TrialPlan
 from ..dynamics import angle_from_upright, energy_error, rk4_step
-from ..feedback import FeedbackController
+from ..feedback import CommandHistory, FeedbackController
 from ..params import PendulumParams
 from ..sensing import is_visible, Measurement
 
@@ -126,29 +126,39 @@ def latency_pump(
     brake_reserve: float,
     feedback_command: float | None,
     lead_ns: int,
-    held_pump: float,
-) -> tuple[float, float]:
+    held_pump: float | CommandHistory,
+) -> tuple[float, CommandHistory]:
     """
-    Return (relative command, absolute pump torque), both N m, for a sample ``lead_ns`` old.
+    Return (relative command N m, the torques held) for a sample ``lead_ns`` old.
 
     A late sample (sensor latency) shows the pendulum where it was ``lead_ns`` ago:
-    the pump dead-reckons it to now with the pump torque it has held since
-    (``held_pump``) and steers from there, so that a servo behind the sensor does
-    not overshoot its target or push across the edge. The feedback node acts on the
-    late sample itself, so the command it cancels is the late sample's. With
-    ``lead_ns`` = 0 this is :func:`pump_command`.
+    the pump dead-reckons it to now with the torque the plant held since and
+    steers from there, so that a servo behind the sensor does not overshoot its
+    target or push across the edge. ``held_pump`` is what this function returned
+    the last time (a :class:`~pendulum_ros.core.feedback.CommandHistory` of the
+    total torque: the pump's, or the feedback's where the pump gave none; a float
+    at the start). With ``lead_ns`` = 0 the command is :func:`pump_command`'s.
     """
+    history = held_pump if isinstance(held_pump, CommandHistory) else CommandHistory()
     if feedback_command is None:
         feedback_command = feedback.command(m.theta, m.omega)
+    dt_ns = params.control_period_ns
+    now_ns = m.t_ns + max(0, lead_ns)
+    last_ns = history.entries[-1][0]
+    if last_ns < now_ns - dt_ns:
+        # Not called since (the trigger fired, a catch was judged): feedback alone held it.
+        history.hold(max(last_ns + dt_ns, m.t_ns), feedback_command)
     seen = m
     if lead_ns > 0:
         theta, omega = m.theta, m.omega
-        for _ in range(lead_ns // params.control_period_ns):
-            theta, omega = rk4_step(theta, omega, held_pump, params)
-        seen = Measurement(m.t_ns + lead_ns, float(theta), float(omega))
+        for torque in history.torques(m.t_ns, lead_ns // dt_ns, dt_ns):
+            theta, omega = rk4_step(theta, omega, torque, params)
+        seen = Measurement(now_ns, float(theta), float(omega))
         if not is_visible(seen.theta, params):
-            return -feedback_command, 0.0  # it has left view by now: no torque
+            history.hold(now_ns, 0.0)
+            return -feedback_command, history  # it has left view by now: no torque
     command = pump_command(
         seen, plan, feedback, window, params, tolerance, brake_reserve, feedback_command
     )
-    return command, command + feedback_command
+    history.hold(now_ns, command + feedback_command)
+    return command, history
