@@ -59,6 +59,7 @@ from .participant import (
 )
 from .qos import COMMAND_QOS, EVENTS_QOS, TABLE_QOS
 from .timers import DeadlineTimers, node_now_ns
+from ..core.learning.session import learner_takes_sample
 from ..core.learning.session_end import Ending, MAX_TRIPS_AFTER_DONE, SessionEnd
 from ..core.protocols import table_to_yaml
 from ..core.sensing import Measurement
@@ -130,7 +131,8 @@ class LearnerNode(Node):
         learner = self.learner
         # Lockstep: the clock is never past the tick, the delivery tick is said if later.
         arrived_ns = max(node_now_ns(self), t_ns if delivered_ns is None else delivered_ns)
-        learner.on_sample(sample, arrived_ns)
+        # Its command holds from the stamp, or from the arrival if a switch came due by then.
+        held_ns = learner_takes_sample(learner, sample, arrived_ns)
         self.store_state()
         ending = self.session_end.judge(learner, sample)
         if ending is not None:
@@ -139,11 +141,11 @@ class LearnerNode(Node):
                     'every bin is done, but the learned table has not caught the pendulum in '
                     f'{MAX_TRIPS_AFTER_DONE} trips; ending anyway'
                 )
-            self.end_session(t_ns)
+            self.end_session(held_ns)
         elif learner.table_version != self.tables.pushed_version:
-            self.tables.push(learner.table, learner.table_version, partial(self.answer, t_ns))
+            self.tables.push(learner.table, learner.table_version, partial(self.answer, held_ns))
         else:
-            self.answer(t_ns)
+            self.answer(held_ns)
 
     def on_wakeup(self, now_ns: int) -> None:
         """Act at a wake-up (overdue deadline, recovery switch); answer the tick."""

@@ -42,9 +42,26 @@ from ..estimator import EstimatorSettings
 from ..feedback import FeedbackController
 from ..params import PendulumParams
 from ..plant import Plant
+from ..sensing import Measurement
 from ..uncertainty import Uncertainty
 
 TRAJECTORY_KEYS = ('t', 'theta', 'omega', 'torque', 'learner_torque')
+
+
+def learner_takes_sample(learner: OnlineLearner, m: Measurement, t_ns: int) -> int:
+    """
+    Give ``learner`` sample ``m`` delivered at ``t_ns``; return when its command holds from.
+
+    A late sample can leave one of its switches (a boost, the overdue deadline) due
+    by ``t_ns``: it acts on them at ``t_ns`` at once, as at a wake-up, and its command
+    holds from ``t_ns``; otherwise from the sample's stamp. The learner node does the same.
+    """
+    learner.on_sample(m, t_ns)
+    wake_ns = learner.next_wakeup_ns(m.t_ns)
+    if wake_ns is None or wake_ns > t_ns:
+        return m.t_ns
+    learner.on_time(t_ns)
+    return t_ns
 
 
 @dataclass
@@ -116,7 +133,8 @@ def run_learning_session(
             if trigger.estimator is not None:
                 state = trigger.estimator.feedback_state(m)
             feedback_command = feedback.command(*state)
-            learner_command = learner.on_sample(m, t_ns)
+            learner_takes_sample(learner, m, t_ns)
+            learner_command = learner.command
             if learner.table_version != table_version:
                 trigger.set_table(learner.table)
                 table_version = learner.table_version
