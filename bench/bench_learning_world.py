@@ -26,7 +26,8 @@ the compiled kernel) on the same plant for the shipped offline table
 on the same kicks. Kicks 1.0-4.85 rad/s, so that every boundary speed lies in the
 learned range (<= 5 rad/s). Under sensor noise every controller (the learner's mirror,
 the session's, the instrument's) uses the passage estimator with filtered feedback, and
-the learner keeps wider margins (``NOISE_CONFIG``).
+the learner keeps wider margins (``NOISE_CONFIG``). Under sensor latency every
+feedback acts on the sample carried to the tick it acts at (``feedback_predict``).
 Prints a line per session as it ends, then one row per plant; asserts nothing.
 """
 
@@ -73,6 +74,10 @@ PLANTS = {
 #: estimator believing the true sigmas, with filtered feedback; the offline table is
 #: judged with the same controllers.
 NOISY = {'noise 0.01,0.1'}
+#: Under sensor latency every feedback (the session's, the learner's mirror, the
+#: instrument's for both tables) acts on the sample carried to the tick it acts at
+#: (``EstimatorSettings.feedback_predict``).
+LATE = {'latency 0.02'}
 #: Under noise the returns scatter: the fast edge lands further inside the window and the
 #: window keeps a wider margin (J); measured 98.0 % against 87.9 % with 0.4 J and 0.05 J.
 NOISE_CONFIG = {'descent_reserve': 0.6, 'energy_margin': 0.15}
@@ -82,6 +87,8 @@ MAX_SIM_TIME = 3600.0  # s: a session still going after a simulated hour counts 
 
 def settings_for(plant: str) -> EstimatorSettings | None:
     """Return the controllers' estimator settings on a plant (None: the paper's rule)."""
+    if plant in LATE:
+        return EstimatorSettings(feedback_predict=True)
     if plant not in NOISY:
         return None
     world = PLANTS[plant]
