@@ -160,7 +160,7 @@ class BisectStrategy(Strategy):
         if len(points) < 2:
             guess = self.seen.first_tau(target, speed)
         else:
-            guess = _secant(points, target)
+            guess = _secant(points, target, self.config.correct_model)
         if not bracket_low < guess < bracket_high:
             guess = 0.5 * (bracket_low + bracket_high)
         return float(min(max(guess, 0.001), self.TAU_MAX))
@@ -242,6 +242,12 @@ class BisectStrategy(Strategy):
             p for p in candidates if any(t.caught for t in at_fast if (t.t1, t.tau) == p)
         ):
             at_slow = [t for t in checks if t.target_speed == slow and (t.t1, t.tau) == protocol]
+            if not at_slow and self.config.correct_model and any(
+                t.tau <= protocol[1] and self._too_slow(t)
+                for t in checks
+                if t.target_speed == slow
+            ):
+                continue  # a shorter burn already left the slow edge too slow: this one will
             if not at_slow:
                 return TrialPlan(state.v_low, state.v_high, slow, *protocol, 'verify', 1)
             if at_slow[0].caught:
@@ -292,7 +298,7 @@ class BisectStrategy(Strategy):
         step = self.params.control_period
         if chosen is not None and bracket_high - bracket_low <= 1.5 * step:
             return None, chosen
-        tau = _secant(points, goal)
+        tau = _secant(points, goal, self.config.correct_model)
         if bracket_high - bracket_low > 2.0 * step:
             tau = min(max(tau, bracket_low + step), bracket_high - step)
         elif not bracket_low < tau < bracket_high:
@@ -305,17 +311,25 @@ class BisectStrategy(Strategy):
         return candidate, None
 
 
-def _secant(points: list[tuple[float, float]], target: float) -> float:
-    """Return tau (s) where the line through the points nearest ``target`` J reaches it."""
-    (tau_a, e_a), (tau_b, e_b) = _closest_pair(sorted(points), target)
+def _secant(points: list[tuple[float, float]], target: float, wide: bool = False) -> float:
+    """
+    Return tau (s) where the line through the points nearest ``target`` J reaches it.
+
+    ``wide``: when no pair brackets ``target``, extrapolate from the nearest point
+    along the line to the point farthest from it in tau (two burns a period apart
+    may remove the same measured energy, and their secant is flat).
+    """
+    (tau_a, e_a), (tau_b, e_b) = _closest_pair(sorted(points), target, wide)
     return tau_b if e_b == e_a else tau_a + (target - e_a) * (tau_b - tau_a) / (e_b - e_a)
 
 
-def _closest_pair(points: list[tuple[float, float]], target: float):
+def _closest_pair(points: list[tuple[float, float]], target: float, wide: bool = False):
     """Return the two (tau, removed) points that bracket ``target`` best, for the secant."""
     below = [p for p in points if p[1] <= target]
     above = [p for p in points if p[1] > target]
     if below and above:
         return max(below, key=lambda p: p[1]), min(above, key=lambda p: p[1])
     ranked = sorted(points, key=lambda p: abs(p[1] - target))
+    if wide:
+        return max(ranked[1:], key=lambda p: abs(p[0] - ranked[0][0])), ranked[0]
     return ranked[1], ranked[0]
