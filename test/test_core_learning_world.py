@@ -15,11 +15,18 @@
 """Learning on the true plant: an uncertain world the learner sees only through its sensor."""
 
 from dataclasses import asdict
+import math
 
 from pendulum_ros.core.controller import boundary_state
+from pendulum_ros.core.dynamics import energy_error
 from pendulum_ros.core.estimator import EstimatorSettings
+from pendulum_ros.core.feedback import FeedbackRegion
 from pendulum_ros.core.learning import LearnerConfig
+from pendulum_ros.core.learning.acceptance import seen_floor
+from pendulum_ros.core.learning.catch_window import CatchWindow
+from pendulum_ros.core.learning.meter import floor_rule, TrialMeter
 from pendulum_ros.core.learning.session import run_learning_session
+from pendulum_ros.core.learning.trials import Trial
 from pendulum_ros.core.params import PendulumParams
 from pendulum_ros.core.protocols import load_table, ProtocolTable
 from pendulum_ros.core.robustness import batch_trials, summarise_trials, trial_kicks, TrialScenario
@@ -118,3 +125,61 @@ def test_a_bin_the_model_says_needs_no_burn_burns_when_feedback_cannot_hold_its_
     offline = catch_rate(load_table(default_table_file()), judged, scenario)
     learned = catch_rate(learner.minimal_table(), judged, scenario)
     assert learned >= 0.99 and offline < learned
+
+
+NOISE = {'sensor_noise_angle': 0.01, 'sensor_noise_rate': 0.1}
+NOISY_SETTINGS = EstimatorSettings(
+    estimator='passage', noise_angle=0.01, noise_rate=0.1, feedback_filter=True
+)
+
+
+def test_under_noise_the_learner_measures_true_energies_and_its_table_catches_there():
+    # The learner sees only the noisy sensor; the plant's own trajectory (ground truth,
+    # used here to judge) gives the energy at each exit and return. Measured on the
+    # mirror's estimate alone, which misses the pump's braking on the last stretch,
+    # exit energies were up to 0.9 J off (0-5 rad/s, seed 1).
+    config = LearnerConfig.for_true_plant(
+        v_min=4.0, v_max=4.4, seed=1, descent_reserve=0.6, energy_margin=0.15
+    )
+    result = run_learning_session(
+        PARAMS, config, max_sim_time=900.0, uncertainty=Uncertainty(seed=1, **NOISE),
+        settings=NOISY_SETTINGS, record_every=1,
+    )
+    learner, path = result.learner, result.trajectory
+    assert learner.finished and learner.summary()['complete']
+
+    def true_energy(t):
+        k = int(math.floor((t - path['t'][0]) / PARAMS.control_period + 1e-6))
+        return float(energy_error(path['theta'][k], path['omega'][k], PARAMS))
+
+    designed = [t for t in learner.trials if t.purpose != 'free']
+    assert len(designed) >= 10
+    for trial in designed:  # coasting from the last sample to the crossing: energy kept
+        assert abs(trial.energy_out - true_energy(trial.crossing_time - 0.001)) < 0.15
+        if trial.energy_back is not None:
+            assert abs(trial.energy_back - true_energy(trial.return_time)) < 0.15
+    a, w = abs(PARAMS.gravity_over_length), PARAMS.visible_half_width
+    kick = [math.sqrt(v * v - 2.0 * a * (1.0 - math.cos(w))) for v in (4.02, 4.38)]
+    scenario = TrialScenario(kick_min=kick[0], kick_max=kick[1])  # boundary 4.02-4.38 rad/s
+    judged = Uncertainty(seed=0, **NOISE)
+    assert catch_rate(learner.minimal_table(), judged, scenario, 300, NOISY_SETTINGS) >= 0.99
+
+
+def test_under_noise_one_slow_unburnt_return_inside_the_band_retires_nothing():
+    # A return below the window's margin but inside the catch band itself is, under a
+    # noisy sensor, no proof that no burn catches that speed; two trips that do not come
+    # back are. With a noiseless sensor the one trip sets the floor, as before.
+    config = LearnerConfig.for_true_plant(energy_margin=0.15)
+    region = FeedbackRegion.for_params(PARAMS)
+    window = CatchWindow(PARAMS, region, config.energy_margin)
+    meter = TrialMeter.for_settings(PARAMS, NOISY_SETTINGS, region)
+
+    def unburnt(speed, back, stuck=False):
+        e = window.exit_energy(speed)
+        return Trial(0, 'free', 0.0, 0.0, speed, 0.0, 0.0, 0.0, 1.0, e, back, None, False, stuck)
+
+    slow = unburnt(0.787, window.low - 0.5 * config.energy_margin)  # the session's trip
+    assert seen_floor([slow], window, *floor_rule(None, config)) == 0.787
+    assert seen_floor([slow], window, *floor_rule(meter, config)) == 0.0
+    lost = [slow, unburnt(0.1, None, stuck=True), unburnt(0.08, None, stuck=True)]
+    assert seen_floor(lost, window, *floor_rule(meter, config)) == 0.08
