@@ -68,12 +68,13 @@ PLANTS = {
     'length 0.9': {'length_ratio': 0.9},
     'length 1.1': {'length_ratio': 1.1},
     'noise 0.01,0.1': {'sensor_noise_angle': 0.01, 'sensor_noise_rate': 0.1},
+    'noise 0.005,0.05': {'sensor_noise_angle': 0.005, 'sensor_noise_rate': 0.05},
     'latency 0.02': {'sensor_latency': 0.02},
 }
 #: Under sensor noise the controllers (and the learner's mirror) use the passage
 #: estimator believing the true sigmas, with filtered feedback; the offline table is
 #: judged with the same controllers.
-NOISY = {'noise 0.01,0.1'}
+NOISY = {'noise 0.01,0.1', 'noise 0.005,0.05'}
 #: Under sensor latency every feedback (the session's, the learner's mirror, the
 #: instrument's for both tables) acts on the sample carried to the tick it acts at
 #: (``EstimatorSettings.feedback_predict``).
