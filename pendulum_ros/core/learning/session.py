@@ -64,6 +64,24 @@ def learner_takes_sample(learner: OnlineLearner, m: Measurement, t_ns: int) -> i
     return t_ns
 
 
+def next_action_ns(learner: OnlineLearner, t_ns: int, acted_ns: int, dt_ns: int) -> int | None:
+    """
+    Return when ``learner`` acts next without a sample after ``t_ns`` (ns), as here.
+
+    The session asks the learner on every tick without a sample. Its own wake-up
+    (:meth:`~.learner.OnlineLearner.next_wakeup_ns`) is the first such time that
+    changes anything, except a switch already past that its command does not hold yet
+    (the boost of an exit the passage trigger refired on a later sample, planned from
+    before it): that comes in force at the first tick after it last acted
+    (``acted_ns``; ``dt_ns`` the control period). The learner node announces this.
+    """
+    next_ns = learner.next_wakeup_ns(t_ns)
+    tick_ns = (acted_ns // dt_ns + 1) * dt_ns
+    if (next_ns is None or next_ns > tick_ns) and learner.command_at(tick_ns) != learner.command:
+        return tick_ns
+    return next_ns
+
+
 @dataclass
 class LearningSessionResult:
     """What a session produced: the learner, the simulated time, the trajectory if kept."""
@@ -106,7 +124,9 @@ def run_learning_session(
     each in order, and keep the model ``params`` as their belief. ``settings``
     (default: the paper's last-sample rule) are the trigger's estimator settings
     (:class:`~pendulum_ros.core.estimator.EstimatorSettings`), the learner's mirror
-    trigger's too; with ``feedback_filter`` the feedback acts on the estimate.
+    trigger's too; with ``feedback_filter`` the feedback acts on the estimate, with
+    ``feedback_predict`` (latency compensation) on the sample or estimate carried to
+    the tick it is acted at (the trigger's estimator keeps what the feedback held).
     """
     learner = learner or OnlineLearner(params, config, settings=settings)
     feedback = FeedbackController(params, learner.region)
