@@ -39,6 +39,7 @@ from .messages import make_command, SampleInput
 from .parameters import declare_physical_parameters, refuse_undeclared_parameters
 from .participant import finish_participant, ReadyAnnouncer, spin_with_sample_fast_path
 from .qos import COMMAND_QOS, EVENTS_QOS
+from .rclpy_adapter import take
 from .timers import node_now_ns
 from ..core.estimator import PassageEstimator
 from ..core.feedback import FeedbackController
@@ -62,11 +63,13 @@ class FeedbackNode(Node):
             self.settings.feedback_predict
         ):
             self.estimator = PassageEstimator(self.params, self.settings)
-            self.create_subscription(DiagnosticArray, EVENTS_TOPIC, self.on_event, EVENTS_QOS)
+            self.events = self.create_subscription(
+                DiagnosticArray, EVENTS_TOPIC, self.on_event, EVENTS_QOS
+            )
         self.command_publisher = self.create_publisher(
             JointTrajectory, command_topic(SOURCE), COMMAND_QOS
         )
-        self.samples = SampleInput(self, self.on_sample)
+        self.samples = SampleInput(self, self.on_sample, with_delivery=True)
         self.ready = ReadyAnnouncer(self, self.command_publisher)
         refuse_undeclared_parameters(self)
         params = self.params
@@ -91,11 +94,18 @@ class FeedbackNode(Node):
         kept = self.settings.certainty > 0.0 and firing.burn_end_ns > last.t_ns
         return firing if sample_ns == last.t_ns or (kept and sample_ns <= last.t_ns) else None
 
-    def on_sample(self, sample: Measurement) -> None:
+    def on_sample(self, sample: Measurement, delivered_ns: int | None) -> None:
         """Answer the sample with the feedback torque (zero outside the region)."""
         theta, omega = sample.theta, sample.omega
         if self.estimator is not None:
-            now_ns = max(node_now_ns(self), sample.t_ns)
+            # The firing events first: on the samples' fast path the executor serves them
+            # only now and then (behind /clock), and a return into view must meet its burn
+            # (in lockstep the event went out before the answer the plant waited for).
+            while (event := take(self.events)) is not None:
+                self.on_event(event)
+            # Lockstep: the clock lags the tick; a late sample says the tick it came at.
+            arrived_ns = sample.t_ns if delivered_ns is None else delivered_ns
+            now_ns = max(node_now_ns(self), arrived_ns)
             self.estimator.update(sample, self.burn_in_force(), now_ns)
             theta, omega = self.estimator.feedback_state(sample)
         torque = self.controller.command(theta, omega)

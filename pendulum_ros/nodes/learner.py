@@ -59,7 +59,7 @@ from .participant import (
 )
 from .qos import COMMAND_QOS, EVENTS_QOS, TABLE_QOS
 from .timers import DeadlineTimers, node_now_ns
-from ..core.learning.session import learner_takes_sample
+from ..core.learning.session import learner_takes_sample, next_action_ns
 from ..core.learning.session_end import Ending, MAX_TRIPS_AFTER_DONE, SessionEnd
 from ..core.protocols import table_to_yaml
 from ..core.sensing import Measurement
@@ -86,6 +86,7 @@ class LearnerNode(Node):
         self.done = False
         self.exit_requested = False
         self.session_end = SessionEnd()
+        self.acted_ns = 0  # when the learner last acted: a sample's arrival, a wake-up
         self.wakeup = DeadlineTimers(self)
         self.command_publisher = self.create_publisher(
             JointTrajectory, command_topic(SOURCE), COMMAND_QOS
@@ -118,6 +119,7 @@ class LearnerNode(Node):
         lockstep the plant is still waiting for the killed learner's answer at exactly
         that tick, so the trip goes on as if nothing had happened.
         """
+        self.acted_ns = now_ns
         self.learner.on_time(now_ns)
         self.store_state()
         self.answer(now_ns)
@@ -131,6 +133,7 @@ class LearnerNode(Node):
         learner = self.learner
         # Lockstep: the clock is never past the tick, the delivery tick is said if later.
         arrived_ns = max(node_now_ns(self), t_ns if delivered_ns is None else delivered_ns)
+        self.acted_ns = arrived_ns
         # Its command holds from the stamp, or from the arrival if a switch came due by then.
         held_ns = learner_takes_sample(learner, sample, arrived_ns)
         self.store_state()
@@ -149,13 +152,15 @@ class LearnerNode(Node):
 
     def on_wakeup(self, now_ns: int) -> None:
         """Act at a wake-up (overdue deadline, recovery switch); answer the tick."""
+        self.acted_ns = now_ns
         self.learner.on_time(now_ns)
         self.store_state()  # a recovery planned now is kept before it is announced
         self.answer(now_ns)
 
     def answer(self, t_ns: int) -> None:
         """Publish the command in force at ``t_ns`` and the next wake-up (the lookahead)."""
-        next_ns = None if self.done else self.learner.next_wakeup_ns(t_ns)
+        dt_ns = self.params.control_period_ns
+        next_ns = None if self.done else next_action_ns(self.learner, t_ns, self.acted_ns, dt_ns)
         command = 0.0 if self.done else self.learner.command
         next_effort = self.learner.command_at(next_ns) if next_ns is not None else 0.0
         self.command_publisher.publish(make_command(t_ns, command, next_ns, next_effort))
