@@ -58,6 +58,7 @@ def refused_start(command: list[str], env: dict) -> str:
         # rcl types 1 as an integer: the line says how to write the float.
         ('plant', ['mass:=1'], "'mass'"),
         ('feedback', ['max_torque:=3'], 'decimal point'),
+        ('feedback', ['feedback_predict:=maybe'], "'feedback_predict'"),
     ],
 )
 def test_a_bad_parameter_is_one_line_naming_it_and_exit_2(node, parameters, named, ros_env):
