@@ -130,6 +130,7 @@ def run(args: argparse.Namespace) -> int:
         f'robustness: {args.trials} trials per point, kicks {scenario.kick_min:g}-'
         f'{scenario.kick_max:g} rad/s, seed {base.seed}; base uncertainty: {base.describe()}; '
         f'estimator {estimator.estimator}'
+        + ('; feedback carried to now' if estimator.feedback_predict else '')
     )
     for point in points:
         print(point_line(point))
