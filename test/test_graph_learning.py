@@ -22,7 +22,12 @@ The learner node in the live lockstep graph (plant, feedback, feedforward, learn
   learner's own wake-ups), and learning goes on -- again equal to in process;
 * a learner killed with SIGKILL and restarted resumes from its file and finishes, also
   when killed out of view in the middle of an over-bleeding trip;
-* a table update arriving during a burn takes effect only after it.
+* a table update arriving during a burn takes effect only after it;
+* on the true plant: under sensor noise, with the passage estimator and the filtered
+  feedback set for all three controllers by one ``/**`` parameters file, and under
+  20 ms sensor latency (the learner acts on each late sample as of the tick the plant
+  delivered it at), a session equals the in-process session on the same world;
+* a bad estimator value is refused at the learner's start in one line.
 """
 
 from dataclasses import asdict
@@ -30,17 +35,22 @@ import json
 import os
 from pathlib import Path
 import signal
+import subprocess
 import time
 
-from graph_harness import CATCHING_TABLE, Recorder, run_graph, start, stop, TEST_DIR
+from graph_harness import CATCHING_TABLE, EXECUTABLES, Recorder, run_graph, start, stop, TEST_DIR
 from learning_strategies import OVERBLEED, OVERBLEED_STRATEGY
 import numpy as np
+from pendulum_ros.core.estimator import EstimatorSettings
 from pendulum_ros.core.learning import LearnerConfig
 from pendulum_ros.core.learning.session import run_learning_session
 from pendulum_ros.core.params import load_params
 from pendulum_ros.core.protocols import load_table, table_to_yaml
 from pendulum_ros.core.simulator import simulate_from_boundary
+from pendulum_ros.core.uncertainty import Uncertainty
 from pendulum_ros.paths import default_params_file
+import pytest
+import yaml
 
 PARAMS = load_params(default_params_file())
 SOURCES = ['feedback', 'feedforward', 'learner']
@@ -52,16 +62,30 @@ def learner_env(env: dict) -> dict:
     return {**env, 'PYTHONPATH': path}
 
 
-def start_learner(env, log_dir: Path, learner: dict):
-    return start('learner', learner_env(env), log_dir, use_sim_time=True, **learner)
+def start_learner(env, log_dir: Path, learner: dict, params_file: Path | None = None):
+    return start('learner', learner_env(env), log_dir, params_file, use_sim_time=True, **learner)
 
 
-def start_graph(env, log_dir: Path, learner: dict, stale_timeout: float = 30.0) -> dict:
+def start_graph(
+    env,
+    log_dir: Path,
+    learner: dict,
+    stale_timeout: float = 30.0,
+    world: dict | None = None,
+    params_file: Path | None = None,
+) -> dict:
+    """
+    Start feedback, feedforward, learner and the lockstep plant.
+
+    ``world``: the plant's uncertain world (``uncertainty.<field>``); ``params_file``: a
+    parameters file given to the three controllers.
+    """
     log_dir.mkdir(parents=True, exist_ok=True)
+    uncertain = {f'uncertainty.{name}': value for name, value in (world or {}).items()}
     return {
-        'feedback': start('feedback', env, log_dir, use_sim_time=True),
-        'feedforward': start('feedforward', env, log_dir, use_sim_time=True),
-        'learner': start_learner(env, log_dir, learner),
+        'feedback': start('feedback', env, log_dir, params_file, use_sim_time=True),
+        'feedforward': start('feedforward', env, log_dir, params_file, use_sim_time=True),
+        'learner': start_learner(env, log_dir, learner, params_file),
         'plant': start(
             'plant',
             env,
@@ -69,6 +93,7 @@ def start_graph(env, log_dir: Path, learner: dict, stale_timeout: float = 30.0) 
             clock_mode='lockstep',
             command_sources=SOURCES,
             stale_timeout=stale_timeout,
+            **uncertain,
         ),
     }
 
@@ -325,3 +350,103 @@ def test_a_table_update_arriving_during_a_burn_takes_effect_only_after_the_burn(
     new_table = table_from_dict(yaml.safe_load(longer))
     later = [event.firing for event in run.record.fired[1:]]
     assert later and all(f.tau == new_table[new_table.lookup(f.boundary_speed)].tau for f in later)
+
+
+def assert_graph_session_is_the_in_process_one(
+    result: dict, state: Path, log_dir: Path, reference
+) -> None:
+    """Check trials (bit for bit), learned table and summary against the in-process session."""
+    assert result['summary'] is not None, result['logs']['learner'][-3000:]
+    assert stored_trials(state) == [asdict(t) for t in reference.learner.trials]
+    learned = load_table(log_dir / 'learned_table.yaml')
+    assert table_to_yaml(learned) == table_to_yaml(reference.learner.learned_table())
+    assert result['summary'] == reference.learner.summary() and result['summary']['complete']
+    assert result['codes']['learner'] == 0 and result['codes']['plant'] == 0, result['codes']
+
+
+# A world the in-process session learns 2.0-2.4 rad/s on in about a minute of sim time.
+NOISY_WORLD = {'seed': 1, 'sensor_noise_angle': 0.01, 'sensor_noise_rate': 0.1}
+
+
+def test_under_sensor_noise_with_the_passage_estimator_the_graph_session_equals_in_process(
+    ros_env, tmp_path
+):
+    """
+    Learn on a noisy sensor: every controller on the passage estimator, as in process.
+
+    One ``/**`` parameters file sets the estimator of feedback, feedforward and learner
+    (its mirror of the trigger); the learner is for the true plant.
+    """
+    world = Uncertainty(**NOISY_WORLD)
+    settings = EstimatorSettings.believing(world, estimator='passage', feedback_filter=True)
+    estimator = {
+        'estimator': 'passage',
+        'estimator_noise_angle': settings.noise_angle,
+        'estimator_noise_rate': settings.noise_rate,
+        'feedback_filter': True,
+    }
+    params_file = tmp_path / 'estimator.yaml'
+    params_file.write_text(yaml.safe_dump({'/**': {'ros__parameters': estimator}}))
+    state = tmp_path / 'learner.json'
+    learner = {'v_min': 2.0, 'v_max': 2.4, 'seed': 1, 'true_plant': True}
+    processes = start_graph(
+        ros_env,
+        tmp_path,
+        {**learner, 'state_file': str(state)},
+        world=NOISY_WORLD,
+        params_file=params_file,
+    )
+    result = finish_graph(processes, tmp_path)
+    for node in ('feedback', 'feedforward', 'learner'):
+        assert 'estimator passage' in result['logs'][node], result['logs'][node][-2000:]
+    assert 'feedback filtered' in result['logs']['learner']
+    config = LearnerConfig.for_true_plant(v_min=2.0, v_max=2.4, seed=1)
+    reference = run_learning_session(
+        PARAMS, config, max_sim_time=600.0, uncertainty=world, settings=settings
+    )
+    assert_graph_session_is_the_in_process_one(result, state, tmp_path, reference)
+
+
+# Every sample 20 ms late; the in-process session learns 2.8-3.2 rad/s in about 20 s (sim).
+LATE_WORLD = {'seed': 2, 'sensor_latency': 0.02}
+
+
+def test_under_sensor_latency_the_graph_session_equals_in_process(ros_env, tmp_path):
+    """
+    Learn on samples 20 ms late: the learner acts on each as of the tick it arrived at.
+
+    The in-process session passes the learner the tick a sample is delivered at; the
+    node is told it by the lockstep plant (the sample's ``header.frame_id``).
+    """
+    state = tmp_path / 'learner.json'
+    learner = {'v_min': 2.8, 'v_max': 3.2, 'seed': 2, 'true_plant': True}
+    processes = start_graph(
+        ros_env, tmp_path, {**learner, 'state_file': str(state)}, world=LATE_WORLD
+    )
+    result = finish_graph(processes, tmp_path)
+    config = LearnerConfig.for_true_plant(v_min=2.8, v_max=3.2, seed=2)
+    reference = run_learning_session(
+        PARAMS, config, max_sim_time=600.0, uncertainty=Uncertainty(**LATE_WORLD)
+    )
+    assert_graph_session_is_the_in_process_one(result, state, tmp_path, reference)
+
+
+@pytest.mark.parametrize(
+    'rule, named',
+    [
+        ('estimator:=kalman', "'estimator'"),
+        ('estimator_noise_angle:=5.0', 'estimator_noise_angle'),
+    ],
+)
+def test_a_bad_estimator_value_is_refused_at_the_learners_start_in_one_line(rule, named, ros_env):
+    done = subprocess.run(
+        [str(EXECUTABLES / 'learner'), '--ros-args', '-p', rule],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=60.0,
+    )
+    lines = done.stderr.splitlines()
+    assert done.returncode == 2, done.stdout + done.stderr
+    assert len(lines) == 1 and 'Traceback' not in done.stderr, lines
+    assert lines[0].startswith('learner: error: ') and named in lines[0], lines
