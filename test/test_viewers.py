@@ -54,27 +54,19 @@ def watched_run(tmp_path_factory, isolated_ros_world):
     """
     Record a start.sh run while ``live-view`` serves the graph to a WebSocket client.
 
-    Return the run folder and what the client received while the graph ran
-    (topic -> decoded messages).
+    The client is connected before the graph starts, and its first subscription
+    to ``/pendulum/markers`` is refused (it names a channel id the server does not
+    have), as foxglove-sdk refuses one that comes too soon after a new channel's
+    advertisement (cli/live_view.py, GraphChannels). Return the run folder, what the
+    client received while the graph ran (topic -> decoded messages) and the status
+    messages the server sent it.
     """
     from conftest import fresh_domain_id
 
-    # Known intermittent fault (docs/viewing.md): about one live-view graph run in three
-    # on this machine serves no marker array at all. Up to five attempts, each a fresh
-    # run on a fresh domain; the tests below judge the attempt that served markers.
-    for _ in range(5):
-        folder, served = served_run(tmp_path_factory, fresh_domain_id())
-        if served.get('/pendulum/markers'):
-            break
-    return folder / 'run', served
-
-
-def served_run(tmp_path_factory, domain_id: int):
-    """Run start.sh once while live-view serves the graph; return the folder and what came."""
     folder = tmp_path_factory.mktemp('viewers')
     env = {
         **os.environ,
-        'ROS_DOMAIN_ID': str(domain_id),
+        'ROS_DOMAIN_ID': str(fresh_domain_id()),
         'ROS_LOG_DIR': str(folder / 'log'),
         'PYTHONUNBUFFERED': '1',
     }
@@ -86,7 +78,7 @@ def served_run(tmp_path_factory, domain_id: int):
     )
     client = None
     try:
-        client = ServedMessages(server_port(server), {'/pendulum/markers'})
+        client = ServedMessages(server_port(server), {'/pendulum/markers'}, refuse_first=True)
         done = subprocess.run(
             [
                 str(ROOT / 'scripts' / 'start.sh'),
@@ -111,7 +103,7 @@ def served_run(tmp_path_factory, domain_id: int):
             client.stop()
         server.kill()
         server.wait()
-    return folder, served
+    return folder / 'run', served, client.statuses
 
 
 @pytest.fixture(scope='module')
@@ -239,10 +231,14 @@ class ServedMessages:
     all) ends it and returns topic -> decoded messages.
     """
 
-    def __init__(self, port: int, topics: set[str], wanted: int | None = None):
+    def __init__(
+        self, port: int, topics: set[str], wanted: int | None = None, refuse_first=False
+    ):
         from rosbags.typesys import get_typestore, Stores
 
         self.port, self.topics, self.wanted = port, topics, wanted
+        self.refuse_first = refuse_first  # the first advertisement: subscribe an unknown id
+        self.statuses: list[str] = []
         self.store = get_typestore(Stores.ROS2_JAZZY)
         self.got: dict[str, list] = {}
         self.done = threading.Event()
@@ -281,6 +277,8 @@ class ServedMessages:
             self.error = error
 
     async def on_text(self, socket, text: dict, subscribed: dict) -> None:
+        if text.get('op') == 'status':
+            self.statuses.append(text['message'])
         if text.get('op') != 'advertise':
             return
         requests = []
@@ -288,7 +286,11 @@ class ServedMessages:
             if channel['topic'] in self.topics and channel['encoding'] == 'cdr':
                 number = len(subscribed) + 1
                 subscribed[number] = channel
-                requests.append({'id': number, 'channelId': channel['id']})
+                channel_id = channel['id']
+                if self.refuse_first:
+                    self.refuse_first = False
+                    channel_id += 1_000_000  # no such channel: the server refuses it
+                requests.append({'id': number, 'channelId': channel_id})
         if requests:
             await socket.send(json.dumps({'op': 'subscribe', 'subscriptions': requests}))
 
@@ -302,7 +304,8 @@ class ServedMessages:
 
 
 def test_live_view_serves_the_running_graph_to_a_websocket_client(watched_run, messages):
-    _, served = watched_run
+    _, served, statuses = watched_run
+    assert any('Unknown channel ID' in s for s in statuses), statuses  # was refused once
     markers = served.get('/pendulum/markers', [])
     truth = {stamp(m.header): m.position[0] for _, m in messages['/pendulum/ground_truth']}
     recorded_stamps = [stamp(m.markers[0].header) for _, m in messages['/pendulum/markers']]

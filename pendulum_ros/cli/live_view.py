@@ -40,6 +40,10 @@ DEFAULT_PORT = 8765
 ENCODING = 'cdr'  # ROS 2 messages as DDS delivers them (with the 4-byte encapsulation header)
 SCHEMA_ENCODING = 'ros2msg'
 SUBSCRIBE_GRACE = 0.5  # s (wall) from a client's first subscription to the start of playback
+# Graph mode: a channel nobody subscribes is advertised anew (closed, opened again) this long
+# after its last advertisement, at most READVERTISE_TIMES times (GraphChannels says why).
+READVERTISE_AFTER = 1.0  # s (wall)
+READVERTISE_TIMES = 5
 
 
 def register(subparsers) -> None:
@@ -183,6 +187,38 @@ def play(server, channels: dict, messages, speed: float) -> None:
         channels[message.channel_id].log(bytes(message.data), log_time=message.log_time)
 
 
+class GraphChannels:
+    """
+    The Foxglove channels of the graph's topics, advertised anew while nobody subscribes.
+
+    foxglove-sdk 0.30.3 sends a new channel's advertisement to a connected client
+    before it records the channel as advertised to that client. A client that
+    subscribes at once can be answered ``Unknown channel ID`` and is never served
+    that channel (a client that connects later gets the advertisement without that
+    race). So a channel with no subscriber when a message comes, READVERTISE_AFTER s
+    after it was advertised, is closed and opened again under a new id, at most
+    READVERTISE_TIMES times: a client that was refused subscribes the new one.
+    """
+
+    def __init__(self):
+        self.channels: dict[str, list] = {}  # topic -> [channel, type, definition, when, times]
+
+    def add(self, topic: str, type_name: str, definition: str) -> None:
+        channel = make_channel(topic, type_name, definition)
+        self.channels[topic] = [channel, type_name, definition, time.monotonic(), 0]
+
+    def log(self, topic: str, data: bytes) -> None:
+        entry = self.channels[topic]
+        channel, type_name, definition, advertised, times = entry
+        if not channel.has_sinks() and times < READVERTISE_TIMES:
+            now = time.monotonic()
+            if now - advertised >= READVERTISE_AFTER:
+                channel.close()
+                channel = make_channel(topic, type_name, definition)
+                entry[:] = [channel, type_name, definition, now, times + 1]
+        channel.log(bytes(data), log_time=time.time_ns())
+
+
 def serve_graph(args: argparse.Namespace) -> int:
     """Serve every topic of the running graph (this ROS domain) until Ctrl-C; return 0."""
     import rclpy
@@ -190,14 +226,11 @@ def serve_graph(args: argparse.Namespace) -> int:
     from ..nodes.graph_tap import GraphTap, spin_tap
     from ..nodes.lifecycle import init_rclpy, stop_requested
 
-    channels = {}
+    channels = GraphChannels()
 
     def on_topic(topic: str, type_name: str, definition: str) -> None:
-        channels[topic] = make_channel(topic, type_name, definition)
+        channels.add(topic, type_name, definition)
         print(f'live-view: serving {topic} [{type_name}]', file=sys.stderr, flush=True)
-
-    def on_message(topic: str, data: bytes) -> None:
-        channels[topic].log(bytes(data), log_time=time.time_ns())
 
     # Ctrl-C or SIGTERM from here on: a flag the loop reads, then a clean end (the
     # server's threads would keep the process alive if a KeyboardInterrupt skipped its stop).
@@ -205,7 +238,7 @@ def serve_graph(args: argparse.Namespace) -> int:
     server = tap = None
     try:
         server = start_server(args.host, args.port)
-        tap = GraphTap(on_topic, on_message)
+        tap = GraphTap(on_topic, channels.log)
         announce(server, args.host, 'the running graph')
         spin_tap(tap, stop=lambda: stop_requested() or not rclpy.ok())
     finally:
