@@ -81,7 +81,9 @@ NOISY = {'noise 0.01,0.1', 'noise 0.005,0.05'}
 LATE = {'latency 0.02'}
 #: Under noise the returns scatter: the fast edge lands further inside the window and the
 #: window keeps a wider margin (J); measured 98.0 % against 87.9 % with 0.4 J and 0.05 J.
-NOISE_CONFIG = {'descent_reserve': 0.6, 'energy_margin': 0.15}
+#: No floor search: the plant loses nothing, and noisy slow returns kept it probing
+#: (61 designed trials at 0.8-1.2 rad/s, seed 1).
+NOISE_CONFIG = {'descent_reserve': 0.6, 'energy_margin': 0.15, 'floor_search': False}
 SCENARIO = TrialScenario(kick_min=1.0, kick_max=4.85)  # boundary speeds <= 5 rad/s
 MAX_SIM_TIME = 3600.0  # s: a session still going after a simulated hour counts as stuck
 
