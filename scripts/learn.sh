@@ -25,7 +25,7 @@ usage() {
   cat <<USAGE
 Usage: scripts/learn.sh [--range V_MIN-V_MAX] [--strategy bisect|paper|MODULE:CLASS] [--seed N]
                         [--name SESSION] [--no-cost] [--true-plant] [--world-seed N]
-                        [uncertain world options] [--help]
+                        [uncertain world options] [estimator options] [--help]
 
 Learns feedforward protocols online from rest upright, in lockstep (sim time),
 with nothing but the sensor: the learner pumps energy in view, tries one (t1, tau)
@@ -45,14 +45,21 @@ pendulum-ros simulate): --sensor-noise RAD[,RAD_S] --noise-growth PER_RAD --late
 --jitter S --dropout P --actuator-delay S --actuator-gain G --torque-noise NM
 --disturbance NM --disturbance-time S --mass-ratio R --length-ratio R --gravity-ratio R
 --friction NMS_RAD.
+The controllers' estimator (default: the paper's last-sample rule; pendulum-ros simulate's
+options, believing the world's sensor noise; feedback, feedforward and the learner's mirror
+of the trigger all get it, from one /** parameters file): --estimator last_sample|passage
+--feedback-filter --feedback-predict --certainty RAD_S --estimator-margin SIGMA
+--process-noise RAD2_S3.
 Writes into runs/SESSION/: recording/ (MCAP, rosbag2 folder), learner_state.json,
-learned_table.yaml, minimal_table.yaml, learner_summary.json, cost_report.txt, logs/.
+learned_table.yaml, minimal_table.yaml, learner_summary.json, cost_report.txt,
+estimator.yaml (the controllers' parameters file), logs/.
 Figure 5 from it: pendulum-ros plot runs/SESSION/recording --out fig5.png
 USAGE
 }
 
 range="0-5" strategy=bisect seed=1 name="" cost=1 true_plant=false
 world=()  # option=value of the uncertain world, checked by world_settings (lib/world.sh)
+estimator=()  # option=value of the controllers' estimator, checked below
 need() { [ "$1" -ge 2 ] || { echo "learn: $2 needs a value (see --help)" >&2; exit 2; }; }
 while [ "$#" -gt 0 ]; do
   case "$1" in
@@ -67,6 +74,9 @@ while [ "$#" -gt 0 ]; do
     --sensor-noise|--noise-growth|--latency|--jitter|--dropout|--actuator-delay|--actuator-gain|--torque-noise|\
     --disturbance|--disturbance-time|--mass-ratio|--length-ratio|--gravity-ratio|--friction)
       need "$#" "$1"; world+=("${1#--}=$2"); shift 2 ;;
+    --estimator|--certainty|--estimator-margin|--process-noise)
+      need "$#" "$1"; estimator+=("${1#--}=$2"); shift 2 ;;
+    --feedback-filter|--feedback-predict) estimator+=("${1#--}=true"); shift ;;
     *) echo "learn: unknown option $1 (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -87,11 +97,73 @@ source "$root/scripts/lib/world.sh"
 settings="$(world_settings "${world[@]}" 2> >(sed 's/^start:/learn:/' >&2))" || exit 2
 world_story="${settings%%$'\n'*}"
 mapfile -t world_parameters < <(printf '%s\n' "$settings" | tail -n +2)
+# The estimator's settings, believing the world's sensor noise: its one-line story, then
+# the /** parameters file of the three controllers (written once the session folder is).
+estimator_settings="$(python -P - "${world_parameters[@]}" -- "${estimator[@]}" <<'PY'
+import ast
+import math
+import sys
+
+import yaml
+
+from pendulum_ros.core.errors import ParameterError
+from pendulum_ros.core.estimator import ESTIMATORS, EstimatorSettings, SETTING_RANGES
+from pendulum_ros.core.uncertainty import load_uncertainty
+from pendulum_ros.nodes.estimator_parameters import DESCRIPTIONS, describe_estimator
+from pendulum_ros.paths import default_params_file
+
+split = sys.argv.index('--')
+world_arguments, options = sys.argv[1:split], sys.argv[split + 1:]
+NUMBERS = {'certainty': 'certainty', 'estimator-margin': 'margin', 'process-noise': 'process_noise'}
+try:
+    changes = {}
+    for argument in world_arguments:  # -p, uncertainty.<field>:=<value> (checked already)
+        if argument.startswith('uncertainty.'):
+            field, _, text = argument[len('uncertainty.'):].partition(':=')
+            changes[field] = ast.literal_eval(text)
+    world = load_uncertainty(default_params_file()).replace(**changes)
+    chosen = {}
+    for argument in options:
+        option, _, text = argument.partition('=')
+        if option == 'estimator':
+            if text not in ESTIMATORS:
+                raise ParameterError(f"--estimator {text!r}: must be one of {', '.join(ESTIMATORS)}")
+            chosen['estimator'] = text
+        elif option in ('feedback-filter', 'feedback-predict'):
+            chosen[option.replace('-', '_')] = True
+        else:
+            field = NUMBERS[option]
+            try:
+                value = float(text)
+            except ValueError:
+                raise ParameterError(f'--{option} {text!r}: not a number') from None
+            if not math.isfinite(value):
+                raise ParameterError(f'--{option} {text!r}: not a finite number')
+            low, high = SETTING_RANGES[field]
+            if not low <= value <= high:
+                raise ParameterError(f'--{option} {text!r}: out of range, allowed [{low:g}, {high:g}]')
+            chosen[field] = value
+    settings = EstimatorSettings.believing(world, **chosen)
+except ParameterError as error:
+    print(f'learn: {error}', file=sys.stderr)
+    raise SystemExit(2)
+parameters = {
+    'estimator': settings.estimator,
+    'feedback_filter': settings.feedback_filter,
+    'feedback_predict': settings.feedback_predict,
+    **{f'estimator_{name}': float(getattr(settings, name)) for name in DESCRIPTIONS},
+}
+print(describe_estimator(settings))
+print(yaml.safe_dump({'/**': {'ros__parameters': parameters}}, sort_keys=False), end='')
+PY
+)" || exit 2
+estimator_story="${estimator_settings%%$'\n'*}"
 v_min="${checked[2]}" v_max="${checked[3]}"
 session="$root/runs/$name"
 if [ -e "$session" ]; then echo "learn: $session exists; choose another --name" >&2; exit 2; fi
 mkdir -p "$session/logs"
 logs="$session/logs"
+printf '%s\n' "${estimator_settings#*$'\n'}" >"$session/estimator.yaml"
 
 # shellcheck source=scripts/lib/processes.sh
 source "$root/scripts/lib/processes.sh"
@@ -107,16 +179,18 @@ trap cleanup EXIT
 
 echo "learn: $strategy over ${v_min}-${v_max} rad/s, seed $seed, lockstep; session $session (ROS_DOMAIN_ID=$ROS_DOMAIN_ID)"
 echo "learn: uncertainty: $world_story${world[*]:+; learner for the true plant: $true_plant}"
+echo "learn: controllers: $estimator_story ($session/estimator.yaml)"
 quiet_jobs  # while the nodes run: a node that dies is said once, by dead_node
 sim=(--ros-args -p use_sim_time:=true)
 recorded=(-p wait_for_recorders:=1)  # controllers report ready once the recorder is matched
+estimated=(--params-file "$session/estimator.yaml")  # the same estimator for all three
 "$bin/recorder" "${sim[@]}" -p output:="$session/recording" >"$logs/recorder.log" 2>&1 &
 recorder=$!; pids+=("$recorder"); track recorder "$logs/recorder.log"
-"$bin/feedback" "${sim[@]}" "${recorded[@]}" >"$logs/feedback.log" 2>&1 &
+"$bin/feedback" "${sim[@]}" "${recorded[@]}" "${estimated[@]}" >"$logs/feedback.log" 2>&1 &
 pids+=($!); track feedback "$logs/feedback.log"
-"$bin/feedforward" "${sim[@]}" "${recorded[@]}" >"$logs/feedforward.log" 2>&1 &
+"$bin/feedforward" "${sim[@]}" "${recorded[@]}" "${estimated[@]}" >"$logs/feedforward.log" 2>&1 &
 pids+=($!); track feedforward "$logs/feedforward.log"
-"$bin/learner" "${sim[@]}" "${recorded[@]}" -p v_min:="$v_min" -p v_max:="$v_max" -p strategy:="$strategy" -p seed:="$seed" \
+"$bin/learner" "${sim[@]}" "${recorded[@]}" "${estimated[@]}" -p v_min:="$v_min" -p v_max:="$v_max" -p strategy:="$strategy" -p seed:="$seed" \
     -p state_file:="$session/learner_state.json" -p output_dir:="$session" -p true_plant:="$true_plant" \
     >"$logs/learner.log" 2>&1 &
 learner=$!; pids+=("$learner"); track learner "$logs/learner.log"

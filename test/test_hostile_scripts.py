@@ -88,6 +88,8 @@ LEARN = [
     (['--name', 'a/b'], ["--name 'a/b': a name, not a path"]),
     (['--range'], ['--range needs a value']),
     (['--bogus'], ['unknown option --bogus']),
+    (['--estimator', 'kalman'], ["--estimator 'kalman': must be one of last_sample, passage"]),
+    (['--estimator-margin', '20'], ["--estimator-margin '20': out of range, allowed [0, 10]"]),
 ]
 LIVE = [
     (
