@@ -111,6 +111,12 @@ class BisectStrategy(Strategy):
             state.split_at = split
             state.done = True
             return None
+        split = self.seen.spread_split(state, self._edges(state), self.top())
+        if split is not None and not state.trials:
+            # The returns of the last checked bin say this one's spread more than the window.
+            state.split_at = split
+            state.done = True
+            return None
         if state.protocol is None:
             speed = search_speed(state, rng)
             bottom = self.bottom_time(speed)

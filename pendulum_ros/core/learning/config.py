@@ -124,7 +124,7 @@ class LearnerConfig:
         Catches judged by settling, the model's "cannot return" not trusted for the
         deadline, a blind recovery after a dead-reckoned one, braking with a reserve
         and the cost descent 0.15 J further inside the window; the slowest catchable exit
-        found by a floor search, and the window's top lowered to 0.1 J below the returns
+        found by a floor search, and the window's top lowered to 0.15 J below the returns
         seen too fast to hold; ``changes`` set any field.
         """
         defaults = {
@@ -132,7 +132,7 @@ class LearnerConfig:
             'distrust_model': True,
             'descent_reserve': 0.15,
             'floor_search': True,
-            'ceiling_reserve': 0.1,
+            'ceiling_reserve': 0.15,
             'correct_model': True,
         }
         return cls(**{**defaults, **changes})

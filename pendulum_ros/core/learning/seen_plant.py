@@ -48,6 +48,9 @@ from ..params import PendulumParams
 
 #: The burn efficiency (measured over the model's energy removed) is kept in this range.
 EFFICIENCY_RANGE = (0.3, 3.0)
+#: J: a bin is split before its search only if its returns are predicted to spread this
+#: much more than the window is wide (a slow edge a little below it is still held).
+SPREAD_SLACK = 0.05
 
 
 class SeenPlant:
@@ -60,6 +63,9 @@ class SeenPlant:
         self.unburnt: list[Unburnt] = []  # every unburnt designed trial that was judged
         self.ceiling: float | None = None  # J: lowest return seen too fast to hold
         self.last_burn: tuple[float, float, float] | None = None  # (speed, tau, removed)
+        # (protocol, target speed rad/s) -> return energy error J of burnt edge checks
+        self.checks: dict[tuple[tuple[float, float], float], float] = {}
+        self.spread_ratio: float | None = None  # return spread over exit spread, last bin
 
     def record(self, trial: Trial, held_too_fast: bool) -> None:
         """Take a designed trial (``held_too_fast``: back in the window's top half, not held)."""
@@ -75,6 +81,38 @@ class SeenPlant:
             self.ceiling = min(self.ceiling or math.inf, trial.energy_back)
         if config.correct_model and trial.tau > 0.0 and trial.energy_removed is not None:
             self.last_burn = (speed, trial.tau, trial.energy_removed)
+            if trial.purpose in ('verify', 'descend'):
+                self._check(trial)
+
+    def _check(self, trial: Trial) -> None:
+        """Remember an edge check; with both edges of one protocol, the spread ratio."""
+        protocol = (trial.t1, trial.tau)
+        self.checks[(protocol, trial.target_speed)] = trial.energy_back
+        for (other, speed), back in self.checks.items():
+            if other == protocol and speed != trial.target_speed:
+                exits = self.window.exit_energy(trial.target_speed) - self.window.exit_energy(speed)
+                if exits != 0.0:
+                    self.spread_ratio = (trial.energy_back - back) / exits
+
+    def spread_split(self, state, edges: tuple[float, float], top: float) -> float | None:
+        """
+        Return where to split a bin before its search (rad/s), None for not at all.
+
+        With ``correct_model``: the last bin whose two edges one protocol brought back
+        tells how far apart the returns of a bin's edges land for the exits' energy
+        apart (:attr:`spread_ratio`); a bin predicted to spread more than the window
+        from ``window.low`` to ``top`` J (plus :data:`SPREAD_SLACK`) is split in two,
+        as its failed slow-edge check would split it, trials later.
+        """
+        if not self.config.correct_model or self.spread_ratio is None:
+            return None
+        if state.v_high - state.v_low < 2.0 * self.config.min_bin_width - 1e-9:
+            return None
+        slow, fast = edges
+        exits = self.window.exit_energy(fast) - self.window.exit_energy(slow)
+        if self.spread_ratio * exits <= top - self.window.low + SPREAD_SLACK:
+            return None
+        return round(0.5 * (state.v_low + state.v_high), 6)
 
     def top(self) -> float:
         """Return the highest return energy error (J) to plan for (the window's, or lower)."""
