@@ -25,6 +25,7 @@ import math
 
 from pendulum_ros.core.controller import Firing
 from pendulum_ros.core.learning import Trial
+from pendulum_ros.core.sensing import Measurement
 from pendulum_ros.nodes.events import (
     firing_event,
     read_firing_event,
@@ -38,8 +39,10 @@ from pendulum_ros.nodes.messages import (
     ns_to_time,
     read_await_policy,
     read_command,
+    read_delivered_ns,
     read_next_effort,
     read_sample,
+    sample_message,
     time_to_ns,
 )
 import pytest
@@ -50,6 +53,24 @@ def test_time_conversions_round_trip_whole_and_fractional_seconds():
     for t_ns in (0, 999_999_999, 1_000_000_000, 1_234_567_890_123):
         stamp = ns_to_time(t_ns)
         assert 0 <= stamp.nanosec < 1_000_000_000 and time_to_ns(stamp) == t_ns
+
+
+def test_a_late_sample_says_the_tick_it_was_delivered_at_and_an_on_time_one_nothing():
+    late = sample_message(Measurement(436_000_000, 3.2, -1.5), 10**18, tick_ns=456_000_000)
+    assert read_sample(late) == Measurement(10**18 + 436_000_000, 3.2, -1.5)
+    assert read_delivered_ns(late) == 10**18 + 456_000_000
+    on_time = sample_message(Measurement(456_000_000, 3.2, -1.5), tick_ns=456_000_000)
+    assert on_time.header.frame_id == '' and read_delivered_ns(on_time) is None
+    assert read_delivered_ns(sample_message(Measurement(5, 0.0, 0.0))) is None  # realtime
+
+
+@pytest.mark.parametrize(
+    'frame', ['pendulum_ros/delivered:12x', 'pendulum_ros/delivered:-5', 'pendulum_ros/delivered:4']
+)
+def test_a_delivery_tick_that_is_malformed_or_before_the_stamp_is_not_believed(frame):
+    message = sample_message(Measurement(5, 0.0, 0.0))
+    message.header.frame_id = frame
+    assert read_delivered_ns(message) is None and read_sample(message) is not None
 
 
 def test_a_command_with_a_next_switch_reads_back_as_written():
