@@ -491,3 +491,33 @@ def test_the_markers_node_refuses_a_bad_rate_in_one_line(ros_env):
     assert done.returncode == 2
     assert done.stderr.count('\n') == 1 and done.stderr.startswith('markers: error: ')
     assert 'rate' in done.stderr and 'Min: 1.0, Max: 1000.0' in done.stderr
+
+
+def test_the_markers_node_ends_with_the_plant(ros_env, tmp_path):
+    """
+    With ``end_with_plant`` the markers node stops by itself, cleanly, after the run's end.
+
+    A 1 s lockstep run of the plant and the feedback controller, the plant waiting for
+    the markers node on its ground truth; nobody stops the markers node but the plant's
+    announcement on ``/pendulum/run``.
+    """
+    from graph_harness import start, stop
+
+    markers = start(
+        'markers', ros_env, tmp_path, use_sim_time=True, end_with_plant=True, rate=10.0
+    )
+    feedback = start('feedback', ros_env, tmp_path, use_sim_time=True)
+    plant = start(
+        'plant',
+        ros_env,
+        tmp_path,
+        duration=1.0,
+        command_sources=['feedback'],
+        wait_for_recorders=1,
+    )
+    try:
+        assert plant.wait(timeout=90) == 0, (tmp_path / 'plant.log').read_text()[-2000:]
+        assert markers.wait(timeout=30) == 0  # nobody stops it but the plant's end
+    finally:
+        codes = [stop(p) for p in (markers, feedback, plant)]
+    assert codes[0] == 0 and 'Traceback' not in (tmp_path / 'markers.log').read_text()

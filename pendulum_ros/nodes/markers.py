@@ -27,12 +27,9 @@ the burn is on, a caption with the time and the phase.
 from __future__ import annotations
 
 from collections import deque
-import time
 
 from geometry_msgs.msg import Point
-import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA
@@ -49,7 +46,7 @@ from .parameters import (
     refuse_undeclared_parameters,
     string_descriptor,
 )
-from .plant_run import follow_the_plant
+from .plant_run import follow_the_plant, PlantEnd, spin_until_the_plant_ended
 from .qos import COMMAND_QOS, GROUND_TRUTH_QOS, keep_last, SENSOR_QOS
 from ..core.scene import PhaseTracker, scene, Shape
 from ..core.topics import command_topic, GROUND_TRUTH_TOPIC, JOINT_STATES_TOPIC, MARKERS_TOPIC
@@ -57,7 +54,6 @@ from ..core.topics import command_topic, GROUND_TRUTH_TOPIC, JOINT_STATES_TOPIC,
 MARKERS_QOS = keep_last(10)  # reliable, volatile: a viewer that joins late sees the next one
 NS_PER_S = 1_000_000_000
 MATCH_POLL = 0.05  # s (wall) between looks for the recorders of the markers
-END_DRAIN = 0.5  # s (wall) still taking the last ticks after the plant's run ended
 MARKER_TYPES = {
     'line': Marker.LINE_STRIP,
     'triangles': Marker.TRIANGLE_LIST,
@@ -119,8 +115,7 @@ class MarkersNode(Node):
         )
         refuse_undeclared_parameters(self)
         self.recorders = int(self.get_parameter('wait_for_recorders').value)
-        self.end_with_plant = bool(self.get_parameter('end_with_plant').value)
-        self.ended_at: float | None = None  # time.monotonic() when the plant's run ended
+        self.plant_end = PlantEnd(bool(self.get_parameter('end_with_plant').value))
         self.period_ns = int(round(NS_PER_S / self.get_parameter('rate').value))
         self.frame_id = self.get_parameter('frame_id').value or 'world'
         self.tracker = PhaseTracker(self.params)
@@ -158,8 +153,7 @@ class MarkersNode(Node):
 
     def on_run(self, run: dict) -> None:
         self.origin_ns = run['origin_ns']  # times from the plant's tick 0, also when late
-        if run['state'] == 'ended' and self.ended_at is None:
-            self.ended_at = time.monotonic()
+        self.plant_end.note(run)
 
     def on_command(self, message: JointTrajectory) -> None:
         try:
@@ -193,17 +187,7 @@ class MarkersNode(Node):
 
 def spin_markers(node: MarkersNode) -> None:
     """Spin until stopped, or with ``end_with_plant`` until shortly after the run's end."""
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    try:
-        while rclpy.ok() and not (
-            node.end_with_plant
-            and node.ended_at is not None
-            and time.monotonic() - node.ended_at > END_DRAIN
-        ):
-            executor.spin_once(timeout_sec=0.05)
-    finally:
-        executor.remove_node(node)
+    spin_until_the_plant_ended(node, node.plant_end)
 
 
 def main() -> int:

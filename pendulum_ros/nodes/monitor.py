@@ -27,11 +27,7 @@ stops once the plant's run has ended.
 
 from __future__ import annotations
 
-import time
-
 from diagnostic_msgs.msg import DiagnosticArray
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
@@ -45,7 +41,7 @@ from .parameters import (
     refuse_undeclared_parameters,
     string_descriptor,
 )
-from .plant_run import follow_the_plant
+from .plant_run import follow_the_plant, PlantEnd, spin_until_the_plant_ended
 from .qos import EVENTS_QOS, GROUND_TRUTH_QOS, KICK_QOS, SENSOR_QOS, WORLD_QOS
 from ..core.errors import ParameterError
 from ..core.feedback import FeedbackRegion
@@ -62,8 +58,6 @@ from ..core.topics import (
 )
 from ..core.uncertainty import uncertainty_from_yaml
 from ..paths import default_table_file
-
-END_DRAIN = 0.5  # s (wall) the monitor still takes messages after the plant's run ended
 
 
 class MonitorNode(Node):
@@ -85,8 +79,7 @@ class MonitorNode(Node):
             ),
         )
         refuse_undeclared_parameters(self)
-        self.end_with_plant = bool(self.get_parameter('end_with_plant').value)
-        self.ended_at: float | None = None  # time.monotonic() when the plant's run ended
+        self.plant_end = PlantEnd(bool(self.get_parameter('end_with_plant').value))
         self.table_path = self.get_parameter('table_file').value or str(default_table_file())
         self.table = load_table(self.table_path)
         self.region = FeedbackRegion.for_params(self.params)
@@ -110,8 +103,7 @@ class MonitorNode(Node):
 
     def on_run(self, run: dict) -> None:
         self.origin_ns, self.plant_origin = run['origin_ns'], True
-        if run['state'] == 'ended' and self.ended_at is None:
-            self.ended_at = time.monotonic()
+        self.plant_end.note(run)
 
     def on_truth(self, m: JointState) -> None:
         t = time_to_ns(m.header.stamp)
@@ -183,17 +175,9 @@ class MonitorNode(Node):
 
 def spin_monitor(node: MonitorNode) -> None:
     """Spin until stopped (or the plant's run ended, ``end_with_plant``); print the summary."""
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
     try:
-        while rclpy.ok() and not (
-            node.end_with_plant
-            and node.ended_at is not None
-            and time.monotonic() - node.ended_at > END_DRAIN
-        ):
-            executor.spin_once(timeout_sec=0.05)
+        spin_until_the_plant_ended(node, node.plant_end)
     finally:
-        executor.remove_node(node)
         print(node.final_summary(), flush=True)
 
 
