@@ -35,6 +35,7 @@ from pendulum_ros.nodes.events import (
 )
 from pendulum_ros.nodes.messages import (
     AWAIT_NEAR_EDGE,
+    DELIVERED_PREFIX,
     make_command,
     ns_to_time,
     read_await_policy,
@@ -65,7 +66,7 @@ def test_a_late_sample_says_the_tick_it_was_delivered_at_and_an_on_time_one_noth
 
 
 @pytest.mark.parametrize(
-    'frame', ['pendulum_ros/delivered:12x', 'pendulum_ros/delivered:-5', 'pendulum_ros/delivered:4']
+    'frame', [f'{DELIVERED_PREFIX}12x', f'{DELIVERED_PREFIX}-5', f'{DELIVERED_PREFIX}4']
 )
 def test_a_delivery_tick_that_is_malformed_or_before_the_stamp_is_not_believed(frame):
     message = sample_message(Measurement(5, 0.0, 0.0))
