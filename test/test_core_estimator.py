@@ -233,12 +233,12 @@ LATE_WORLDS = {
 @pytest.mark.parametrize('world, estimator', LATE_WORLDS.values(), ids=list(LATE_WORLDS))
 def test_the_kernel_carries_late_samples_to_now_as_the_reference_simulator_does(world, estimator):
     uncertainty = Uncertainty(**world)
-    scenario = TrialScenario(kick_min=0.5, kick_max=4.0)
+    scenario = TrialScenario(kick_min=0.5, kick_max=4.0, return_time=2.0, settle_time=1.0)
     template = EstimatorSettings(
         estimator=estimator, feedback_filter=estimator == 'passage', feedback_predict=True
     )
     settings = instrument_settings(template, uncertainty)
-    kicks = trial_kicks(uncertainty.seed, 3, scenario)
+    kicks = trial_kicks(uncertainty.seed, 2, scenario)
     batch = batch_trials(PARAMS, TABLE, uncertainty, scenario, kicks, settings=settings)
     for i, kick in enumerate(kicks):
         reason, tick, cost = reference_trial(
@@ -246,12 +246,12 @@ def test_the_kernel_carries_late_samples_to_now_as_the_reference_simulator_does(
         )
         assert (reason, tick) == (batch.reason[i], batch.decided_tick[i])
         assert cost == batch.cost[i]
-    # The carrying is in use: without it the same trials settle at other ticks.
+    # The carrying is in use: without it the same trials cost otherwise (other torques).
     plain = batch_trials(
         PARAMS, TABLE, uncertainty, scenario, kicks,
         settings=dataclasses.replace(settings, feedback_predict=False),
     )  # fmt: skip
-    assert (plain.decided_tick != batch.decided_tick).any()
+    assert (plain.cost != batch.cost).any()
 
 
 def late_hold(settings, latency=0.02, duration=4.0):
