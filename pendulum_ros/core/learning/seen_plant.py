@@ -90,7 +90,8 @@ class SeenPlant:
         self.checks[(protocol, trial.target_speed)] = trial.energy_back
         for (other, speed), back in self.checks.items():
             if other == protocol and speed != trial.target_speed:
-                exits = self.window.exit_energy(trial.target_speed) - self.window.exit_energy(speed)
+                exit_energy = self.window.exit_energy
+                exits = exit_energy(trial.target_speed) - exit_energy(speed)
                 if exits != 0.0:
                     self.spread_ratio = (trial.energy_back - back) / exits
 
