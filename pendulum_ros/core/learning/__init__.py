@@ -26,7 +26,9 @@ The modules, in the order a trial meets them:
 * :mod:`.catch_window` -- :class:`CatchWindow`, the return energies that are caught;
 * :mod:`.strategy`, :mod:`.paper_strategy`, :mod:`.bisect_strategy` -- what to try
   next; :mod:`.strategies` resolves a strategy's name, built in (``'bisect'``,
-  ``'paper'``) or ``'package.module:ClassName'`` (the extension point);
+  ``'paper'``) or ``'package.module:ClassName'`` (the extension point); on a plant
+  that is not the model the bisect strategy corrects the model from its trials
+  (:mod:`.seen_plant`) and finds the slowest catchable exit (:mod:`.floor_search`);
 * :mod:`.learner` -- :class:`OnlineLearner`, the state machine the learner node
   runs, with :mod:`.pump` (in view), :mod:`.recovery` (out of view, overdue),
   :mod:`.acceptance` (on a plant that is not the model: a catch that holds, the
