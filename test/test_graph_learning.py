@@ -364,7 +364,7 @@ def assert_graph_session_is_the_in_process_one(
     assert result['codes']['learner'] == 0 and result['codes']['plant'] == 0, result['codes']
 
 
-# A world the in-process session learns 2.0-2.4 rad/s on in about a minute of sim time.
+# A world the in-process session learns 2.4-2.8 rad/s on in 6 trials, about 40 s (sim).
 NOISY_WORLD = {'seed': 1, 'sensor_noise_angle': 0.01, 'sensor_noise_rate': 0.1}
 
 
@@ -388,7 +388,7 @@ def test_under_sensor_noise_with_the_passage_estimator_the_graph_session_equals_
     params_file = tmp_path / 'estimator.yaml'
     params_file.write_text(yaml.safe_dump({'/**': {'ros__parameters': estimator}}))
     state = tmp_path / 'learner.json'
-    learner = {'v_min': 2.0, 'v_max': 2.4, 'seed': 1, 'true_plant': True}
+    learner = {'v_min': 2.4, 'v_max': 2.8, 'seed': 1, 'true_plant': True}
     processes = start_graph(
         ros_env,
         tmp_path,
@@ -400,7 +400,7 @@ def test_under_sensor_noise_with_the_passage_estimator_the_graph_session_equals_
     for node in ('feedback', 'feedforward', 'learner'):
         assert 'estimator passage' in result['logs'][node], result['logs'][node][-2000:]
     assert 'feedback filtered' in result['logs']['learner']
-    config = LearnerConfig.for_true_plant(v_min=2.0, v_max=2.4, seed=1)
+    config = LearnerConfig.for_true_plant(v_min=2.4, v_max=2.8, seed=1)
     reference = run_learning_session(
         PARAMS, config, max_sim_time=600.0, uncertainty=world, settings=settings
     )
