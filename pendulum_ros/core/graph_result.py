@@ -68,7 +68,8 @@ def graph_modes(
     (any later sample cancels or replaces it, as the trigger does). ``delivered``:
     {tick ns: stamp of the newest sample delivered then} (default: each sample at
     its stamp). ``estimator``: the feedback acted on this estimator's state (the
-    filtered feedback), which is replayed over the samples in order.
+    filtered feedback, or carried to the tick: ``feedback_predict``), which is replayed
+    over the samples in order.
     """
     by_sample = {event.sample_ns: event.firing for event in fired}
     if delivered is None:
@@ -79,13 +80,13 @@ def graph_modes(
     replayed = 0
     for k, t in enumerate(int(v) for v in t_ns):
         if t in delivered:
-            t = delivered[t]
+            tick, t = t, delivered[t]
             theta, omega = samples[t]
             while estimator is not None and replayed < len(stamps) and stamps[replayed] <= t:
                 stamp = stamps[replayed]
                 burn = by_sample.get(estimator.estimate.t_ns) if estimator.estimate else None
                 sample = Measurement(stamp, *samples[stamp])
-                estimator.update(sample, burn)
+                estimator.update(sample, burn, tick)  # acted on at its delivery tick
                 theta, omega = estimator.feedback_state(sample)
                 replayed += 1
             modes[k] = Mode.FEEDBACK if region.contains(theta, omega) else Mode.COAST_IN_VIEW
@@ -124,7 +125,9 @@ def graph_result(
     """
     region = region or FeedbackRegion.for_params(params)
     estimator = None
-    if settings is not None and settings.passage and settings.feedback_filter:
+    if settings is not None and (
+        (settings.passage and settings.feedback_filter) or settings.feedback_predict
+    ):
         estimator = PassageEstimator(params, settings, region)
     t_ns = np.array([row[0] - origin_ns for row in truth], dtype=np.int64)
     shifted = {t - origin_ns: state for t, state in samples.items()}
