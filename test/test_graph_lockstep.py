@@ -213,3 +213,6 @@ def test_lockstep_graph_equals_the_reference_when_burns_start_before_the_news(ro
     late = [f for f in ref.firings if f.burns and f.burn_start_ns < f.crossing_time_ns + 20e6]
     assert late, 'some burn should start before its firing sample is delivered'
     assert_equivalent(graph_result(run), ref)
+    # How late each burn starts: the node acts at the tick the plant delivered the sample.
+    assert any(f.late_ns > 0 for f in ref.firings)
+    assert [event.firing.late_ns for event in run.record.fired] == [f.late_ns for f in ref.firings]

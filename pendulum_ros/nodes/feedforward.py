@@ -84,7 +84,7 @@ class FeedforwardNode(Node):
         )
         self.event_publisher = self.create_publisher(DiagnosticArray, EVENTS_TOPIC, EVENTS_QOS)
         add_validator(self, {'table_file': self.on_table_file})
-        self.samples = SampleInput(self, self.on_sample)
+        self.samples = SampleInput(self, self.on_sample, with_delivery=True)
         self.create_subscription(String, TABLE_TOPIC, self.on_table_message, TABLE_QOS)
         # Its first answer already declares the near-edge rule: a plant that took a plain
         # "ready" from it would wait for it on every sample, which it no longer answers.
@@ -153,11 +153,13 @@ class FeedforwardNode(Node):
 
     # --- samples and timers --------------------------------------------------------------
 
-    def on_sample(self, sample: Measurement) -> None:
+    def on_sample(self, sample: Measurement, delivered_ns: int | None) -> None:
         """Ask the trigger; at a firing publish its event and arm the burn's deadlines."""
         sample_ns = sample.t_ns
         now = node_now_ns(self)
-        outcome = self.trigger.on_sample(sample, max(now, sample_ns))
+        # Acted on at its arrival (lockstep: the clock lags; a late sample says its tick).
+        arrived_ns = max(now, sample_ns if delivered_ns is None else delivered_ns)
+        outcome = self.trigger.on_sample(sample, arrived_ns)
         if outcome.cancelled is not None:
             self.burn_timers.cancel_all()
         fired = outcome.fired
