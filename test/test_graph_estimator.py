@@ -16,8 +16,9 @@
 The passage estimator in the node graph: lockstep still equals the reference.
 
 Both controllers run ``estimator:=passage`` with the filtered feedback in a noisy
-world (fixed seed); the graph's samples, torques, modes and firings (their sigmas
-included) must be the reference simulator's with the same settings.
+world (fixed seed), or ``feedback_predict:=true`` under 20 ms sensor latency; the
+graph's samples, torques, modes and firings (their sigmas included) must be the
+reference simulator's with the same settings.
 """
 
 import subprocess
@@ -79,6 +80,46 @@ def test_lockstep_graph_equals_the_reference_with_the_passage_estimator(ros_env,
         (run.summary['final_theta_unwrapped'], run.summary['final_state']['omega']),
         uncertainty=world,
         settings=settings,  # the modes: the feedback acted on the estimate
+    )
+    assert_equivalent(graph, ref)
+    assert all(code == 0 for code in run.returncodes.values()), run.returncodes
+
+
+LATE_WORLD = {'seed': 2, 'sensor_latency': 0.02}
+
+
+def test_lockstep_graph_equals_the_reference_with_the_feedback_carried_to_now(ros_env, tmp_path):
+    # 20 ms old samples; the feedback node carries each to the tick the plant says it
+    # delivered it at, with the commands it held since (feedback_predict).
+    world = Uncertainty(**LATE_WORLD)
+    settings = EstimatorSettings(feedback_predict=True)
+    run = run_graph(
+        ros_env,
+        tmp_path,
+        kicks=[(0.5, 3.0)],
+        duration=DURATION,
+        plant_extra={f'uncertainty.{name}': value for name, value in LATE_WORLD.items()},
+        controller_extra={'feedback_predict': True},
+    )
+    assert run.summary.get('ticks') == 3000, run.logs['plant'][-2000:]
+    assert run.summary['stale'] == []
+    assert 'feedback carried to now' in run.logs['feedback'], run.logs['feedback'][-2000:]
+    params = load_params(default_params_file())
+    table = load_table(CATCHING_TABLE)
+    ref = simulate(
+        params, table, (np.pi, 0.0), DURATION, [Kick(0.5, 3.0)], uncertainty=world,
+        settings=settings,
+    )  # fmt: skip
+    raw = simulate(params, table, (np.pi, 0.0), DURATION, [Kick(0.5, 3.0)], uncertainty=world)
+    assert not np.array_equal(raw.trajectory.torque, ref.trajectory.torque)  # it acts
+    graph = graph_result(
+        params,
+        run.record.truth,
+        run.record.samples,
+        run.record.fired,
+        (run.summary['final_theta_unwrapped'], run.summary['final_state']['omega']),
+        uncertainty=world,
+        settings=settings,
     )
     assert_equivalent(graph, ref)
     assert all(code == 0 for code in run.returncodes.values()), run.returncodes
