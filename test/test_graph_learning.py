@@ -407,26 +407,42 @@ def test_under_sensor_noise_with_the_passage_estimator_the_graph_session_equals_
     assert_graph_session_is_the_in_process_one(result, state, tmp_path, reference)
 
 
-# Every sample 20 ms late; the in-process session learns 2.8-3.2 rad/s in about 20 s (sim).
+# Every sample 20 ms late; the in-process session learns 2.8-3.2 rad/s in 6 trials, 22 s (sim).
 LATE_WORLD = {'seed': 2, 'sensor_latency': 0.02}
 
 
 def test_under_sensor_latency_the_graph_session_equals_in_process(ros_env, tmp_path):
     """
-    Learn on samples 20 ms late: the learner acts on each as of the tick it arrived at.
+    Learn on samples 20 ms late: every controller acts on each as of the tick it arrived at.
 
-    The in-process session passes the learner the tick a sample is delivered at; the
-    node is told it by the lockstep plant (the sample's ``header.frame_id``).
+    The in-process session passes the learner and the controllers the tick a sample is
+    delivered at; the nodes are told it by the lockstep plant (the sample's
+    ``header.frame_id``). The feedback acts on the sample carried to that tick
+    (``feedback_predict``, one ``/**`` file for the three), as on the true plant.
     """
+    params_file = tmp_path / 'estimator.yaml'
+    params_file.write_text(
+        yaml.safe_dump({'/**': {'ros__parameters': {'feedback_predict': True}}})
+    )
     state = tmp_path / 'learner.json'
     learner = {'v_min': 2.8, 'v_max': 3.2, 'seed': 2, 'true_plant': True}
     processes = start_graph(
-        ros_env, tmp_path, {**learner, 'state_file': str(state)}, world=LATE_WORLD
+        ros_env,
+        tmp_path,
+        {**learner, 'state_file': str(state)},
+        world=LATE_WORLD,
+        params_file=params_file,
     )
     result = finish_graph(processes, tmp_path)
+    for node in ('feedback', 'learner'):
+        assert 'feedback carried to now' in result['logs'][node], result['logs'][node][-2000:]
     config = LearnerConfig.for_true_plant(v_min=2.8, v_max=3.2, seed=2)
     reference = run_learning_session(
-        PARAMS, config, max_sim_time=600.0, uncertainty=Uncertainty(**LATE_WORLD)
+        PARAMS,
+        config,
+        max_sim_time=600.0,
+        uncertainty=Uncertainty(**LATE_WORLD),
+        settings=EstimatorSettings(feedback_predict=True),
     )
     assert_graph_session_is_the_in_process_one(result, state, tmp_path, reference)
 
