@@ -63,7 +63,7 @@ from dataclasses import dataclass
 import math
 
 from .errors import ParameterError
-from .estimator_steps import kalman_update, measurement_variances, tangent_step
+from .estimator_steps import kalman_update, measurement_variances, model_step, tangent_step
 from .feedback import CommandHistory, FeedbackController, FeedbackRegion
 from .params import PendulumParams
 from .sensing import Measurement
@@ -297,20 +297,25 @@ class PassageEstimator:
         if history is not None:
             now_ns = max(sample.t_ns, sample.t_ns if now_ns is None else now_ns)
             held = history.torques(sample.t_ns, (now_ns - sample.t_ns) // dt_ns, dt_ns)
-            self.acted = self._carry((*self.acted, 0.0, 0.0, 0.0), sample.t_ns, held, burn)[:2]
+            self.acted = self._carry(self.acted, sample.t_ns, held, burn, model_step)
         self.held_torque = self.feedback.command(*self.acted)
         if history is not None:
             history.hold(now_ns, self.held_torque)
         return self.estimate
 
-    def _carry(self, state, t_ns: int, held: list[float], burn) -> tuple:
-        """Carry (theta, omega, P) from ``t_ns`` a period per ``held`` torque (plus ``burn``'s)."""
+    def _carry(self, state, t_ns: int, held: list[float], burn, step=tangent_step) -> tuple:
+        """
+        Carry (theta, omega, P) from ``t_ns`` a period per ``held`` torque (plus ``burn``'s).
+
+        ``step`` :func:`~.estimator_steps.model_step`: (theta, omega) alone, the same bits.
+        """
         p = self.params
+        constants = self.model if step is tangent_step else self.model[:3]
         for torque in held:
             if burn is not None and burn.burn_start_ns <= t_ns < burn.burn_end_ns:
                 torque = torque + burn.torque
             torque = min(max(torque, -p.max_torque), p.max_torque)
-            state = tangent_step(*state, torque, *self.model)
+            state = step(*state, torque, *constants)
             t_ns += p.control_period_ns
         return state
 

@@ -73,6 +73,29 @@ def tangent_step(theta, omega, p00, p01, p11, torque, a, inertia, dt, q):
     return theta_next, omega_next, n00, n01, n11
 
 
+def model_step(theta, omega, torque, a, inertia, dt):
+    """
+    Carry (theta, omega) one RK4 step with ``torque`` held: :func:`tangent_step`'s state alone.
+
+    The same operations in the same order, so the same bits, at half the work: what
+    carries a late sample to now (``feedback_predict``). Returns (theta, omega).
+    """
+    b = torque / inertia
+    k1w = a * math.sin(theta) + b
+    t2 = theta + 0.5 * dt * omega
+    k2t = omega + 0.5 * dt * k1w
+    k2w = a * math.sin(t2) + b
+    t3 = theta + 0.5 * dt * k2t
+    k3t = omega + 0.5 * dt * k2w
+    k3w = a * math.sin(t3) + b
+    t4 = theta + dt * k3t
+    k4t = omega + dt * k3w
+    k4w = a * math.sin(t4) + b
+    theta_next = theta + dt / 6.0 * (omega + 2.0 * k2t + 2.0 * k3t + k4t)
+    omega_next = omega + dt / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w)
+    return theta_next, omega_next
+
+
 def measurement_variances(offset, sigma_angle, sigma_rate, growth):
     """Return the believed (angle, rate) noise variances of a sample at ``offset`` rad."""
     scale = 1.0 + growth * abs(offset)

@@ -74,6 +74,7 @@ from .trial_kernel import (
 )
 
 tangent_step = njit(cache=True)(python_estimator.tangent_step)
+model_step = njit(cache=True)(python_estimator.model_step)
 kalman_update = njit(cache=True)(python_estimator.kalman_update)
 measurement_variances = njit(cache=True)(python_estimator.measurement_variances)
 energy_speed = njit(cache=True)(python_estimator.energy_speed)
@@ -278,9 +279,7 @@ def run_passage_trials(
                         if firing and burn_start <= step_ns < burn_end:
                             torque = torque + burn_torque
                         torque = min(max(torque, -c[C_MAX_TORQUE]), c[C_MAX_TORQUE])
-                        f_theta, f_omega, _, _, _ = tangent_step(
-                            f_theta, f_omega, 0.0, 0.0, 0.0, torque, a, inertia, dt, q
-                        )
+                        f_theta, f_omega = model_step(f_theta, f_omega, torque, a, inertia, dt)
                         step_ns += dt_ns
                 in_region, held = region_command(f_theta, f_omega, c, jc)
                 # FeedforwardTrigger.on_sample (the last-sample rule; passage: certainty,
