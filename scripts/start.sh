@@ -29,7 +29,7 @@ usage() {
   cat <<USAGE
 Usage: scripts/start.sh [--realtime] [--kick RAD_S] [--kick-time S] [--duration S]
                         [--table FILE] [--no-record] [--record-dir DIR] [--name NAME]
-                        [uncertain world options] [--help]
+                        [--viewers N] [uncertain world options] [--help]
 
 Starts the sensor-denied pendulum as a ROS 2 graph and prints the story of the run
 (kick, boundary crossing, protocol fired with t1 and tau, return, caught or not).
@@ -40,6 +40,9 @@ Starts the sensor-denied pendulum as a ROS 2 graph and prints the story of the r
   --no-record    do not record the run (default: record every topic of the graph)
   --record-dir DIR  folder for recorded runs (default: runs/ in the checkout)
   --name NAME    the run's folder name (default: run_<date-time>); must not exist yet
+  --viewers N    readers already running beside the graph, e.g. pendulum-ros live-view
+                 (0-9, default 0): the nodes wait for them as for the recorder, so that
+                 they take no recorder's place and the recording misses nothing
 The uncertain world (off by default; the same options as pendulum-ros simulate, each
 over config/pendulum.yaml's uncertainty group; ranges in core/uncertainty.py):
   --seed N  --sensor-noise RAD[,RAD_S]  --noise-growth PER_RAD  --latency S  --jitter S
@@ -52,6 +55,7 @@ USAGE
 }
 
 mode=lockstep kick=3.0 kick_time=0.5 duration=4.0 table="" record=1 record_dir="" name=""
+viewers=0
 world=()  # option=value of the uncertain world, checked by world_settings (lib/world.sh)
 need() { [ "$1" -ge 2 ] || { echo "start: $2 needs a value (see --help)" >&2; exit 2; }; }
 while [ "$#" -gt 0 ]; do
@@ -66,6 +70,7 @@ while [ "$#" -gt 0 ]; do
     --no-record) record=0; shift ;;
     --record-dir) need "$#" "$1"; record_dir="$2"; shift 2 ;;
     --name) need "$#" "$1"; name="$2"; shift 2 ;;
+    --viewers) need "$#" "$1"; viewers="$2"; shift 2 ;;
     --seed) need "$#" "$1"; world+=("seed=$2"); shift 2 ;;
     --sensor-noise|--noise-growth|--latency|--jitter|--dropout|--actuator-delay|--actuator-gain|--torque-noise|\
     --disturbance|--disturbance-time|--mass-ratio|--length-ratio|--gravity-ratio|--friction)
@@ -73,6 +78,10 @@ while [ "$#" -gt 0 ]; do
     *) echo "start: unknown option $1 (see --help)" >&2; exit 2 ;;
   esac
 done
+if ! [[ "$viewers" =~ ^[0-9]$ ]]; then
+  echo "start: --viewers must be a whole number from 0 to 9, got '$viewers'" >&2
+  exit 2
+fi
 
 "$root/scripts/setup.sh"
 # shellcheck source=scripts/env.sh
@@ -155,15 +164,15 @@ echo "start: uncertainty: $world_story"
 logs="$ROS_LOG_DIR/start-$$"
 mkdir -p "$logs"
 quiet_jobs  # until the run has started: a node that dies is said once, by watch_nodes
-recorders=2  # the monitor and the markers node subscribe the sensor and ground truth too
-recorded=0   # recorders the controllers wait for on their command and event topics
+recorders=$((2 + viewers))  # the monitor, the markers node and the viewers subscribe them too
+recorded=$viewers  # recorders the controllers (and markers) wait for on the topics they publish
 if [ "$record" = 1 ]; then
   echo "start: recording to $run_dir"
   "$bin/recorder" --ros-args -p use_sim_time:=$sim -p output:="$run_dir" -p "topics:=[$topics]" \
       >"$logs/recorder.log" 2>&1 &
   recorder=$!; pids+=("$recorder"); track recorder "$logs/recorder.log"
-  recorders=3
-  recorded=1
+  recorders=$((3 + viewers))
+  recorded=$((1 + viewers))
 fi
 "$bin/monitor" --ros-args -p use_sim_time:=$sim -p table_file:="$table" >"$logs/monitor.out" 2>"$logs/monitor.err" &
 monitor=$!; pids+=("$monitor"); track monitor "$logs/monitor.err"

@@ -88,6 +88,8 @@ def watched_run(tmp_path_factory, isolated_ros_world):
                 str(folder),
                 '--name',
                 'run',
+                '--viewers',
+                '1',  # live-view: the nodes wait for it too, so the recording misses nothing
             ],
             env=env,
             capture_output=True,
