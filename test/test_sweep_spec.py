@@ -46,6 +46,10 @@ BAD_SPECS = [
     ('kind: robustness\naxes: [friction]\n', 'axes: must be a mapping'),
     ('kind: learning\naxes: {strategy: [bisect, nosuch]}\n', 'strategy=nosuch'),
     ('kind: learning\naxes: {v_max: [0.0]}\n', 'v_max=0.0'),
+    ('kind: learning\naxes: {acceptance: [settle, maybe]}\n', "axes.acceptance: 'maybe' must be"),
+    ('kind: learning\nsettings: {true_plant: 1}\naxes: {}\n', 'settings.true_plant: 1 must be'),
+    ('kind: learning\naxes: {floor_search: [true, 2]}\n', 'axes.floor_search: 2 must be'),
+    ('kind: robustness\nsettings: {estimator: kalman}\naxes: {}\n', "'kalman' must be one of"),
     ('kind: optimize\naxes: {hops: [1, 2]}\n', "'speed'"),
     ('kind: graph\nsettings: {scenario: learn}\naxes: {kick: [1.0]}\n', "'kick' is not a field"),
     ('kind: graph\naxes: {scenario: [start, learn]}\n', 'axes.scenario'),
@@ -200,3 +204,61 @@ def test_a_graph_that_meets_another_graph_in_its_domain_runs_on_another(tmp_path
     assert figures['ticks'] == 10 and figures['caught'] is True and figures['revolutions'] == 0
     assert f'domain {figures["domain_id"]}\n' in (folder / 'script.log').read_text()
     assert f'domain {figures["domain_id"]}\n' not in first  # another domain the second time
+
+
+def spec_tasks(mapping: dict, base) -> list[dict]:
+    from pendulum_ros.sweep import spec_from_mapping
+    from pendulum_ros.sweep.cell import KINDS
+    from pendulum_ros.sweep.runner import tasks_of
+
+    return tasks_of(spec_from_mapping(mapping, 'spec', base, KINDS))
+
+
+def test_a_robustness_cell_runs_the_estimator_it_names_as_the_command_does(tmp_path):
+    """The sweep's estimator fields reach the instrument: its figures are the command's."""
+    from pendulum_ros.cli import main
+    from pendulum_ros.sweep.cell import run_cell
+
+    noise = {'sensor_noise_angle': 0.003, 'sensor_noise_rate': 0.03, 'trials': 200}
+    tasks = spec_tasks(
+        {
+            'kind': 'robustness',
+            'settings': {**noise, 'feedback_filter': True},
+            'axes': {'estimator': ['last_sample', 'passage']},
+        },
+        tmp_path,
+    )
+    caught = [run_cell(task)['figures']['caught'] for task in tasks]
+    out = tmp_path / 'passage.json'
+    argv = ['robustness', '--trials', '200', '--sensor-noise', '0.003,0.03', '--estimator',
+            'passage', '--feedback-filter', '--json', str(out)]
+    assert main(argv) == 0
+    [point] = json.loads(out.read_text())['points']
+    [row] = point['tables'] if 'tables' in point else [point]
+    assert caught[1] == row['caught'], (caught, row)
+    # The paper's last-sample rule loses most of these trials at 3 mrad: the field is used.
+    assert caught[0] < 0.9 * caught[1], caught
+
+
+def test_a_learning_cell_with_true_plant_learns_as_for_true_plant_does(tmp_path):
+    """``true_plant`` gives ``LearnerConfig.for_true_plant`` with the cell's fields on top."""
+    from pendulum_ros.core.learning import LearnerConfig
+    from pendulum_ros.core.learning.session import run_learning_session
+    from pendulum_ros.core.params import PendulumParams
+    from pendulum_ros.core.uncertainty import Uncertainty
+    from pendulum_ros.sweep.cell import run_cell
+
+    world = {'friction': 0.02, 'v_min': 0.8, 'v_max': 1.2, 'max_sim_time': 1800.0}
+    tasks = spec_tasks(
+        {'kind': 'learning', 'settings': world, 'axes': {'true_plant': [False, True]}},
+        tmp_path,
+    )
+    trials = [run_cell(task)['figures']['trials'] for task in tasks]
+    direct = run_learning_session(
+        PendulumParams(),
+        LearnerConfig.for_true_plant(seed=0, v_min=0.8, v_max=1.2),
+        max_sim_time=1800.0,
+        uncertainty=Uncertainty(seed=0, friction=0.02),
+    )
+    assert trials[1] == direct.summary()['trials'], trials
+    assert trials[0] != trials[1], trials  # the nominal rules learn this plant otherwise

@@ -31,11 +31,12 @@ import json
 from pathlib import Path
 from typing import Callable
 
-from .spec import existing_file, Field, number, number_pair, text, whole
+from .spec import choice, existing_file, Field, flag, number, number_pair, text, whole
 from ..core.catch_rate import GRID_FIELDS
 from ..core.errors import ParameterError
+from ..core.estimator import ESTIMATORS, EstimatorSettings
 from ..core.files import atomic_write_text
-from ..core.learning.config import LearnerConfig
+from ..core.learning.config import ACCEPTANCE_RULES, LearnerConfig
 from ..core.optimize_settings import OptimizeSettings
 from ..core.params import load_params
 from ..core.trial_kernel import OUTCOMES
@@ -72,6 +73,22 @@ PARAMS = Field(existing_file, None, 'parameter file (default: the shipped config
 WORLD = {name: Field(number(), None, f'uncertainty field {name}') for name in GRID_FIELDS}
 
 
+#: The controllers' estimator (``simulate --estimator ...``); it believes the cell's sensor noise.
+ESTIMATOR = {
+    'estimator': Field(choice(*ESTIMATORS), 'last_sample', 'state the controllers decide on'),
+    'feedback_filter': Field(flag, False, 'with estimator passage: feedback on the estimate'),
+    'feedback_predict': Field(flag, False, 'feedback on the sample carried to now (latency)'),
+}
+
+
+def estimator_settings(values: dict, uncertainty: Uncertainty) -> EstimatorSettings | None:
+    """Return the cell's estimator settings (None: the paper's rule, nothing carried)."""
+    changes = {name: values.get(name, field.default) for name, field in ESTIMATOR.items()}
+    if changes == {name: field.default for name, field in ESTIMATOR.items()}:
+        return None
+    return EstimatorSettings.believing(uncertainty, **changes)
+
+
 def world(values: dict, params_file) -> Uncertainty | None:
     """Return the uncertain world of a cell: the parameter file's, with the cell's fields."""
     changes = {name: values[name] for name in GRID_FIELDS if values.get(name) is not None}
@@ -102,8 +119,9 @@ def check_robustness(values: dict) -> None:
     """Refuse an uncertain world or kick range the ``robustness`` command would refuse."""
     from ..core.robustness import TrialScenario
 
-    Uncertainty(**{n: values[n] for n in GRID_FIELDS if values.get(n) is not None})
+    uncertainty = Uncertainty(**{n: values[n] for n in GRID_FIELDS if values.get(n) is not None})
     TrialScenario(*values['kick_range'])
+    estimator_settings(values, uncertainty)
 
 
 def run_robustness(values: dict, folder: Path) -> dict:
@@ -115,7 +133,9 @@ def run_robustness(values: dict, folder: Path) -> dict:
     table = load_table(values.get('table') or default_table_file())
     scenario = TrialScenario(*values['kick_range'])
     kicks = trial_kicks(values['seed'], values['trials'], scenario)
-    outcomes = batch_trials(params, table, world(values, values.get('params')), scenario, kicks)
+    uncertainty = world(values, values.get('params'))
+    settings = estimator_settings(values, uncertainty)
+    outcomes = batch_trials(params, table, uncertainty, scenario, kicks, settings=settings)
     lines = ['kick_rad_s,outcome,decided_tick,cost']
     for kick, reason, tick, cost in zip(
         kicks, outcomes.reason, outcomes.decided_tick, outcomes.cost
@@ -139,6 +159,7 @@ ROBUSTNESS = Kind(
         'kick_range': Field(number_pair(0.0, 50.0), [1.0, 5.9], 'kick speeds, rad/s'),
         'table': Field(existing_file, None, 'protocol table (default: the shipped one)'),
         'params': PARAMS,
+        **ESTIMATOR,
     },
     ROBUSTNESS_FIGURES,
     check_robustness,
@@ -162,15 +183,35 @@ LEARNING_FIGURES = (
 )
 
 
+def learner_field(name: str) -> Field:
+    """Return the spec field of a LearnerConfig field, converted by the type of its default."""
+    default = LEARNER_FIELDS[name].default
+    if name == 'strategy':
+        convert = text
+    elif name == 'acceptance':
+        convert = choice(*ACCEPTANCE_RULES)
+    elif isinstance(default, bool):
+        convert = flag
+    else:
+        convert = number()
+    return Field(convert, None, f'learner {name}')
+
+
 def learner_config(values: dict) -> LearnerConfig:
-    """Return the cell's LearnerConfig (refused by it in one line if out of range)."""
-    return LearnerConfig(**{k: values[k] for k in LEARNER_FIELDS if values.get(k) is not None})
+    """
+    Return the cell's LearnerConfig (refused by it in one line if out of range).
+
+    ``true_plant``: ``LearnerConfig.for_true_plant`` with the cell's fields on top.
+    """
+    make = LearnerConfig.for_true_plant if values.get('true_plant') else LearnerConfig
+    return make(**{k: values[k] for k in LEARNER_FIELDS if values.get(k) is not None})
 
 
 def check_learning(values: dict) -> None:
-    """Refuse a learner setting or an uncertain world the learner would refuse."""
+    """Refuse a learner setting, an uncertain world or estimator the learner would refuse."""
     learner_config(values)
-    Uncertainty(**{n: values[n] for n in GRID_FIELDS if values.get(n) is not None})
+    uncertainty = Uncertainty(**{n: values[n] for n in GRID_FIELDS if values.get(n) is not None})
+    estimator_settings(values, uncertainty)
 
 
 def run_learning(values: dict, folder: Path) -> dict:
@@ -184,6 +225,7 @@ def run_learning(values: dict, folder: Path) -> dict:
         learner_config(values),
         max_sim_time=values['max_sim_time'],
         uncertainty=uncertainty if uncertainty.active else None,
+        settings=estimator_settings(values, uncertainty),
     )
     save_table(result.learner.learned_table(), folder / 'learned_table.yaml')
     result.learner.save(folder / 'learner_state.json')
@@ -194,12 +236,10 @@ def run_learning(values: dict, folder: Path) -> dict:
 LEARNING = Kind(
     'learning',
     {
-        **{
-            name: Field(text if name == 'strategy' else number(), None, f'learner {name}')
-            for name in LEARNER_FIELDS
-            if name != 'seed'
-        },
+        **{name: learner_field(name) for name in LEARNER_FIELDS if name != 'seed'},
+        'true_plant': Field(flag, False, 'learn as for a plant that is not the model'),
         **WORLD,
+        **ESTIMATOR,
         'seed': SEED,
         'max_sim_time': Field(number(0.0, 1e6, above=True), 7200.0, 'simulated s at most'),
         'params': PARAMS,
