@@ -14,6 +14,7 @@
 
 """The online learner in one process: it learns, recovers, resumes, and refuses bad state."""
 
+import dataclasses
 import json
 import math
 
@@ -36,6 +37,7 @@ from pendulum_ros.core.learning import (
     Trial,
     VERIFY_WINDOW,
 )
+from pendulum_ros.core.learning.bisect_strategy import MAX_DESCENT_TRIALS
 from pendulum_ros.core.learning.report import cost_against_optimum, format_bin_costs
 from pendulum_ros.core.learning.session import run_learning_session
 from pendulum_ros.core.learning.session_end import Ending, MAX_TRIPS_AFTER_DONE, SessionEnd
@@ -200,6 +202,31 @@ def test_cost_descent_shrinks_the_burn_about_its_centre_until_the_fast_edge_land
     state.trials.append(_trial(4, 'verify', slow, 0.60, 0.08, 1.5, 0.0, True, state, target=slow))
     assert strategy._verify_or_finish(state, rng) is None
     assert state.done and state.verified and state.protocol == (0.60, 0.08)
+
+
+@pytest.mark.parametrize('true_plant', [False, True])
+def test_a_stuck_first_trip_at_the_fast_edge_sends_the_search_protocol_there_again(true_plant):
+    # Nothing measured at the fast edge: there is no secant yet (it raised IndexError,
+    # with correct_model ValueError, and the session died); the verification is repeated.
+    make = LearnerConfig.for_true_plant if true_plant else LearnerConfig
+    config = make(v_min=2.0, v_max=2.4)
+    strategy = BisectStrategy(PARAMS, config, CatchWindow(PARAMS, _region(), config.energy_margin))
+    state = BinState(2.0, 2.4, protocol=(0.60, 0.08))
+    _, fast = strategy._edges(state)
+    rng = np.random.default_rng(0)
+    strategy._verify_or_finish(state, rng)
+    stuck = _trial(0, 'verify', fast, 0.60, 0.08, strategy.window.exit_energy(fast), None,
+                   False, state)
+    state.trials.append(dataclasses.replace(stuck, stuck=True))
+    again = strategy._verify_or_finish(state, rng)
+    assert (again.target_speed, again.t1, again.tau) == (fast, 0.60, 0.08)
+    plans = []
+    for index in range(1, 10):  # stuck every time: the bin still ends, not in a loop
+        state.trials.append(dataclasses.replace(stuck, index=index))
+        plans.append(strategy._verify_or_finish(state, rng))
+        if plans[-1] is None:
+            break
+    assert plans[-1] is None and state.done and len(plans) == MAX_DESCENT_TRIALS
 
 
 def test_from_rest_upright_the_first_slow_trial_starts_within_seconds():

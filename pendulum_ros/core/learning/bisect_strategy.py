@@ -288,6 +288,10 @@ class BisectStrategy(Strategy):
             return None, chosen
         if len(at_fast) > MAX_DESCENT_TRIALS:
             return None, chosen
+        if not measured:
+            # Nothing measured at the fast edge yet (its trips got stuck): a secant needs two
+            # points, so the search's protocol goes there again (MAX_DESCENT_TRIALS at most).
+            return found, None
         points = [(0.0, self.seen.zero_burn_loss(speed))]
         points += [(t.tau, t.energy_removed) for t in measured]
         under = [
