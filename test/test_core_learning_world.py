@@ -17,8 +17,9 @@
 from dataclasses import asdict
 import math
 
+import numpy as np
 from pendulum_ros.core.controller import boundary_state
-from pendulum_ros.core.dynamics import energy_error
+from pendulum_ros.core.dynamics import energy_error, rk4_step
 from pendulum_ros.core.estimator import EstimatorSettings
 from pendulum_ros.core.feedback import FeedbackRegion
 from pendulum_ros.core.learning import LearnerConfig
@@ -30,6 +31,7 @@ from pendulum_ros.core.learning.trials import Trial
 from pendulum_ros.core.params import PendulumParams
 from pendulum_ros.core.protocols import load_table, ProtocolTable
 from pendulum_ros.core.robustness import batch_trials, summarise_trials, trial_kicks, TrialScenario
+from pendulum_ros.core.sensing import Measurement
 from pendulum_ros.core.simulator import simulate
 from pendulum_ros.core.uncertainty import Uncertainty
 from pendulum_ros.paths import default_table_file
@@ -183,3 +185,27 @@ def test_under_noise_one_slow_unburnt_return_inside_the_band_retires_nothing():
     assert seen_floor([slow], window, *floor_rule(meter, config)) == 0.0
     lost = [slow, unburnt(0.1, None, stuck=True), unburnt(0.08, None, stuck=True)]
     assert seen_floor(lost, window, *floor_rule(meter, config)) == 0.08
+
+
+def test_the_trial_meter_holds_the_torque_it_is_told_also_under_feedback_predict():
+    # The meter's model holds what the learner tells it (feedback + pump), never the
+    # estimator's own feedback history that feedback_predict keeps.
+    params = PendulumParams()
+    region = FeedbackRegion.for_params(params)
+    estimates = []
+    for predict in (False, True):
+        settings = EstimatorSettings(
+            estimator='passage', noise_angle=0.01, noise_rate=0.1, feedback_predict=predict
+        )
+        meter = TrialMeter.for_settings(params, settings, region)
+        rng = np.random.default_rng(4)
+        theta, omega, seen = math.pi + 0.05, 1.0, []
+        for k in range(200):
+            t_ns = k * params.control_period_ns
+            m = Measurement(t_ns, theta + rng.normal(0, 0.01), omega + rng.normal(0, 0.1))
+            seen.append(meter.update(m, None))
+            meter.hold(0.0, -1.5)  # the pump brakes at 1.5 N m, feedback cancelled
+            theta, omega = rk4_step(theta, omega, -1.5, params)
+        estimates.append(seen[-1])
+    assert estimates[1] == estimates[0]
+    assert abs(estimates[0].omega - omega) < 0.1  # and it follows the braked pendulum

@@ -31,6 +31,8 @@ estimate still times and chooses the burns, as the feedforward node's does.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from .config import LearnerConfig
 from ..controller import applied_torque, Firing
 from ..dynamics import angle_from_upright
@@ -52,7 +54,10 @@ class TrialMeter:
         self, params: PendulumParams, settings: EstimatorSettings, region: FeedbackRegion
     ):  # fmt: skip
         self.params = params
-        self.estimator = PassageEstimator(params, settings, region)
+        # The meter is told the torque itself (hold): without feedback_predict's history,
+        # which would hold the estimator's own feedback command instead.
+        told = replace(settings, feedback_predict=False)
+        self.estimator = PassageEstimator(params, told, region)
 
     @classmethod
     def for_settings(
