@@ -356,16 +356,19 @@ def test_realtime_plant_zeroes_the_command_of_a_feedforward_node_that_died(ros_e
         processes['feedforward'].kill()  # SIGKILL: no goodbye on the wire
         killed_at.append(time.time_ns())  # system time, the realtime plant's ROS time
 
-    # kick 3 rad/s: U4 fires at ~0.6 s and burns from ~1.02 s for 0.2 s
+    # kick 3 rad/s: U4 fires at ~0.6 s and burns from ~1.02 s for 0.2 s. The plant may
+    # still hold that announced burn and the pendulum come back before the lease is noticed
+    # (under load): the second kick, at 2.6 s, sends it out of view again with the
+    # feedforward node dead, so that there is always an out-of-view stretch to judge.
     run = run_graph(
         ros_env,
         tmp_path,
         mode='realtime',
-        kicks=[(0.5, 3.0)],
-        duration=3.0,
+        kicks=[(0.5, 3.0), (2.6, 3.0)],
+        duration=4.0,
         during=kill_at_first_firing,
     )
-    assert run.summary.get('ticks') == 3000, run.logs['plant'][-2000:]
+    assert run.summary.get('ticks') == 4000, run.logs['plant'][-2000:]
     stale = [s for s in run.summary['stale'] if s['source'] == 'feedforward']
     assert stale and stale[0]['reason'] == 'liveliness lost', run.summary['stale']
     assert (
