@@ -130,6 +130,8 @@ def test_lockstep_graph_equals_the_reference_with_the_feedback_carried_to_now(ro
     [
         ('feedforward', 'estimator:=kalman', "'estimator'"),
         ('feedback', 'estimator_margin:=20.0', 'estimator_margin'),
+        ('learner', 'estimator:=kalman', "'estimator'"),
+        ('learner', 'estimator_noise_angle:=5.0', 'estimator_noise_angle'),
     ],
 )
 def test_a_bad_estimator_parameter_is_refused_in_one_line(node, rule, named, ros_env):

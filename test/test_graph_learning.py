@@ -35,11 +35,10 @@ import json
 import os
 from pathlib import Path
 import signal
-import subprocess
 import sys
 import time
 
-from graph_harness import CATCHING_TABLE, EXECUTABLES, Recorder, run_graph, start, stop, TEST_DIR
+from graph_harness import CATCHING_TABLE, Recorder, run_graph, start, stop, TEST_DIR
 from learning_strategies import OVERBLEED, OVERBLEED_STRATEGY
 import numpy as np
 from pendulum_ros.core.estimator import EstimatorSettings
@@ -50,7 +49,6 @@ from pendulum_ros.core.protocols import load_table, table_to_yaml
 from pendulum_ros.core.simulator import simulate_from_boundary
 from pendulum_ros.core.uncertainty import Uncertainty
 from pendulum_ros.paths import default_params_file
-import pytest
 import yaml
 
 PARAMS = load_params(default_params_file())
@@ -461,24 +459,3 @@ def test_under_sensor_latency_the_graph_session_equals_in_process(ros_env, tmp_p
         settings=EstimatorSettings(feedback_predict=True),
     )
     assert_graph_session_is_the_in_process_one(result, state, tmp_path, reference)
-
-
-@pytest.mark.parametrize(
-    'rule, named',
-    [
-        ('estimator:=kalman', "'estimator'"),
-        ('estimator_noise_angle:=5.0', 'estimator_noise_angle'),
-    ],
-)
-def test_a_bad_estimator_value_is_refused_at_the_learners_start_in_one_line(rule, named, ros_env):
-    done = subprocess.run(
-        [str(EXECUTABLES / 'learner'), '--ros-args', '-p', rule],
-        env=ros_env,
-        capture_output=True,
-        text=True,
-        timeout=60.0,
-    )
-    lines = done.stderr.splitlines()
-    assert done.returncode == 2, done.stdout + done.stderr
-    assert len(lines) == 1 and 'Traceback' not in done.stderr, lines
-    assert lines[0].startswith('learner: error: ') and named in lines[0], lines
