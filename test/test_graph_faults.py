@@ -347,34 +347,47 @@ def test_realtime_plant_zeroes_the_command_of_a_feedforward_node_that_died(ros_e
     Realtime: the plant never waits, so a dead source would hold its last command (or
     its announced burn) forever; the command topics' liveliness lease tells the plant.
     """
-    killed_at = []
+    from pendulum_ros.core.topics import KICK_TOPIC
+    from pendulum_ros.nodes.qos import KICK_QOS
+    from std_msgs.msg import Float64
 
-    def kill_at_first_firing(processes, recorder):
+    killed_at = []
+    kicked = []
+    stale_line = "command source 'feedforward' is stale: its command publisher lost liveliness"
+
+    def kill_then_kick_once_noticed(processes, recorder):
         deadline = time.monotonic() + 60
         while not recorder.record.fired and time.monotonic() < deadline:
             time.sleep(0.002)
         processes['feedforward'].kill()  # SIGKILL: no goodbye on the wire
         killed_at.append(time.time_ns())  # system time, the realtime plant's ROS time
+        # The plant may still hold the dead node's announced burn, and that burn may catch
+        # the pendulum before the lease runs out. So the out-of-view stretch this test
+        # judges is made after the plant said so: a run-time kick, sent once its log has
+        # the line, with the feedforward node dead (however loaded the machine).
+        kicker = recorder.node.create_publisher(Float64, KICK_TOPIC, KICK_QOS)
+        log = tmp_path / 'plant.log'
+        while time.monotonic() < deadline and processes['plant'].poll() is None:
+            if stale_line in log.read_text() and kicker.get_subscription_count() > 0:
+                kicker.publish(Float64(data=3.0))
+                kicked.append(time.time_ns())
+                return
+            time.sleep(0.02)
 
-    # kick 3 rad/s: U4 fires at ~0.6 s and burns from ~1.02 s for 0.2 s. The plant may
-    # still hold that announced burn and the pendulum come back before the lease is noticed
-    # (under load): the second kick, at 2.6 s, sends it out of view again with the
-    # feedforward node dead, so that there is always an out-of-view stretch to judge.
+    # kick 3 rad/s: U4 fires at ~0.6 s and burns from ~1.02 s for 0.2 s.
     run = run_graph(
         ros_env,
         tmp_path,
         mode='realtime',
-        kicks=[(0.5, 3.0), (2.6, 3.0)],
-        duration=4.0,
-        during=kill_at_first_firing,
+        kicks=[(0.5, 3.0)],
+        duration=8.0,
+        during=kill_then_kick_once_noticed,
     )
-    assert run.summary.get('ticks') == 4000, run.logs['plant'][-2000:]
+    assert run.summary.get('ticks') == 8000, run.logs['plant'][-2000:]
     stale = [s for s in run.summary['stale'] if s['source'] == 'feedforward']
     assert stale and stale[0]['reason'] == 'liveliness lost', run.summary['stale']
-    assert (
-        "command source 'feedforward' is stale: its command publisher lost liveliness"
-        in run.logs['plant']
-    )
+    assert stale_line in run.logs['plant']
+    assert kicked, 'the run ended before the plant said the feedforward node was stale'
     # Noticed after the kill, on the plant's clock; how soon after is a timing figure (the
     # lease, COMMAND_LEASE_S, plus the machine's load), not asserted. That it was noticed
     # during the run shows below: zero torque out of view from then on.
@@ -387,5 +400,9 @@ def test_realtime_plant_zeroes_the_command_of_a_feedforward_node_that_died(ros_e
         for t, theta, _, torque in run.record.truth
         if t - run.summary['origin_ns'] > after and abs((theta % (2 * math.pi)) - math.pi) > 0.3
     ]
-    assert out_of_view and all(torque == 0.0 for torque in out_of_view)
+    assert out_of_view and all(torque == 0.0 for torque in out_of_view), (
+        stale[0]['t'],
+        (kicked[0] - run.summary['origin_ns']) * 1e-9,
+        len(run.record.truth),
+    )
     assert run.returncodes['plant'] == 0 and run.returncodes['feedback'] == 0
