@@ -49,7 +49,7 @@ The controllers' estimator (default: the paper's last-sample rule; pendulum-ros 
 options, believing the world's sensor noise; feedback, feedforward and the learner's mirror
 of the trigger all get it, from one /** parameters file): --estimator last_sample|passage
 --feedback-filter --feedback-predict --certainty RAD_S --estimator-margin SIGMA
---process-noise RAD2_S3.
+--process-noise RAD2_S3 --bias-gate SIGMA.
 Writes into runs/SESSION/: recording/ (MCAP, rosbag2 folder), learner_state.json,
 learned_table.yaml, minimal_table.yaml, learner_summary.json, cost_report.txt,
 estimator.yaml (the controllers' parameters file), logs/.
@@ -74,7 +74,7 @@ while [ "$#" -gt 0 ]; do
     --sensor-noise|--noise-growth|--latency|--jitter|--dropout|--actuator-delay|--actuator-gain|--torque-noise|\
     --disturbance|--disturbance-time|--mass-ratio|--length-ratio|--gravity-ratio|--friction)
       need "$#" "$1"; world+=("${1#--}=$2"); shift 2 ;;
-    --estimator|--certainty|--estimator-margin|--process-noise)
+    --estimator|--certainty|--estimator-margin|--process-noise|--bias-gate)
       need "$#" "$1"; estimator+=("${1#--}=$2"); shift 2 ;;
     --feedback-filter|--feedback-predict) estimator+=("${1#--}=true"); shift ;;
     *) echo "learn: unknown option $1 (see --help)" >&2; exit 2 ;;
@@ -114,7 +114,10 @@ from pendulum_ros.paths import default_params_file
 
 split = sys.argv.index('--')
 world_arguments, options = sys.argv[1:split], sys.argv[split + 1:]
-NUMBERS = {'certainty': 'certainty', 'estimator-margin': 'margin', 'process-noise': 'process_noise'}
+NUMBERS = {
+    'certainty': 'certainty', 'estimator-margin': 'margin', 'process-noise': 'process_noise',
+    'bias-gate': 'bias_gate',
+}
 try:
     changes = {}
     for argument in world_arguments:  # -p, uncertainty.<field>:=<value> (checked already)

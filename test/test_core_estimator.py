@@ -142,6 +142,52 @@ def test_without_noise_the_passage_estimator_is_the_last_sample_rule_bit_for_bit
         assert paper.cost == passage.cost
 
 
+def held_with_an_untold_torque(pump, bias_gate, seconds=20.0):
+    """
+    Hold the pendulum upright under the filter's feedback plus ``pump`` N m it is not told.
+
+    The pump is a 0.5 Hz sine (a learner's, in view); the noise (0.01 rad, 0.1 rad/s) is
+    drawn here. Returns (passages begun, RMS (angle rad, rate rad/s) error of the last 5 s).
+    """
+    rng = np.random.default_rng(1)
+    settings = EstimatorSettings.believing(
+        Uncertainty(sensor_noise_angle=0.01, sensor_noise_rate=0.1),
+        estimator='passage',
+        bias_gate=bias_gate,
+    )
+    estimator = PassageEstimator(PARAMS, settings)
+    theta, omega, t_ns = math.pi + 0.01, 0.0, 0
+    started, errors = 0, []
+    for k in range(int(seconds / PARAMS.control_period)):
+        sample = Measurement(
+            t_ns, theta + 0.01 * rng.standard_normal(), omega + 0.1 * rng.standard_normal()
+        )
+        estimate = estimator.update(sample)
+        started += estimator.started
+        errors.append((estimate.theta - theta, estimate.omega - omega))
+        # The plant holds the feedback the filter models, plus the pump it does not know of.
+        torque = estimator.held_torque + pump * math.sin(2.0 * math.pi * k / 2000)
+        torque = min(max(torque, -PARAMS.max_torque), PARAMS.max_torque)
+        theta, omega = (float(x) for x in rk4_step(theta, omega, torque, PARAMS))
+        t_ns += PARAMS.control_period_ns
+    return started, np.sqrt((np.array(errors[-5000:]) ** 2).mean(axis=0))
+
+
+def test_the_bias_test_restarts_a_filter_told_nothing_of_a_torque_and_never_a_right_one():
+    # A right model: 20 s of samples (400 windows), no restart but the first sample.
+    started, errors = held_with_an_untold_torque(0.0, bias_gate=5.0)
+    assert started == 1
+    np.testing.assert_array_equal(errors, held_with_an_untold_torque(0.0, bias_gate=0.0)[1])
+    # A torque it is not told of: without the test the filter, certain of its model
+    # (no process noise), keeps one passage and lags the truth by about the sensor's
+    # sigma; with it, it restarts from the samples and follows them.
+    plain_started, plain = held_with_an_untold_torque(1.0, bias_gate=0.0)
+    gated_started, gated = held_with_an_untold_torque(1.0, bias_gate=5.0)
+    assert plain_started <= 2 and gated_started >= 10
+    assert plain[0] > 0.01 and gated[0] < plain[0] / 3
+    assert gated[1] < plain[1] / 2
+
+
 def in_force(result):
     """Return the firings that reached their burn (each passage's last one)."""
     return [f for f in result.firings if f.burns][-1:]
@@ -197,12 +243,17 @@ WORLDS = [
 ]
 
 
-@pytest.mark.parametrize('world', WORLDS, ids=['noise', 'everything'])
-def test_the_passage_kernel_and_the_reference_simulator_agree_trial_by_trial(world):
+@pytest.mark.parametrize(
+    'world, bias_gate',
+    [(WORLDS[0], 0.0), (WORLDS[1], 0.0), (WORLDS[1], 3.0)],
+    ids=['noise', 'everything', 'everything, bias test'],
+)
+def test_the_passage_kernel_and_the_reference_simulator_agree_trial_by_trial(world, bias_gate):
     uncertainty = Uncertainty(**world)
     scenario = TrialScenario()
     settings = instrument_settings(
-        EstimatorSettings(estimator='passage', feedback_filter=True), uncertainty
+        EstimatorSettings(estimator='passage', feedback_filter=True, bias_gate=bias_gate),
+        uncertainty,
     )
     kicks = trial_kicks(uncertainty.seed, 3, scenario)
     batch = batch_trials(PARAMS, TABLE, uncertainty, scenario, kicks, settings=settings)
@@ -212,6 +263,10 @@ def test_the_passage_kernel_and_the_reference_simulator_agree_trial_by_trial(wor
         )
         assert (reason, tick) == (batch.reason[i], batch.decided_tick[i])
         assert cost == batch.cost[i]
+    if bias_gate:  # in use: the friction the model lacks restarts passages, other costs
+        plain = dataclasses.replace(settings, bias_gate=0.0)
+        other = batch_trials(PARAMS, TABLE, uncertainty, scenario, kicks, settings=plain)
+        assert (other.cost != batch.cost).any()
 
 
 LATE_WORLDS = {

@@ -70,6 +70,14 @@ def add_estimator_arguments(parser: argparse.ArgumentParser) -> None:
         metavar='RAD2_S3',
         help="rate random walk of the estimator's model (default 0: the model is exact)",
     )
+    group.add_argument(
+        '--bias-gate',
+        type=finite_float,
+        default=0.0,
+        metavar='SIGMA',
+        help='with --estimator passage: restart a passage whose innovations lean one way, '
+        'their 50-sample sum beyond this many sigma (default 0: off)',
+    )
 
 
 def estimator_from_arguments(args: argparse.Namespace, uncertainty) -> EstimatorSettings:
@@ -82,4 +90,5 @@ def estimator_from_arguments(args: argparse.Namespace, uncertainty) -> Estimator
         certainty=args.certainty,
         margin=args.estimator_margin,
         process_noise=args.process_noise,
+        bias_gate=args.bias_gate,
     )

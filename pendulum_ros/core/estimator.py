@@ -34,7 +34,12 @@ sigma_theta and sigma_omega times 1 + growth |theta - pi|. A passage starts
 afresh (x = the sample, P = its noise) at the first sample, after a gap of more
 than ``reset_gap`` s (default 10 s: never in a run of ours) and when a sample is
 further from the prediction than ``gate`` (normalised innovation squared: a
-kick the model did not know). A sensor believed noiseless makes the estimate
+kick the model did not know). With ``bias_gate`` > 0 (sigmas) it also starts afresh
+when the angle or rate innovations of ``BIAS_WINDOW`` samples in a row, each over its
+predicted sigma, sum to more than ``bias_gate`` sqrt(BIAS_WINDOW): a torque the filter
+is not told of (a learner pumping in view) leans every innovation the same way while
+P, with no process noise, shrinks until no single sample is gated (the mean test of
+filter consistency). A sensor believed noiseless makes the estimate
 the sample itself: the paper's last-sample rule is this filter's zero-noise
 limit, and with zero noise both give bit for bit the same firings.
 
@@ -63,7 +68,13 @@ from dataclasses import dataclass
 import math
 
 from .errors import ParameterError
-from .estimator_steps import kalman_update, measurement_variances, model_step, tangent_step
+from .estimator_steps import (
+    innovation_scores,
+    kalman_update,
+    measurement_variances,
+    model_step,
+    tangent_step,
+)
 from .feedback import CommandHistory, FeedbackController, FeedbackRegion
 from .params import PendulumParams
 from .sensing import Measurement
@@ -72,10 +83,12 @@ ESTIMATORS = ('last_sample', 'passage')
 SETTING_RANGES = {  # allowed [low, high] of each number of EstimatorSettings
     'noise_angle': (0.0, 1.0), 'noise_rate': (0.0, 10.0), 'noise_growth': (0.0, 100.0),
     'process_noise': (0.0, 1e3), 'margin': (0.0, 10.0), 'certainty': (0.0, 10.0),
-    'reset_gap': (1e-3, 10.0), 'gate': (1.0, 1e6),
+    'reset_gap': (1e-3, 10.0), 'gate': (1.0, 1e6), 'bias_gate': (0.0, 100.0),
 }  # fmt: skip
 LOOKAHEAD_STEPS = 60  # control periods searched ahead for the edge by a margin firing
 CERTAINTY_STEPS = 2000  # control periods searched ahead for the edge by a certain firing
+#: Samples whose innovation scores the bias test sums (``EstimatorSettings.bias_gate``).
+BIAS_WINDOW = 50
 
 
 @dataclass(frozen=True)
@@ -91,7 +104,8 @@ class EstimatorSettings:
     ``feedback_filter`` gives the feedback controller the estimate instead of
     the raw sample; ``certainty`` (rad/s, 0: off) fires once on the first
     sample whose boundary-speed sigma is at most this, keeping it for the
-    passage; ``reset_gap`` (s) and ``gate`` (1) start a new passage.
+    passage; ``reset_gap`` (s), ``gate`` (1) and ``bias_gate`` (sigmas of a
+    ``BIAS_WINDOW`` sum of innovation scores, 0: off) start a new passage.
     ``feedback_predict`` (latency compensation, either estimator) carries the state
     the feedback acts on from its stamp to the tick it is acted at, with the model
     and the torques held since (:class:`~pendulum_ros.core.feedback.CommandHistory`).
@@ -108,6 +122,7 @@ class EstimatorSettings:
     reset_gap: float = 10.0  # s
     gate: float = 50.0  # normalised innovation squared
     feedback_predict: bool = False
+    bias_gate: float = 0.0  # sigmas of a BIAS_WINDOW sum of innovation scores, 0 = off
 
     def __post_init__(self) -> None:
         if self.estimator not in ESTIMATORS:
@@ -251,6 +266,7 @@ class PassageEstimator:
         self.history = CommandHistory() if settings.feedback_predict else None
         self.acted = None  # (theta, omega): the state the feedback acts on (carried to now)
         self.started = False  # the last update began a new passage
+        self.bias = (0.0, 0.0, 0)  # innovation scores summed (angle, rate) and their count
 
     def update(self, sample: Measurement, burn=None, now_ns: int | None = None) -> Estimate:
         """
@@ -286,9 +302,16 @@ class PassageEstimator:
                 theta, omega, p00, p01, p11, sample.theta, sample.omega, r_theta, r_omega, s.gate
             )
             fresh = state[2] < 0.0
+            if not fresh and s.bias_gate > 0.0:
+                fresh = self._biased(
+                    innovation_scores(
+                        theta, omega, p00, p11, sample.theta, sample.omega, r_theta, r_omega
+                    )
+                )
         if fresh:
             r_theta, r_omega = measurement_variances(sample.theta - math.pi, *noise)
             state = (sample.theta, sample.omega, r_theta, 0.0, r_omega)
+            self.bias = (0.0, 0.0, 0)
         count = 1 if fresh else previous.samples + 1
         self.started = fresh
         self.estimate = Estimate(sample.t_ns, *state, count)
@@ -302,6 +325,16 @@ class PassageEstimator:
         if history is not None:
             history.hold(now_ns, self.held_torque)
         return self.estimate
+
+    def _biased(self, scores: tuple[float, float]) -> bool:
+        """Add a sample's innovation scores; tell whether a full window leans too far."""
+        angle, rate, count = self.bias
+        angle, rate, count = angle + scores[0], rate + scores[1], count + 1
+        if count < BIAS_WINDOW:
+            self.bias = (angle, rate, count)
+            return False
+        self.bias = (0.0, 0.0, 0)
+        return max(abs(angle), abs(rate)) > self.settings.bias_gate * math.sqrt(BIAS_WINDOW)
 
     def _carry(self, state, t_ns: int, held: list[float], burn, step=tangent_step) -> tuple:
         """

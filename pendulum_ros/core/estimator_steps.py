@@ -102,6 +102,19 @@ def measurement_variances(offset, sigma_angle, sigma_rate, growth):
     return (sigma_angle * scale) ** 2, (sigma_rate * scale) ** 2
 
 
+def innovation_scores(theta, omega, p00, p11, z_theta, z_omega, r_theta, r_omega):
+    """
+    Return a sample's innovations over their predicted sigmas, (angle, rate), each ~ N(0, 1).
+
+    (theta, omega, p00, p11): the prediction at the sample's stamp; z the sample, r its
+    believed noise variances. Under a right model they are zero-mean: what the bias
+    test of the passage estimator sums (a told-nothing torque makes them lean one way).
+    """
+    e0 = (z_theta - theta + math.pi) % (2.0 * math.pi) - math.pi
+    e1 = z_omega - omega
+    return e0 / math.sqrt(max(p00 + r_theta, 1e-30)), e1 / math.sqrt(max(p11 + r_omega, 1e-30))
+
+
 def kalman_update(theta, omega, p00, p01, p11, z_theta, z_omega, r_theta, r_omega, gate):
     """
     Update with one sample (z_theta rad, z_omega rad/s; variances r); -1.0 p00 if gated.

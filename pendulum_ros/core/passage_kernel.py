@@ -76,6 +76,8 @@ from .trial_kernel import (
 tangent_step = njit(cache=True)(python_estimator.tangent_step)
 model_step = njit(cache=True)(python_estimator.model_step)
 kalman_update = njit(cache=True)(python_estimator.kalman_update)
+innovation_scores = njit(cache=True)(python_estimator.innovation_scores)
+BIAS_WINDOW = python_estimator.BIAS_WINDOW  # samples (a global: frozen into the kernel)
 measurement_variances = njit(cache=True)(python_estimator.measurement_variances)
 energy_speed = njit(cache=True)(python_estimator.energy_speed)
 
@@ -90,8 +92,8 @@ crossing_ahead = njit(cache=True)(_with_compiled_globals(python_estimator.crossi
 
 # Layout of the estimator's constants (float array).
 (E_NOISE_ANGLE, E_NOISE_RATE, E_NOISE_GROWTH, E_PROCESS, E_MARGIN, E_CERTAINTY) = range(6)
-(E_GAP_NS, E_GATE, E_FILTER, E_PREDICT, E_EXACT) = (6, 7, 8, 9, 10)
-ESTIMATOR_CONSTANTS = 11
+(E_GAP_NS, E_GATE, E_FILTER, E_PREDICT, E_EXACT, E_BIAS_GATE) = (6, 7, 8, 9, 10, 11)
+ESTIMATOR_CONSTANTS = 12
 
 
 def estimator_constants(settings) -> np.ndarray:
@@ -111,6 +113,7 @@ def estimator_constants(settings) -> np.ndarray:
             # The last-sample rule: PassageEstimator.exact.
             1.0 if not settings.passage or settings.noise_angle == settings.noise_rate == 0.0
             else 0.0,
+            settings.bias_gate,
         ]
     )
 
@@ -167,6 +170,7 @@ def run_passage_trials(
     judge_state = np.zeros(3, dtype=np.int64)
     exact = ec[E_EXACT] > 0.0
     predict = ec[E_PREDICT] > 0.0
+    bias_limit = ec[E_BIAS_GATE] * math.sqrt(BIAS_WINDOW)
     held_at = np.zeros(ic[I_MAX_TICKS])  # the feedback command the plant held at each tick
     for i in range(kick.shape[0]):
         theta = math.pi
@@ -185,6 +189,9 @@ def run_passage_trials(
         p11 = 0.0
         e_t = 0
         e_count = 0
+        bias_angle = 0.0  # PassageEstimator.bias: the window's innovation scores, their count
+        bias_rate = 0.0
+        bias_count = 0
         held = 0.0
         head = 0
         count = 0
@@ -257,17 +264,28 @@ def run_passage_trials(
                         e_theta % (2.0 * math.pi) - math.pi,
                         ec[E_NOISE_ANGLE], ec[E_NOISE_RATE], ec[E_NOISE_GROWTH],
                     )
+                    score_angle, score_rate = innovation_scores(
+                        e_theta, e_omega, p00, p11, z_theta, z_omega, r_theta, r_omega
+                    )
                     e_theta, e_omega, p00, p01, p11 = kalman_update(
                         e_theta, e_omega, p00, p01, p11, z_theta, z_omega, r_theta, r_omega,
                         ec[E_GATE],
                     )
                     fresh = p00 < 0.0
+                    if not fresh and bias_limit > 0.0:  # PassageEstimator._biased
+                        bias_angle += score_angle
+                        bias_rate += score_rate
+                        bias_count += 1
+                        if bias_count == BIAS_WINDOW:
+                            fresh = max(abs(bias_angle), abs(bias_rate)) > bias_limit
+                            bias_angle, bias_rate, bias_count = 0.0, 0.0, 0
                 if fresh:
                     r_theta, r_omega = measurement_variances(
                         z_theta - math.pi, ec[E_NOISE_ANGLE], ec[E_NOISE_RATE], ec[E_NOISE_GROWTH]
                     )
                     e_theta, e_omega, p00, p01, p11 = z_theta, z_omega, r_theta, 0.0, r_omega
                     e_count = 1
+                    bias_angle, bias_rate, bias_count = 0.0, 0.0, 0
                 else:
                     e_count += 1
                 e_t = z_t

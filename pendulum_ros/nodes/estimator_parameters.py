@@ -30,6 +30,7 @@ same :class:`~pendulum_ros.core.estimator.PassageEstimator` on the same samples:
 | ``estimator_certainty``    | rad/s     | 0 (off)       | [0, 10]                  |
 | ``estimator_reset_gap``    | s         | 10            | [0.001, 10]              |
 | ``estimator_gate``         |           | 50            | [1, 1e6]                 |
+| ``estimator_bias_gate``    | sigma     | 0 (off)       | [0, 100]                 |
 | ``feedback_filter``        |           | false         | true, false              |
 | ``feedback_predict``       |           | false         | true, false              |
 
@@ -55,6 +56,10 @@ DESCRIPTIONS = {  # name: (description, unit); ranges: core.estimator.SETTING_RA
     'certainty': ('fire once the boundary-speed sigma is at most this (0: off)', 'rad/s'),
     'reset_gap': ('a passage restarts after a gap between samples longer than', 's'),
     'gate': ('a passage restarts on a normalised innovation squared above', '1'),
+    'bias_gate': (
+        'a passage restarts when 50 innovation scores in a row sum beyond this (0: off)',
+        'sigma',
+    ),
 }
 
 
@@ -125,6 +130,8 @@ def describe_estimator(settings: EstimatorSettings) -> str:
     )
     if settings.certainty > 0.0:
         line += f'; fires on certainty {settings.certainty:g} rad/s'
+    if settings.bias_gate > 0.0:
+        line += f'; restarts on a bias of {settings.bias_gate:g} sigma'
     if settings.feedback_filter:
         line += '; feedback filtered'
     return line + carried

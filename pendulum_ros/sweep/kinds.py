@@ -78,6 +78,7 @@ ESTIMATOR = {
     'estimator': Field(choice(*ESTIMATORS), 'last_sample', 'state the controllers decide on'),
     'feedback_filter': Field(flag, False, 'with estimator passage: feedback on the estimate'),
     'feedback_predict': Field(flag, False, 'feedback on the sample carried to now (latency)'),
+    'bias_gate': Field(number(0.0, 100.0), 0.0, 'sigmas: restart a passage that leans one way'),
 }
 
 
