@@ -130,6 +130,7 @@ def test_lockstep_graph_equals_the_reference_with_the_feedback_carried_to_now(ro
     [
         ('feedforward', 'estimator:=kalman', "'estimator'"),
         ('feedback', 'estimator_margin:=20.0', 'estimator_margin'),
+        ('feedforward', 'estimator_bias_gate:=-1.0', 'estimator_bias_gate'),
         ('learner', 'estimator:=kalman', "'estimator'"),
         ('learner', 'estimator_noise_angle:=5.0', 'estimator_noise_angle'),
     ],
