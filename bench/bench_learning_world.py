@@ -26,7 +26,7 @@ the compiled kernel) on the same plant for the shipped offline table
 on the same kicks. Kicks 1.0-4.85 rad/s, so that every boundary speed lies in the
 learned range (<= 5 rad/s). Under sensor noise every controller (the learner's mirror,
 the session's, the instrument's) uses the passage estimator with filtered feedback, and
-the learner keeps wider margins (``NOISE_CONFIG``). Under sensor latency every
+the learner keeps wider margins (``LearnerConfig.for_noisy_sensor``). Under sensor latency every
 feedback acts on the sample carried to the tick it acts at (``feedback_predict``).
 Prints a line per session as it ends, then one row per plant; asserts nothing.
 """
@@ -72,18 +72,16 @@ PLANTS = {
     'latency 0.02': {'sensor_latency': 0.02},
 }
 #: Under sensor noise the controllers (and the learner's mirror) use the passage
-#: estimator believing the true sigmas, with filtered feedback; the offline table is
+#: estimator believing the true sigmas, with filtered feedback and the bias test (the
+#: trigger's filter is not told the learner's pump torque: without the test it went
+#: 244,000 samples on one passage and stopped firing, seed 3); the offline table is
 #: judged with the same controllers.
 NOISY = {'noise 0.01,0.1', 'noise 0.005,0.05'}
+BIAS_GATE = 5.0  # sigmas (EstimatorSettings.bias_gate)
 #: Under sensor latency every feedback (the session's, the learner's mirror, the
 #: instrument's for both tables) acts on the sample carried to the tick it acts at
 #: (``EstimatorSettings.feedback_predict``).
 LATE = {'latency 0.02'}
-#: Under noise the returns scatter: the fast edge lands further inside the window and the
-#: window keeps a wider margin (J); measured 98.0 % against 87.9 % with 0.4 J and 0.05 J.
-#: No floor search: the plant loses nothing, and noisy slow returns kept it probing
-#: (61 designed trials at 0.8-1.2 rad/s, seed 1).
-NOISE_CONFIG = {'descent_reserve': 0.6, 'energy_margin': 0.15, 'floor_search': False}
 SCENARIO = TrialScenario(kick_min=1.0, kick_max=4.85)  # boundary speeds <= 5 rad/s
 MAX_SIM_TIME = 3600.0  # s: a session still going after a simulated hour counts as stuck
 
@@ -100,6 +98,7 @@ def settings_for(plant: str) -> EstimatorSettings | None:
         noise_angle=world['sensor_noise_angle'],
         noise_rate=world['sensor_noise_rate'],
         feedback_filter=True,
+        bias_gate=BIAS_GATE,
     )
 
 
@@ -108,7 +107,7 @@ def config_for(plant: str, seed: int) -> LearnerConfig:
     if plant == 'nominal':
         return LearnerConfig(seed=seed)
     if plant in NOISY:
-        return LearnerConfig.for_true_plant(seed=seed, **NOISE_CONFIG)
+        return LearnerConfig.for_noisy_sensor(seed=seed)  # wider margins, no floor search
     return LearnerConfig.for_true_plant(seed=seed)
 
 

@@ -24,7 +24,8 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 usage() {
   cat <<USAGE
 Usage: scripts/learn.sh [--range V_MIN-V_MAX] [--strategy bisect|paper|MODULE:CLASS] [--seed N]
-                        [--name SESSION] [--no-cost] [--true-plant] [--world-seed N]
+                        [--name SESSION] [--no-cost] [--true-plant] [--noisy-sensor]
+                        [--world-seed N]
                         [uncertain world options] [estimator options] [--help]
 
 Learns feedforward protocols online from rest upright, in lockstep (sim time),
@@ -39,6 +40,8 @@ the range has a verified protocol.
   --name SESSION  folder runs/SESSION (default learn_<strategy>_s<seed>_<date-time>)
   --no-cost       skip the cost report (about 50 s for 0-5 rad/s)
   --true-plant    learn for a plant that is not the model (LearnerConfig.for_true_plant)
+  --noisy-sensor  --true-plant through a noisy sensor: wider margins, no floor search
+                  (LearnerConfig.for_noisy_sensor)
   --world-seed N  seed of the uncertain world's random streams (default: the file's)
 The uncertain world (off by default; the plant's, as in scripts/start.sh and
 pendulum-ros simulate): --sensor-noise RAD[,RAD_S] --noise-growth PER_RAD --latency S
@@ -57,7 +60,7 @@ Figure 5 from it: pendulum-ros plot runs/SESSION/recording --out fig5.png
 USAGE
 }
 
-range="0-5" strategy=bisect seed=1 name="" cost=1 true_plant=false
+range="0-5" strategy=bisect seed=1 name="" cost=1 true_plant=false noisy_sensor=false
 world=()  # option=value of the uncertain world, checked by world_settings (lib/world.sh)
 estimator=()  # option=value of the controllers' estimator, checked below
 need() { [ "$1" -ge 2 ] || { echo "learn: $2 needs a value (see --help)" >&2; exit 2; }; }
@@ -70,6 +73,7 @@ while [ "$#" -gt 0 ]; do
     --name) need "$#" "$1"; name="$2"; shift 2 ;;
     --no-cost) cost=0; shift ;;
     --true-plant) true_plant=true; shift ;;
+    --noisy-sensor) true_plant=true noisy_sensor=true; shift ;;
     --world-seed) need "$#" "$1"; world+=("seed=$2"); shift 2 ;;
     --sensor-noise|--noise-growth|--latency|--jitter|--dropout|--actuator-delay|--actuator-gain|--torque-noise|\
     --disturbance|--disturbance-time|--mass-ratio|--length-ratio|--gravity-ratio|--friction)
@@ -181,7 +185,7 @@ trap 'cleanup; exit 143' TERM
 trap cleanup EXIT
 
 echo "learn: $strategy over ${v_min}-${v_max} rad/s, seed $seed, lockstep; session $session (ROS_DOMAIN_ID=$ROS_DOMAIN_ID)"
-echo "learn: uncertainty: $world_story${world[*]:+; learner for the true plant: $true_plant}"
+echo "learn: uncertainty: $world_story${world[*]:+; learner for the true plant: $true_plant, noisy sensor: $noisy_sensor}"
 echo "learn: controllers: $estimator_story ($session/estimator.yaml)"
 quiet_jobs  # while the nodes run: a node that dies is said once, by dead_node
 sim=(--ros-args -p use_sim_time:=true)
@@ -195,6 +199,7 @@ pids+=($!); track feedback "$logs/feedback.log"
 pids+=($!); track feedforward "$logs/feedforward.log"
 "$bin/learner" "${sim[@]}" "${recorded[@]}" "${estimated[@]}" -p v_min:="$v_min" -p v_max:="$v_max" -p strategy:="$strategy" -p seed:="$seed" \
     -p state_file:="$session/learner_state.json" -p output_dir:="$session" -p true_plant:="$true_plant" \
+    -p noisy_sensor:="$noisy_sensor" \
     >"$logs/learner.log" 2>&1 &
 learner=$!; pids+=("$learner"); track learner "$logs/learner.log"
 "$bin/plant" --ros-args -p clock_mode:=lockstep -p "command_sources:=[feedback,feedforward,learner]" \

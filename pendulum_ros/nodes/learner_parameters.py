@@ -167,6 +167,16 @@ def declare_learner_parameters(node: Node) -> LearnerSettings:
         ),
     )
     declare(
+        'noisy_sensor',
+        False,
+        plain_descriptor(
+            ParameterType.PARAMETER_BOOL,
+            'learn for the true plant through a noisy sensor (LearnerConfig.for_noisy_sensor: '
+            'true_plant with wider margins, no floor search)',
+            read_only=True,
+        ),
+    )
+    declare(
         'exit_when_done',
         True,
         plain_descriptor(
@@ -192,7 +202,11 @@ def read_learner_parameters(node: Node, estimator: EstimatorSettings) -> Learner
     def value(name: str):
         return node.get_parameter(name).value
 
-    make = LearnerConfig.for_true_plant if value('true_plant') else LearnerConfig
+    make = LearnerConfig
+    if value('noisy_sensor'):
+        make = LearnerConfig.for_noisy_sensor
+    elif value('true_plant'):
+        make = LearnerConfig.for_true_plant
     config = make(
         v_min=value('v_min'),
         v_max=value('v_max'),

@@ -29,6 +29,12 @@ BIN_WIDTH = 0.4  # rad/s, the paper's
 #: upright, within ``settle_time`` s, without leaving view): what the plant shows.
 ACCEPTANCE_RULES = ('region', 'settle')
 BOOL_FIELDS = ('distrust_model', 'floor_search', 'correct_model')
+#: What :meth:`LearnerConfig.for_noisy_sensor` changes of ``for_true_plant``. Under sensor
+#: noise the returns scatter: the descent keeps the fast edge further inside (J) and the
+#: window a wider margin (J), measured 98.0 % against 87.9 % with 0.4 J and 0.05 J
+#: (bench/bench_learning_world.py, seed 1). No floor search: noisy slow returns kept it
+#: probing (61 designed trials at 0.8-1.2 rad/s, seed 1).
+NOISY_SENSOR = {'descent_reserve': 0.6, 'energy_margin': 0.15, 'floor_search': False}
 
 
 @dataclass(frozen=True)
@@ -136,6 +142,11 @@ class LearnerConfig:
             'correct_model': True,
         }
         return cls(**{**defaults, **changes})
+
+    @classmethod
+    def for_noisy_sensor(cls, **changes) -> 'LearnerConfig':
+        """Return :meth:`for_true_plant` with the margins of a noisy sensor (``NOISY_SENSOR``)."""
+        return cls.for_true_plant(**{**NOISY_SENSOR, **changes})
 
     def bins(self) -> list[tuple[float, float]]:
         """Return the bin edges over [v_min, v_max] (rad/s), the last one clipped at v_max."""
