@@ -35,7 +35,6 @@ import json
 import os
 from pathlib import Path
 import signal
-import sys
 import time
 
 from graph_harness import CATCHING_TABLE, Recorder, run_graph, start, stop, TEST_DIR
@@ -389,36 +388,21 @@ def test_under_sensor_noise_with_the_passage_estimator_the_graph_session_equals_
     reference = run_learning_session(
         PARAMS, config, max_sim_time=600.0, uncertainty=world, settings=settings
     )
-    # Known fault (docs/learning.md, "Not covered"): about one graph run in a few under a
-    # loaded CI machine leaves the in-process session at an early free trip; the cause is
-    # not found. So up to three runs, each judged in full; the first equal one passes.
-    differed = []
-    for attempt in range(3):
-        run_dir = tmp_path / f'run{attempt}'
-        run_dir.mkdir()
-        params_file = run_dir / 'estimator.yaml'
-        params_file.write_text(yaml.safe_dump({'/**': {'ros__parameters': estimator}}))
-        state = run_dir / 'learner.json'
-        processes = start_graph(
-            ros_env,
-            run_dir,
-            {**learner, 'state_file': str(state)},
-            world=NOISY_WORLD,
-            params_file=params_file,
-        )
-        result = finish_graph(processes, run_dir)
-        for node in ('feedback', 'feedforward', 'learner'):
-            assert 'estimator passage' in result['logs'][node], result['logs'][node][-2000:]
-        assert 'feedback filtered' in result['logs']['learner']
-        try:
-            assert_graph_session_is_the_in_process_one(result, state, run_dir, reference)
-            break
-        except AssertionError as error:
-            differed.append(str(error).splitlines()[0][:300])
-    else:
-        raise AssertionError(f'all three graph runs differ from in process: {differed}')
-    if differed:
-        print(f'graph runs that differed before one equalled: {differed}', file=sys.stderr)
+    params_file = tmp_path / 'estimator.yaml'
+    params_file.write_text(yaml.safe_dump({'/**': {'ros__parameters': estimator}}))
+    state = tmp_path / 'learner.json'
+    processes = start_graph(
+        ros_env,
+        tmp_path,
+        {**learner, 'state_file': str(state)},
+        world=NOISY_WORLD,
+        params_file=params_file,
+    )
+    result = finish_graph(processes, tmp_path)
+    for node in ('feedback', 'feedforward', 'learner'):
+        assert 'estimator passage' in result['logs'][node], result['logs'][node][-2000:]
+    assert 'feedback filtered' in result['logs']['learner']
+    assert_graph_session_is_the_in_process_one(result, state, tmp_path, reference)
 
 
 # Every sample 20 ms late; the in-process session learns 2.8-3.2 rad/s in 6 trials, 22 s (sim).

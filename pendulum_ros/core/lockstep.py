@@ -68,6 +68,12 @@ both know. Two things change, and the book is built with ``late_samples=True``:
   torque in force at t, so after the samples the plant waits, source by source,
   for the answer to every wake-up due by t (:meth:`CommandBook.wakeups_due_by`),
   which the source gives on the clock at t, until none is due.
+
+A node that acts on another source's decision (the feedback's passage filter models
+the feedforward burn in force) may not take it from another topic: DDS orders no two
+topics. It reads that source's answers, and before it acts on a sample it holds the
+answer to the previous sample whenever the plant waited for it, which the plant did
+before it published this sample (:mod:`.feedforward_view`, the same waiting rule).
 """
 
 from __future__ import annotations

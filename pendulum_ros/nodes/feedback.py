@@ -19,34 +19,50 @@ Subscribes ``/joint_states``; answers every sample on ``/pendulum/command/feedba
 (stamped with the sample's time, no wake-up: it only ever acts on a sample). With
 ``estimator:=passage`` and ``feedback_filter:=true`` it acts on the passage estimate
 (:class:`~pendulum_ros.core.estimator.PassageEstimator`) instead of the raw sample;
-the estimator's model holds the feedforward burns, which the node learns from the
-firing events on ``/pendulum/events`` (the firing decided on the last sample before a
-gap is the one in force across it). With ``feedback_predict:=true`` (either estimator)
-it acts on the sample carried from its stamp to the node's time (latency compensation:
-the model with the commands it held since and the burn in force).
+the estimator's model holds the feedforward burn in force since the previous sample,
+which the node learns from the feedforward node's answers on
+``/pendulum/command/feedforward`` (:mod:`pendulum_ros.core.feedforward_view`). In
+lockstep (``use_sim_time``) it acts on a sample only once it holds the answer to the
+previous sample that the plant waited for (the view's rule), so it models the burn the
+reference models. With ``feedback_predict:=true`` (either estimator) it acts on the
+sample carried from its stamp to the node's time (latency compensation: the model with
+the commands it held since and the burn in force).
 """
 
 from __future__ import annotations
 
-from diagnostic_msgs.msg import DiagnosticArray
+import time
+
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from trajectory_msgs.msg import JointTrajectory
 
 from .estimator_parameters import declare_estimator_parameters, describe_estimator
-from .events import read_firing_event
 from .lifecycle import run_node
-from .messages import make_command, SampleInput
+from .messages import make_command, read_answers_sample, read_await_policy, read_plan, SampleInput
 from .parameters import declare_physical_parameters, refuse_undeclared_parameters
-from .participant import finish_participant, ReadyAnnouncer, spin_with_sample_fast_path
-from .qos import COMMAND_QOS, EVENTS_QOS
-from .rclpy_adapter import take
+from .participant import (
+    declare_recorder_wait,
+    finish_participant,
+    ReadyAnnouncer,
+    spin_with_sample_fast_path,
+)
+from .qos import COMMAND_QOS
+from .rclpy_adapter import SubscriptionWaitSet, take
 from .timers import node_now_ns
 from ..core.estimator import PassageEstimator
 from ..core.feedback import FeedbackController
+from ..core.feedforward_view import FeedforwardView
 from ..core.sensing import Measurement
-from ..core.topics import command_topic, EVENTS_TOPIC, JOINT_STATES_TOPIC
+from ..core.topics import command_topic, JOINT_STATES_TOPIC
 
 SOURCE = 'feedback'
+FEEDFORWARD = 'feedforward'
+# s (wall): an owed feedforward answer not here by then marks the trigger silent (a
+# dead node); the plant's default stale timeout is the same.
+FEEDFORWARD_WAIT_S = 2.0
+MATCH_POLL_PERIOD = 0.02  # s (wall) between looks for the feedforward's command writer
+MATCH_WAIT_S = 5.0  # s (wall): no feedforward writer by then: a graph without one
 
 
 class FeedbackNode(Node):
@@ -58,19 +74,31 @@ class FeedbackNode(Node):
         self.controller = FeedbackController(self.params)
         self.settings = declare_estimator_parameters(self)
         self.estimator = None
-        self.firing = None  # (decision sample ns, Firing): the last firing event heard
-        if (self.settings.passage and self.settings.feedback_filter) or (
-            self.settings.feedback_predict
-        ):
-            self.estimator = PassageEstimator(self.params, self.settings)
-            self.events = self.create_subscription(
-                DiagnosticArray, EVENTS_TOPIC, self.on_event, EVENTS_QOS
-            )
+        self.view = FeedforwardView(self.params)
+        self.previous = None  # (Measurement, tick ns it came at): the last sample acted on
+        self.lockstep = bool(self.get_parameter('use_sim_time').value)
         self.command_publisher = self.create_publisher(
             JointTrajectory, command_topic(SOURCE), COMMAND_QOS
         )
         self.samples = SampleInput(self, self.on_sample, with_delivery=True)
-        self.ready = ReadyAnnouncer(self, self.command_publisher)
+        self.ready = None
+        declare_recorder_wait(self)  # read by the ready announcer, which may start later
+        if (self.settings.passage and self.settings.feedback_filter) or (
+            self.settings.feedback_predict
+        ):
+            self.estimator = PassageEstimator(self.params, self.settings)
+            self.answers = self.create_subscription(
+                JointTrajectory, command_topic(FEEDFORWARD), self.on_answer, COMMAND_QOS
+            )
+            self.answer_wait = SubscriptionWaitSet(self.context, [self.answers])
+        if self.estimator is not None and self.lockstep:
+            # Ready only once the trigger's answers can reach us: the first one owed counts.
+            self.match_deadline = time.monotonic() + MATCH_WAIT_S
+            self.match_timer = self.create_timer(
+                MATCH_POLL_PERIOD, self.poll_match, clock=Clock(clock_type=ClockType.STEADY_TIME)
+            )
+        else:
+            self.ready = ReadyAnnouncer(self, self.command_publisher)
         refuse_undeclared_parameters(self)
         params = self.params
         self.get_logger().info(
@@ -79,41 +107,71 @@ class FeedbackNode(Node):
             f'; {describe_estimator(self.settings)}'
         )
 
-    def on_event(self, array: DiagnosticArray) -> None:
-        """Remember the latest firing (the estimator's model holds its burn)."""
-        fired = read_firing_event(array)
-        if fired is not None:
-            self.firing = fired
+    def poll_match(self) -> None:
+        """Start the ready announcer once the feedforward's writer is matched (or never is)."""
+        matched = self.answers.get_publisher_count() >= 1
+        if matched or time.monotonic() >= self.match_deadline:
+            self.destroy_timer(self.match_timer)
+            if not matched:  # not waited for until it speaks (core.feedforward_view)
+                self.view.silent = True
+                self.get_logger().warning(
+                    f'no writer of {command_topic(FEEDFORWARD)} within {MATCH_WAIT_S:g} s: '
+                    'the filter models no burn until the feedforward node answers'
+                )
+            self.ready = ReadyAnnouncer(self, self.command_publisher)
+
+    def on_answer(self, message: JointTrajectory) -> None:
+        """Take one answer of the feedforward node (its plan; the view keeps it)."""
+        plan = read_plan(message)
+        if plan is not None:
+            self.view.receive(plan, read_answers_sample(message), read_await_policy(message))
+
+    def take_answers(self) -> None:
+        """Take every feedforward answer queued (the fast path does not serve them)."""
+        while (message := take(self.answers)) is not None:
+            self.on_answer(message)
 
     def burn_in_force(self):
-        """Return the firing in force since the estimator's last sample, or None."""
-        last = self.estimator.estimate
-        if self.firing is None or last is None:
+        """
+        Return the feedforward burn in force since the previous sample (None: none).
+
+        Lockstep: first wait for the answer to it the plant waited for (the view's rule).
+        """
+        self.take_answers()
+        if self.previous is None:
             return None
-        sample_ns, firing = self.firing
-        kept = self.settings.certainty > 0.0 and firing.burn_end_ns > last.t_ns
-        return firing if sample_ns == last.t_ns or (kept and sample_ns <= last.t_ns) else None
+        previous, delivered_ns = self.previous
+        if self.lockstep:
+            start = time.monotonic()
+            while not self.view.knows(previous, delivered_ns):
+                left = FEEDFORWARD_WAIT_S - (time.monotonic() - start)
+                if left <= 0.0:
+                    self.view.silent = True
+                    self.get_logger().error(
+                        f'no feedforward answer to the sample at {previous.t_ns} ns within '
+                        f'{FEEDFORWARD_WAIT_S:g} s (wall): going on without it'
+                    )
+                    break
+                self.answer_wait.wait(int(left * 1e9) + 1)
+                self.take_answers()
+        return self.view.burn_since(previous)
 
     def on_sample(self, sample: Measurement, delivered_ns: int | None) -> None:
         """Answer the sample with the feedback torque (zero outside the region)."""
         theta, omega = sample.theta, sample.omega
         if self.estimator is not None:
-            # The firing events first: on the samples' fast path the executor serves them
-            # only now and then (behind /clock), and a return into view must meet its burn
-            # (in lockstep the event went out before the answer the plant waited for).
-            while (event := take(self.events)) is not None:
-                self.on_event(event)
             # Lockstep: the clock lags the tick; a late sample says the tick it came at.
             arrived_ns = sample.t_ns if delivered_ns is None else delivered_ns
             now_ns = max(node_now_ns(self), arrived_ns)
             self.estimator.update(sample, self.burn_in_force(), now_ns)
+            self.previous = (sample, arrived_ns)
             theta, omega = self.estimator.feedback_state(sample)
         torque = self.controller.command(theta, omega)
         self.command_publisher.publish(make_command(sample.t_ns, torque))
 
     def needs_executor(self) -> bool:
         """Return True until the node reported ready (the fast path serves samples after)."""
-        return not self.ready.done
+        return self.ready is None or not self.ready.done
 
 
 def spin_feedback(node: FeedbackNode) -> None:

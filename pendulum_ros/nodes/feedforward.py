@@ -50,6 +50,7 @@ from .qos import COMMAND_QOS, EVENTS_QOS, TABLE_QOS
 from .timers import DeadlineTimers, node_now_ns
 from ..core.controller import FeedforwardTrigger
 from ..core.errors import TableError
+from ..core.feedforward_view import plan_of
 from ..core.lockstep import near_edge_answer_owed
 from ..core.protocols import load_table, ProtocolTable, table_from_dict
 from ..core.sensing import Measurement
@@ -182,22 +183,23 @@ class FeedforwardNode(Node):
         if not self.near_edge_only or near_edge_answer_owed(
             sample.theta, sample.omega, sample_ns, self.params, holds, self.last_answer_held
         ):
-            self.answer(sample_ns)
+            self.answer(sample_ns, answers_sample=True)
 
-    def answer(self, t_ns: int) -> None:
-        """Publish the torque in force at ``t_ns`` and the next switch the node knows of."""
-        next_switch = self.trigger.next_switch_ns(t_ns)
-        next_effort = self.trigger.torque_at(next_switch) if next_switch is not None else 0.0
-        self.last_answer_held = self.trigger.holds_action_at(t_ns)
+    def answer(self, t_ns: int, answers_sample: bool = False) -> None:
+        """Publish the torque in force at ``t_ns`` and the switches to come (the whole plan)."""
+        plan = plan_of(self.trigger, t_ns)
+        switches = plan.switches
+        self.last_answer_held = plan.holds_at(t_ns)
         # Near-edge only: the trigger fires only on a sample whose next step leaves the
         # window, and otherwise answers 0 N m / no wake-up unless a firing is held.
         self.command_publisher.publish(
             make_command(
                 t_ns,
-                self.trigger.torque_at(t_ns),
-                next_switch,
-                next_effort,
+                plan.torque,
+                *(switches[0] if switches else (None, 0.0)),
                 near_edge_only=self.near_edge_only,
+                then=switches[1] if len(switches) > 1 else None,
+                answers_sample=answers_sample,
             )
         )
 

@@ -24,19 +24,24 @@ is a ``trajectory_msgs/JointTrajectory``, the standard "effort plan" type:
 * ``points[1]`` (only if the controller knows it will act without a sample):
   time_from_start = its next switch time minus the stamp, ``effort = [u_next]``.
 
+* ``points[2]`` (feedforward only, after ``points[1]``): the switch after that, the
+  same way. With it an answer carries the trigger's whole plan (a firing switches at
+  most twice), which the feedback node's filter models (``core.feedforward_view``).
+
 The second point is the conservative lookahead of the lockstep protocol; it
 travels in the same message as the command it qualifies, so no ordering across
 topics is ever assumed (DDS gives none).
 
-* ``header.frame_id`` (optional): the source's waiting rule in lockstep.
-  Empty (the default): the plant waits for the answer to every sample.
-  :data:`AWAIT_NEAR_EDGE`: "my answer to a sample can differ from (0 N m, no
-  wake-up) only on a sample from which the pendulum may leave the window within
-  one step, or while I hold a non-zero command or a wake-up"; the plant then waits
-  for it only on such samples and on sync samples (every ``SYNC_EVERY``-th tick;
-  ``core.lockstep.CommandBook.awaited_on_sample``). The source must still process
-  every sample, in order, and answer at least those
-  (``core.lockstep.near_edge_answer_owed``); it may leave out the others.
+* ``header.frame_id`` (optional): space-separated tags.
+  :data:`AWAIT_NEAR_EDGE`, the source's waiting rule in lockstep: "my answer to a
+  sample can differ from (0 N m, no wake-up) only on a sample from which the
+  pendulum may leave the window within one step, or while I hold a non-zero command
+  or a wake-up"; the plant then waits for it only on such samples and on sync samples
+  (every ``SYNC_EVERY``-th tick; ``core.lockstep.CommandBook.awaited_on_sample``).
+  The source must still process every sample, in order, and answer at least those
+  (``core.lockstep.near_edge_answer_owed``); it may leave out the others. Without it
+  the plant waits for the answer to every sample.
+  :data:`ANSWERS_SAMPLE`: the answer is to the sample of its stamp (not to a wake-up).
 
 The sample (``/joint_states``, ``sensor_msgs/JointState``): ``header.stamp`` is the
 instant it describes. A lockstep plant delivering it later (sensor latency, jitter)
@@ -58,12 +63,15 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from .qos import SENSOR_QOS
+from ..core.feedforward_view import FeedforwardPlan
 from ..core.sensing import Measurement
 from ..core.topics import JOINT_NAME, JOINT_STATES_TOPIC
 
 NS_PER_S = 1_000_000_000
 # header.frame_id of an answer that declares the near-edge waiting rule (module docstring).
 AWAIT_NEAR_EDGE = 'pendulum_ros/await:near_edge'
+# header.frame_id tag of an answer to the sample of its stamp (module docstring).
+ANSWERS_SAMPLE = 'pendulum_ros/answer:sample'
 # header.frame_id of a sample delivered after its stamp in lockstep, before the tick (ns).
 DELIVERED_PREFIX = 'pendulum_ros/delivered:'
 
@@ -81,6 +89,11 @@ def time_to_ns(stamp: Time) -> int:
 def ns_to_duration(d_ns: int) -> Duration:
     """Return the ``builtin_interfaces/Duration`` of ``d_ns`` (ns)."""
     return Duration(sec=d_ns // NS_PER_S, nanosec=d_ns % NS_PER_S)
+
+
+def duration_ns(offset: Duration) -> int:
+    """Return a ``builtin_interfaces/Duration`` in ns."""
+    return offset.sec * NS_PER_S + offset.nanosec
 
 
 def read_sample(message: JointState) -> Measurement | None:
@@ -161,19 +174,24 @@ def make_command(
     next_effort: float = 0.0,
     *,
     near_edge_only: bool = False,
+    then: tuple[int, float] | None = None,
+    answers_sample: bool = False,
 ) -> JointTrajectory:
-    """Return a controller's answer (see the module docstring)."""
+    """Return a controller's answer; ``then``: (ns, N m) points[2] (module docstring)."""
     message = JointTrajectory()
     message.header.stamp = ns_to_time(stamp_ns)
-    if near_edge_only:
-        message.header.frame_id = AWAIT_NEAR_EDGE
+    tags = (AWAIT_NEAR_EDGE, near_edge_only), (ANSWERS_SAMPLE, answers_sample)
+    message.header.frame_id = ' '.join(tag for tag, said in tags if said)
     message.joint_names = [JOINT_NAME]
     message.points.append(JointTrajectoryPoint(effort=[float(effort)]))  # N m
-    if next_switch_ns is not None:
+    switches = [] if next_switch_ns is None else [(next_switch_ns, next_effort)]
+    if switches and then is not None:
+        switches.append(then)
+    for switch_ns, value in switches:
         message.points.append(
             JointTrajectoryPoint(
-                effort=[float(next_effort)],  # N m
-                time_from_start=ns_to_duration(next_switch_ns - stamp_ns),
+                effort=[float(value)],  # N m
+                time_from_start=ns_to_duration(switch_ns - stamp_ns),
             )
         )
     return message
@@ -185,27 +203,45 @@ def read_command(message: JointTrajectory) -> tuple[int, float, int | None]:
 
     Raises ValueError if it is malformed or its effort is not finite.
     """
-    if len(message.points) not in (1, 2) or len(message.points[0].effort) != 1:
-        raise ValueError('expected 1 or 2 points with one effort each')
+    if len(message.points) not in (1, 2, 3) or len(message.points[0].effort) != 1:
+        raise ValueError('expected 1 or 2 points (3 with the switch after) of one effort each')
     effort = float(message.points[0].effort[0])
     if not math.isfinite(effort):
         raise ValueError(f'non-finite effort {effort!r}')
     stamp_ns = time_to_ns(message.header.stamp)
     next_ns = None
-    if len(message.points) == 2:
-        offset = message.points[1].time_from_start
-        next_ns = stamp_ns + offset.sec * NS_PER_S + offset.nanosec
+    if len(message.points) >= 2:
+        next_ns = stamp_ns + duration_ns(message.points[1].time_from_start)
     return stamp_ns, effort, next_ns
 
 
 def read_next_effort(message: JointTrajectory) -> float | None:
     """Return the effort announced for the next switch (points[1]); None if none or not finite."""
-    if len(message.points) != 2 or len(message.points[1].effort) != 1:
+    if len(message.points) < 2 or len(message.points[1].effort) != 1:
         return None
     effort = float(message.points[1].effort[0])
     return effort if math.isfinite(effort) else None
 
 
+def read_plan(message: JointTrajectory) -> FeedforwardPlan | None:
+    """Return the whole plan an answer carries (every point), None if malformed."""
+    try:
+        stamp_ns, effort, _ = read_command(message)
+    except ValueError:
+        return None
+    switches = []
+    for point in message.points[1:]:
+        if len(point.effort) != 1 or not math.isfinite(point.effort[0]):
+            return None
+        switches.append((stamp_ns + duration_ns(point.time_from_start), float(point.effort[0])))
+    return FeedforwardPlan(stamp_ns, effort, tuple(switches))
+
+
 def read_await_policy(message: JointTrajectory) -> bool:
     """Return True if the answer declares its source awaited only near the window edge."""
-    return message.header.frame_id == AWAIT_NEAR_EDGE
+    return AWAIT_NEAR_EDGE in message.header.frame_id.split()
+
+
+def read_answers_sample(message: JointTrajectory) -> bool:
+    """Return True if the answer is to the sample of its stamp (not to a wake-up)."""
+    return ANSWERS_SAMPLE in message.header.frame_id.split()
