@@ -243,6 +243,20 @@ if [ -n "$recorder" ]; then  # it takes what DDS still holds, then writes summar
   if [ "$status" -eq 0 ] && [ ! -f "$run_dir/metadata.yaml" ]; then
     echo "start: the recording is incomplete (the recorder ended during the run): exit 3" >&2
     status=3
+  elif [ "$status" -eq 0 ]; then  # a finished file can still lack messages: count them
+    published="$(grep -m 1 '^PLANT_SUMMARY' "$logs/plant.log" | sed 's/^PLANT_SUMMARY //')"
+    checked=0
+    "$bin/pendulum-ros" inspect "$run_dir" --plant-summary "$published" \
+        >"$logs/inspect.txt" 2>"$logs/inspect.err" || checked=$?
+    if [ "$checked" -eq 3 ]; then
+      echo "start: the recording is incomplete: $(sed 's/^pendulum-ros inspect: error: //' "$logs/inspect.err"): exit 3" >&2
+      status=3
+    elif [ "$checked" -ne 0 ]; then
+      echo "start: could not count the recording's messages: $(head -n 1 "$logs/inspect.err"): exit 3" >&2
+      status=3
+    else
+      echo "start: the recording holds every ground-truth message and sample the plant published"
+    fi
   fi
 fi
 exit "$status"

@@ -324,7 +324,11 @@ def test_start_script_records_by_default_and_not_with_no_record(ros_env, tmp_pat
     assert run.mcap.recovery.complete
     assert len(run.truth_ns) == plant['ticks'] == 2000 and len(run.sample_ns) == plant['samples']
     assert len(run.recorded_firings()) == 1 and len(run.kicks) == 1
-    assert done.stdout.rstrip().splitlines()[-1].startswith('  pendulum-ros plot ')
+    # ... and start.sh counted them against the plant's summary itself
+    assert 'start: the recording holds every ground-truth message and sample the plant' in (
+        done.stdout
+    )
+    assert done.stdout.rstrip().splitlines()[-2].startswith('  pendulum-ros plot ')
     again = subprocess.run(
         start_sh + ['--name', 'whole'], env=env, capture_output=True, text=True, timeout=60
     )

@@ -108,3 +108,33 @@ def test_sigkill_before_the_first_chunk_leaves_header_schemas_and_channels(tmp_p
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
     assert 'truncated (no footer: the writer did not finish): recovered 0 messages' in err
+
+
+def test_inspect_checks_a_recording_against_what_the_plant_published(tmp_path, capsys):
+    # 500 ground-truth messages and 200 samples recorded; the plant's summary says what
+    # it published. Fewer recorded than published: one line naming both counts, exit 3.
+    run = RunWriter(tmp_path / 'run', ChunkPolicy(max_bytes=16 * 1024))
+    run.add_topic('/joint_states', 'sensor_msgs/msg/JointState')
+    run.add_topic('/pendulum/ground_truth', 'sensor_msgs/msg/JointState')
+    for k in range(500):
+        t = 1_000_000_000 + k * 1_000_000
+        run.write('/pendulum/ground_truth', joint_state_bytes(k), t, t)
+        if k < 200:
+            run.write('/joint_states', joint_state_bytes(k), t, t)
+    run.close()
+
+    def inspect(summary: str) -> tuple[int, list[str]]:
+        status = main(['inspect', str(tmp_path / 'run'), '--plant-summary', summary])
+        return status, capsys.readouterr().err.strip().splitlines()
+
+    assert inspect('{"ticks": 500, "samples": 200, "kicks": []}') == (0, [])
+    status, err = inspect('{"ticks": 800, "samples": 200}')
+    assert status == 3 and len(err) == 1
+    assert "holds 500 of the plant's 800 ground-truth messages (the recorder" in err[0]
+    status, err = inspect('{"ticks": 800, "samples": 250}')
+    assert status == 3 and len(err) == 1
+    assert "800 ground-truth messages and 200 of the plant's 250 samples" in err[0]
+    for bad, named in (('{"ticks": -1, "samples": 2}', "'ticks'"), ('[1]', "'ticks'"),
+                       ('{"ticks": 5}', "'samples'"), ('ticks', 'not JSON')):  # fmt: skip
+        status, err = inspect(bad)
+        assert status == 2 and len(err) == 1 and named in err[0], (bad, err)

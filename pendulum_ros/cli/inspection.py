@@ -23,17 +23,29 @@ settings the plant announced on ``/pendulum/world`` ('off' when nothing was on
 or the run has no world topic: the model's world). A truncated file is read
 up to its last finished chunk and says how much was recovered; an empty or
 corrupt one is one line on stderr and exit status 2.
+
+``--plant-summary JSON`` (the plant's ``PLANT_SUMMARY`` object, as ``start.sh``
+prints it) checks the recording against what the plant published: ``ticks``
+ground-truth messages (if the run records that topic) and ``samples`` on
+``/joint_states``. A recording that holds fewer (a recorder that fell behind or
+lost the plant mid-run, yet finished its file) is one line on stderr and exit
+status 3.
 """
 
 from __future__ import annotations
 
 import argparse
 from collections import Counter
+import json
 from pathlib import Path
+import sys
 
 from .common import add_params_argument, add_subcommand, add_table_argument, json_text
-from .common import params_from_arguments, shown, truncation_status
+from .common import params_from_arguments, shown, truncation_status, UsageError
 from ..core.protocols import load_table
+from ..core.topics import GROUND_TRUTH_TOPIC, JOINT_STATES_TOPIC
+
+SHORT_STATUS = 3  # the recording holds less than the plant published
 
 
 def register(subparsers) -> None:
@@ -46,6 +58,12 @@ def register(subparsers) -> None:
         'else config/protocols.yaml)',
     )
     parser.add_argument('--json', action='store_true', help='JSON on stdout instead of text')
+    parser.add_argument(
+        '--plant-summary',
+        metavar='JSON',
+        help="the plant's PLANT_SUMMARY object: exit 3 if the recording holds fewer "
+        'ground-truth messages or samples than it published',
+    )
     parser.set_defaults(run=run)
 
 
@@ -54,10 +72,52 @@ def run(args: argparse.Namespace) -> int:
     params = params_from_arguments(args)
     if args.table:  # judged before the run is read, whether or not it is needed
         load_table(args.table)
+    plant = plant_counts(args.plant_summary) if args.plant_summary is not None else None
     info = inspect_run(args.path, params, args.table)
     mcap = info.pop('_mcap')
+    lacks = shortfall(info, plant) if plant is not None else []
+    if plant is not None:
+        info['plant_published'] = plant
     print(json_text(info) if args.json else format_text(info), flush=True)
-    return truncation_status(mcap, 'pendulum-ros inspect')
+    status = truncation_status(mcap, 'pendulum-ros inspect')
+    if status == 0 and lacks:
+        print(
+            f'pendulum-ros inspect: error: {mcap.path} holds {" and ".join(lacks)} (the recorder '
+            'fell behind or lost the plant during the run)',
+            file=sys.stderr,
+        )
+        return SHORT_STATUS
+    return status
+
+
+def plant_counts(text: str) -> dict[str, int]:
+    """Return the ``ticks`` and ``samples`` of a plant summary (JSON); UsageError if bad."""
+    try:
+        summary = json.loads(text)
+    except json.JSONDecodeError as error:
+        raise UsageError(f'--plant-summary is not JSON: {error}') from None
+    counts = {}
+    for key in ('ticks', 'samples'):
+        value = summary.get(key) if isinstance(summary, dict) else None
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise UsageError(
+                f"--plant-summary needs '{key}', a whole number >= 0, got {value!r}"
+            )
+        counts[key] = value
+    return counts
+
+
+def shortfall(info: dict, plant: dict[str, int]) -> list[str]:
+    """Return what the recording lacks of what the plant published, one phrase each."""
+    counts = {t['topic']: t['messages'] for t in info['topics']}
+    lacks = []
+    for topic, key, name in (
+        (GROUND_TRUTH_TOPIC, 'ticks', 'ground-truth messages'),
+        (JOINT_STATES_TOPIC, 'samples', 'samples'),
+    ):
+        if topic in counts and counts[topic] < plant[key]:
+            lacks.append(f"{counts[topic]} of the plant's {plant[key]} {name}")
+    return lacks
 
 
 def inspect_run(path: Path, params, table_path: Path | None) -> dict:
