@@ -20,7 +20,9 @@ firing it publishes an event and creates two timers on ROS time, one for the
 burn's start and one for its end, each with period = deadline - clock.now(), so
 the deadline is exact whatever the lag of the node's clock (in lockstep the clock
 may still be a tick behind the sample). A timer callback answers with the
-trigger's torque at its time and the next switch. The table comes from
+trigger's torque at its time and its switches to come (every answer carries the whole
+plan; an answer to a sample is tagged as one: the feedback node's filter learns the burn
+from them, ``core.feedforward_view``). The table comes from
 ``table_file`` (parameter, re-settable) and from ``/pendulum/protocol_table``
 (std_msgs/String, YAML); a bad table is refused with a logged reason, the old kept.
 With ``estimator:=passage`` (``nodes/estimator_parameters.py``) the trigger decides on
