@@ -21,7 +21,10 @@ The feedforward burn as the feedback learns it from the trigger's answers (core.
 * the lockstep rule: the answer to the previous sample is awaited whenever the plant
   awaited it, a wake-up's answer stamped alike does not stand in for it, and an answer to
   the next sample that came first does not replace it;
-* the answer travels in the command message, read back whole.
+* the answer travels in the command message, read back whole;
+* over a whole noisy learning session (the graph test's), a follower estimator fed only
+  the trigger's answers by these rules gives the feedback the reference's state at
+  every sample.
 """
 
 import math
@@ -29,10 +32,13 @@ import math
 from pendulum_ros.core.controller import FeedforwardTrigger, Firing
 from pendulum_ros.core.estimator import EstimatorSettings, PassageEstimator
 from pendulum_ros.core.feedforward_view import FeedforwardPlan, FeedforwardView, plan_of
+from pendulum_ros.core.learning import LearnerConfig
+from pendulum_ros.core.learning import session
 from pendulum_ros.core.lockstep import SYNC_EVERY
 from pendulum_ros.core.params import PendulumParams
 from pendulum_ros.core.protocols import ProtocolTable
 from pendulum_ros.core.sensing import Measurement
+from pendulum_ros.core.uncertainty import Uncertainty
 from pendulum_ros.nodes.messages import (
     make_command,
     read_answers_sample,
@@ -152,3 +158,49 @@ def test_the_whole_plan_travels_in_the_command_message():
     both = make_command(0, 0.0, near_edge_only=True, answers_sample=True)
     assert read_await_policy(both) and read_answers_sample(both)
     assert not read_answers_sample(make_command(0, 0.0, near_edge_only=True))
+
+
+class FollowedTrigger(FeedforwardTrigger):
+    """The session's trigger, with a follower estimator fed only its answers to samples."""
+
+    def __init__(self, params, table, settings=None, region=None):
+        super().__init__(params, table, settings, region)
+        self.view = FeedforwardView(params)
+        self.follower = PassageEstimator(params, self.settings, region)
+        self.previous = None
+        self.samples = self.carried_burns = 0
+
+    def on_sample(self, measurement, now_ns=None):
+        outcome = super().on_sample(measurement, now_ns)
+        burn = self.view.burn_since(self.previous)
+        self.follower.update(measurement, burn, now_ns)
+        assert self.follower.feedback_state(measurement) == self.estimator.feedback_state(
+            measurement
+        ), measurement
+        if burn is not None and burn.burn_start_ns < measurement.t_ns:
+            self.carried_burns += 1  # a burn was in force across the gap
+        self.samples += 1
+        self.view.receive(plan_of(self, measurement.t_ns), True, False)
+        self.previous = measurement
+        return outcome
+
+
+def test_over_a_noisy_learning_session_the_follower_gives_the_feedback_the_reference_state(
+    monkeypatch,
+):
+    world = Uncertainty(seed=1, sensor_noise_angle=0.01, sensor_noise_rate=0.1)
+    settings = EstimatorSettings.believing(world, estimator='passage', feedback_filter=True)
+    made = []
+
+    def followed(*args, **kwargs):
+        made.append(FollowedTrigger(*args, **kwargs))
+        return made[-1]
+
+    monkeypatch.setattr(session, 'FeedforwardTrigger', followed)
+    config = LearnerConfig.for_true_plant(v_min=2.4, v_max=2.8, seed=1)
+    result = session.run_learning_session(
+        PARAMS, config, max_sim_time=600.0, uncertainty=world, settings=settings
+    )
+    assert result.learner.summary()['complete']
+    (trigger,) = made
+    assert trigger.samples > 5000 and trigger.carried_burns > 0
