@@ -373,18 +373,23 @@ def test_under_sensor_noise_with_the_passage_estimator_the_graph_session_equals_
     Learn on a noisy sensor: every controller on the passage estimator, as in process.
 
     One ``/**`` parameters file sets the estimator of feedback, feedforward and learner
-    (its mirror of the trigger); the learner is for the true plant.
+    (its mirror of the trigger), with the bias test, as the benchmark's noisy sessions; the
+    learner is for a noisy sensor (``noisy_sensor``: its margins differ from
+    ``true_plant``'s, so an equal session shows the node took it).
     """
     world = Uncertainty(**NOISY_WORLD)
-    settings = EstimatorSettings.believing(world, estimator='passage', feedback_filter=True)
+    settings = EstimatorSettings.believing(
+        world, estimator='passage', feedback_filter=True, bias_gate=5.0
+    )
     estimator = {
         'estimator': 'passage',
         'estimator_noise_angle': settings.noise_angle,
         'estimator_noise_rate': settings.noise_rate,
+        'estimator_bias_gate': 5.0,
         'feedback_filter': True,
     }
-    learner = {'v_min': 2.4, 'v_max': 2.8, 'seed': 1, 'true_plant': True}
-    config = LearnerConfig.for_true_plant(v_min=2.4, v_max=2.8, seed=1)
+    learner = {'v_min': 2.4, 'v_max': 2.8, 'seed': 1, 'noisy_sensor': True}
+    config = LearnerConfig.for_noisy_sensor(v_min=2.4, v_max=2.8, seed=1)
     reference = run_learning_session(
         PARAMS, config, max_sim_time=600.0, uncertainty=world, settings=settings
     )
@@ -401,6 +406,7 @@ def test_under_sensor_noise_with_the_passage_estimator_the_graph_session_equals_
     result = finish_graph(processes, tmp_path)
     for node in ('feedback', 'feedforward', 'learner'):
         assert 'estimator passage' in result['logs'][node], result['logs'][node][-2000:]
+        assert 'restarts on a bias of 5 sigma' in result['logs'][node]
     assert 'feedback filtered' in result['logs']['learner']
     assert_graph_session_is_the_in_process_one(result, state, tmp_path, reference)
 
