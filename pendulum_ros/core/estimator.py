@@ -326,6 +326,16 @@ class PassageEstimator:
             history.hold(now_ns, self.held_torque)
         return self.estimate
 
+    def hold(self, torque: float) -> None:
+        """
+        Hold ``torque`` (N m) from the last sample to the next, instead of the feedback's.
+
+        For a caller told what the plant really holds (the learner's trial meter: the
+        feedback and the learner's pump, saturated); the burn of the firing in force is
+        still added on top. Not with ``feedback_predict`` (whose history is the feedback's).
+        """
+        self.held_torque = torque
+
     def _biased(self, scores: tuple[float, float]) -> bool:
         """Add a sample's innovation scores; tell whether a full window leans too far."""
         angle, rate, count = self.bias

@@ -90,9 +90,7 @@ class TrialMeter:
 
     def hold(self, feedback_command: float, learner_command: float) -> None:
         """Tell the filter the torque held from this sample on: the commands' saturated sum."""
-        self.estimator.held_torque = applied_torque(
-            (feedback_command, learner_command), self.params
-        )
+        self.estimator.hold(applied_torque((feedback_command, learner_command), self.params))
 
 
 def floor_rule(meter: TrialMeter | None, config: LearnerConfig) -> tuple[float, int]:
