@@ -193,7 +193,9 @@ recorded=(-p wait_for_recorders:=1)  # controllers report ready once the recorde
 estimated=(--params-file "$session/estimator.yaml")  # the same estimator for all three
 "$bin/recorder" "${sim[@]}" -p output:="$session/recording" >"$logs/recorder.log" 2>&1 &
 recorder=$!; pids+=("$recorder"); track recorder "$logs/recorder.log"
-"$bin/feedback" "${sim[@]}" "${recorded[@]}" "${estimated[@]}" >"$logs/feedback.log" 2>&1 &
+# The feedback gives a dead feedforward up when the plant does (its stale_timeout, below).
+"$bin/feedback" "${sim[@]}" "${recorded[@]}" "${estimated[@]}" -p feedforward_timeout:=30.0 \
+    >"$logs/feedback.log" 2>&1 &
 pids+=($!); track feedback "$logs/feedback.log"
 "$bin/feedforward" "${sim[@]}" "${recorded[@]}" "${estimated[@]}" >"$logs/feedforward.log" 2>&1 &
 pids+=($!); track feedforward "$logs/feedforward.log"

@@ -202,11 +202,13 @@ def run_graph(
     during=None,
     timeout: float = 120.0,
     controller_extra=None,
+    feedback_extra=None,
 ) -> Run:
     """
     One graph run: feedback + feedforward + plant (+ the in-process recorder).
 
-    ``controller_extra``: parameters given to both controllers (e.g. the estimator's).
+    ``controller_extra``: parameters given to both controllers (e.g. the estimator's);
+    ``feedback_extra``: to the feedback node alone.
     """
     log_dir.mkdir(parents=True, exist_ok=True)
     sim = mode == 'lockstep'
@@ -221,6 +223,7 @@ def run_graph(
             use_sim_time=sim,
             wait_for_recorders=1,
             **(controller_extra or {}),
+            **(feedback_extra or {}),
         ),
         'feedforward': start(
             'feedforward',

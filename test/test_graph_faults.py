@@ -87,7 +87,26 @@ def test_no_control_loop_node_reads_ground_truth_and_no_sample_leaves_the_window
     assert len(visible_ticks) < len(run.record.truth)  # it did go out of view
 
 
-def test_killing_feedforward_mid_run_leaves_plant_and_feedback_running(ros_env, tmp_path):
+FILTERED = {  # the feedback's filter models the feedforward's burns from its answers
+    'estimator': 'passage',
+    'estimator_noise_angle': 0.005,
+    'estimator_noise_rate': 0.05,
+    'feedback_filter': True,
+}
+
+
+@pytest.mark.parametrize('controllers', [{}, FILTERED], ids=['raw', 'filtered'])
+def test_killing_feedforward_mid_run_leaves_plant_and_feedback_running(
+    controllers, ros_env, tmp_path
+):
+    """
+    Kill the feedforward node at its first firing: the plant and the feedback go on.
+
+    With the filter the feedback waits, in lockstep, for the feedforward's answer the
+    plant waited for; given up as long after the sample as the plant gives up on it
+    (``feedforward_timeout`` = ``stale_timeout``), the feedback is not late itself.
+    """
+
     def kill_at_first_firing(processes, recorder):
         deadline = time.monotonic() + 60
         while not recorder.record.fired and time.monotonic() < deadline:
@@ -103,10 +122,14 @@ def test_killing_feedforward_mid_run_leaves_plant_and_feedback_running(ros_env, 
         duration=3.0,
         during=kill_at_first_firing,
         plant_extra={'stale_timeout': 1.0},
+        controller_extra=controllers,
+        feedback_extra={'feedforward_timeout': 1.0} if controllers else None,
     )
     assert run.summary.get('ticks') == 3000, run.logs['plant'][-2000:]
     assert {s['source'] for s in run.summary['stale']} == {'feedforward'}, run.summary['stale']
     assert "command source 'feedforward' is stale" in run.logs['plant']
+    if controllers:  # it waited for the dead node's answer, and said when it gave up
+        assert 'going on without it' in run.logs['feedback'], run.logs['feedback'][-2000:]
     assert run.returncodes['feedback'] == 0  # alive until the harness stopped it, then clean
     assert run.returncodes['plant'] == 0
     assert len(run.record.truth) == 3000
@@ -282,7 +305,9 @@ def test_interrupted_start_script_leaves_no_process_behind(sig, ros_env, tmp_pat
         lines
     )  # the script, its four nodes and the recorder
     script.send_signal(sig)
-    output = script.communicate(timeout=30)[0]
+    # A bound that catches a hang. Once, with the machine starved by other runs, the
+    # script was not done 30 s after SIGINT (cause not pinned down; 9 runs since: ~6 s).
+    output = script.communicate(timeout=90)[0]
     assert script.returncode in (130, 143)
     time.sleep(0.5)
     assert session_processes(script.pid) == [], output

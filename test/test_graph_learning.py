@@ -81,7 +81,14 @@ def start_graph(
     log_dir.mkdir(parents=True, exist_ok=True)
     uncertain = {f'uncertainty.{name}': value for name, value in (world or {}).items()}
     return {
-        'feedback': start('feedback', env, log_dir, params_file, use_sim_time=True),
+        'feedback': start(
+            'feedback',
+            env,
+            log_dir,
+            params_file,
+            use_sim_time=True,
+            feedforward_timeout=stale_timeout,
+        ),
         'feedforward': start('feedforward', env, log_dir, params_file, use_sim_time=True),
         'learner': start_learner(env, log_dir, learner, params_file),
         'plant': start(
@@ -407,6 +414,7 @@ def test_under_sensor_noise_with_the_passage_estimator_the_graph_session_equals_
     for node in ('feedback', 'feedforward', 'learner'):
         assert 'estimator passage' in result['logs'][node], result['logs'][node][-2000:]
         assert 'restarts on a bias of 5 sigma' in result['logs'][node]
+    assert 'no feedforward answer' not in result['logs']['feedback']  # every answer came
     assert 'feedback filtered' in result['logs']['learner']
     assert_graph_session_is_the_in_process_one(result, state, tmp_path, reference)
 

@@ -24,7 +24,9 @@ which the node learns from the feedforward node's answers on
 ``/pendulum/command/feedforward`` (:mod:`pendulum_ros.core.feedforward_view`). In
 lockstep (``use_sim_time``) it acts on a sample only once it holds the answer to the
 previous sample that the plant waited for (the view's rule), so it models the burn the
-reference models. With ``feedback_predict:=true`` (either estimator) it acts on the
+reference models; an owed answer not here ``feedforward_timeout`` s (wall) after that
+previous sample came (a dead feedforward node: give the plant's ``stale_timeout``, so
+that the two give up together) marks the trigger silent until it answers again. With ``feedback_predict:=true`` (either estimator) it acts on the
 sample carried from its stamp to the node's time (latency compensation: the model with
 the commands it held since and the burn in force).
 """
@@ -40,7 +42,11 @@ from trajectory_msgs.msg import JointTrajectory
 from .estimator_parameters import declare_estimator_parameters, describe_estimator
 from .lifecycle import run_node
 from .messages import make_command, read_answers_sample, read_await_policy, read_plan, SampleInput
-from .parameters import declare_physical_parameters, refuse_undeclared_parameters
+from .parameters import (
+    declare_physical_parameters,
+    float_descriptor,
+    refuse_undeclared_parameters,
+)
 from .participant import (
     declare_recorder_wait,
     finish_participant,
@@ -58,8 +64,7 @@ from ..core.topics import command_topic, JOINT_STATES_TOPIC
 
 SOURCE = 'feedback'
 FEEDFORWARD = 'feedforward'
-# s (wall): an owed feedforward answer not here by then marks the trigger silent (a
-# dead node); the plant's default stale timeout is the same.
+# s (wall): the default of feedforward_timeout, the plant's default stale_timeout.
 FEEDFORWARD_WAIT_S = 2.0
 MATCH_POLL_PERIOD = 0.02  # s (wall) between looks for the feedforward's command writer
 MATCH_WAIT_S = 5.0  # s (wall): no feedforward writer by then: a graph without one
@@ -75,7 +80,22 @@ class FeedbackNode(Node):
         self.settings = declare_estimator_parameters(self)
         self.estimator = None
         self.view = FeedforwardView(self.params)
-        self.previous = None  # (Measurement, tick ns it came at): the last sample acted on
+        # (Measurement, tick ns it came at, monotonic s it came at): the last sample acted on
+        self.previous = None
+        self.declare_parameter(
+            'feedforward_timeout',
+            FEEDFORWARD_WAIT_S,
+            float_descriptor(
+                "lockstep, filter or feedback_predict on: wall time the feedforward's answer to "
+                'a sample may take, from that sample on, before the filter goes on without it '
+                "(give the plant's stale_timeout)",
+                's',
+                0.05,
+                3600.0,
+                read_only=True,
+            ),
+        )
+        self.answer_timeout = self.get_parameter('feedforward_timeout').value
         self.lockstep = bool(self.get_parameter('use_sim_time').value)
         self.command_publisher = self.create_publisher(
             JointTrajectory, command_topic(SOURCE), COMMAND_QOS
@@ -123,8 +143,13 @@ class FeedbackNode(Node):
     def on_answer(self, message: JointTrajectory) -> None:
         """Take one answer of the feedforward node (its plan; the view keeps it)."""
         plan = read_plan(message)
-        if plan is not None:
-            self.view.receive(plan, read_answers_sample(message), read_await_policy(message))
+        if plan is None:
+            self.get_logger().warning(
+                f'dropped a malformed answer from {FEEDFORWARD}: points without one finite '
+                'effort each, or a bad stamp (its burn is not modelled)'
+            )
+            return
+        self.view.receive(plan, read_answers_sample(message), read_await_policy(message))
 
     def take_answers(self) -> None:
         """Take every feedforward answer queued (the fast path does not serve them)."""
@@ -140,16 +165,21 @@ class FeedbackNode(Node):
         self.take_answers()
         if self.previous is None:
             return None
-        previous, delivered_ns = self.previous
+        previous, delivered_ns, came_at = self.previous
         if self.lockstep:
-            start = time.monotonic()
+            # From when the previous sample came: the plant began waiting for the answer
+            # about then, so a dead feedforward is given up by both at about one time.
+            deadline = came_at + self.answer_timeout
             while not self.view.knows(previous, delivered_ns):
-                left = FEEDFORWARD_WAIT_S - (time.monotonic() - start)
+                left = deadline - time.monotonic()
                 if left <= 0.0:
+                    self.take_answers()  # a last look: a starved process may have it queued
+                    if self.view.knows(previous, delivered_ns):
+                        break
                     self.view.silent = True
                     self.get_logger().error(
                         f'no feedforward answer to the sample at {previous.t_ns} ns within '
-                        f'{FEEDFORWARD_WAIT_S:g} s (wall): going on without it'
+                        f'{self.answer_timeout:g} s (wall): going on without it'
                     )
                     break
                 self.answer_wait.wait(int(left * 1e9) + 1)
@@ -159,12 +189,13 @@ class FeedbackNode(Node):
     def on_sample(self, sample: Measurement, delivered_ns: int | None) -> None:
         """Answer the sample with the feedback torque (zero outside the region)."""
         theta, omega = sample.theta, sample.omega
+        came_at = time.monotonic()
         if self.estimator is not None:
             # Lockstep: the clock lags the tick; a late sample says the tick it came at.
             arrived_ns = sample.t_ns if delivered_ns is None else delivered_ns
             now_ns = max(node_now_ns(self), arrived_ns)
             self.estimator.update(sample, self.burn_in_force(), now_ns)
-            self.previous = (sample, arrived_ns)
+            self.previous = (sample, arrived_ns, came_at)
             theta, omega = self.estimator.feedback_state(sample)
         torque = self.controller.command(theta, omega)
         self.command_publisher.publish(make_command(sample.t_ns, torque))
