@@ -244,10 +244,15 @@ if [ -n "$recorder" ]; then  # it takes what DDS still holds, then writes summar
     echo "start: the recording is incomplete (the recorder ended during the run): exit 3" >&2
     status=3
   elif [ "$status" -eq 0 ]; then  # a finished file can still lack messages: count them
-    published="$(grep -m 1 '^PLANT_SUMMARY' "$logs/plant.log" | sed 's/^PLANT_SUMMARY //')"
+    published="$(grep -m 1 '^PLANT_SUMMARY' "$logs/plant.log" | sed 's/^PLANT_SUMMARY //')" || true
     checked=0
-    "$bin/pendulum-ros" inspect "$run_dir" --plant-summary "$published" \
-        >"$logs/inspect.txt" 2>"$logs/inspect.err" || checked=$?
+    if [ -z "$published" ]; then
+      echo "the plant printed no summary to count them against" >"$logs/inspect.err"
+      checked=2
+    else
+      "$bin/pendulum-ros" inspect "$run_dir" --plant-summary "$published" \
+          >"$logs/inspect.txt" 2>"$logs/inspect.err" || checked=$?
+    fi
     if [ "$checked" -eq 3 ]; then
       echo "start: the recording is incomplete: $(sed 's/^pendulum-ros inspect: error: //' "$logs/inspect.err"): exit 3" >&2
       status=3

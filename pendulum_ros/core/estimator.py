@@ -274,9 +274,11 @@ class PassageEstimator:
 
         The estimate is the state at the sample's stamp.
 
-        ``burn`` is the feedforward firing in force since the previous sample
-        (a :class:`~pendulum_ros.core.controller.Firing`, None: none); its burn
-        is part of the torque the model holds across the gap.
+        ``burn`` is the feedforward burn in force since the previous sample
+        (a :class:`~pendulum_ros.core.controller.Firing`, or the feedback node's
+        :class:`~pendulum_ros.core.feedforward_view.Burn` with the same
+        ``burn_start_ns``, ``burn_end_ns`` and ``torque``; None: none); its burn is
+        part of the torque the model holds across the gap.
         """
         s, p = self.settings, self.params
         history = self.history

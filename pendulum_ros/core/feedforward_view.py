@@ -39,7 +39,7 @@ order), by these rules:
   owed says "0 N m, no switch" (the trigger fires only where the plant waits for it),
   so the plan in force is the last one, which holds nothing by then.
 
-The firing events on ``/pendulum/events`` cannot serve: DDS does not order them with
+The firing events on ``/pendulum/feedforward/events`` cannot serve: DDS does not order them with
 the samples, and no event does not say "no firing". A trigger that stays silent past
 the node's wall-clock bound is :attr:`FeedforwardView.silent` (not waited for) until
 it answers again, as the plant declares a source stale.

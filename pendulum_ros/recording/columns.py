@@ -20,7 +20,7 @@ on a 10-minute run (2 M messages) that would dominate ``inspect`` and ``plot``
 (``load_run`` 47 s that way, 9 s with this module; ``bench/bench_recorder.py
 --reference``). The messages of this
 graph have a fixed layout per topic (a JointState with one joint, a
-JointTrajectory with one or two points), so their fields sit at the same byte
+JointTrajectory with one to three points), so their fields sit at the same byte
 offsets in every message. This module
 
 1. walks *one* message with the schema's field plan (:func:`field_plans`),

@@ -125,7 +125,7 @@ class LearnerConfig:
     @classmethod
     def for_true_plant(cls, **changes) -> 'LearnerConfig':
         """
-        Return the configuration for a plant that is not the model (and a noisy sensor).
+        Return the configuration for a plant that is not the model.
 
         Catches judged by settling, the model's "cannot return" not trusted for the
         deadline, a blind recovery after a dead-reckoned one, braking with a reserve
