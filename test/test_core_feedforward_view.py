@@ -31,7 +31,12 @@ import math
 
 from pendulum_ros.core.controller import FeedforwardTrigger, Firing
 from pendulum_ros.core.estimator import EstimatorSettings, PassageEstimator
-from pendulum_ros.core.feedforward_view import FeedforwardPlan, FeedforwardView, plan_of
+from pendulum_ros.core.feedforward_view import (
+    declares_near_edge_only,
+    FeedforwardPlan,
+    FeedforwardView,
+    plan_of,
+)
 from pendulum_ros.core.learning import LearnerConfig
 from pendulum_ros.core.learning import session
 from pendulum_ros.core.lockstep import SYNC_EVERY
@@ -204,3 +209,25 @@ def test_over_a_noisy_learning_session_the_follower_gives_the_feedback_the_refer
     assert result.learner.summary()['complete']
     (trigger,) = made
     assert trigger.samples > 5000 and trigger.carried_burns > 0
+
+
+@pytest.mark.parametrize(
+    'settings',
+    [
+        None,
+        EstimatorSettings(),
+        EstimatorSettings(feedback_predict=True),
+        EstimatorSettings(estimator='passage'),
+        EstimatorSettings(estimator='passage', noise_angle=0.01, noise_rate=0.1),
+        EstimatorSettings(estimator='passage', noise_rate=0.1, feedback_predict=True),
+    ],
+    ids=['default', 'last_sample', 'predict', 'noiseless passage', 'passage', 'rate only'],
+)
+def test_the_follower_expects_the_waiting_rule_the_trigger_declares(settings):
+    # What the trigger's estimator makes of the settings (None or an estimate that is the
+    # sample: it fires only on the raw sample's edge), against the follower's expectation.
+    estimator = FeedforwardTrigger(PARAMS, ProtocolTable(()), settings).estimator
+    assert declares_near_edge_only(settings) == (estimator is None or estimator.exact)
+    assert FeedforwardView(PARAMS, declares_near_edge_only(settings)).near_edge_only == (
+        estimator is None or estimator.exact
+    )

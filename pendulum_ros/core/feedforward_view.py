@@ -109,12 +109,34 @@ def plan_of(trigger, t_ns: int) -> FeedforwardPlan:
     )
 
 
+def declares_near_edge_only(settings) -> bool:
+    """
+    Tell whether a trigger on these estimator settings answers only near the edge.
+
+    Its declared waiting rule (:mod:`~pendulum_ros.core.lockstep`): so under the
+    paper's rule and any estimator believing a noiseless sensor (the estimate is the
+    sample); the passage estimator on noise may fire away from the raw sample's edge
+    and answers every sample. ``settings``: an
+    :class:`~pendulum_ros.core.estimator.EstimatorSettings`, None for the default.
+    """
+    if settings is None or not settings.passage:
+        return True
+    return settings.noise_angle == settings.noise_rate == 0.0
+
+
 class FeedforwardView:
     """What a follower (the feedback node) holds of the trigger's answers (module docstring)."""
 
-    def __init__(self, params: PendulumParams):
+    def __init__(self, params: PendulumParams, near_edge_only: bool = False):
+        """
+        Start with nothing heard; ``near_edge_only``: the rule expected before any answer.
+
+        The follower knows it from the settings both share (:func:`declares_near_edge_only`),
+        so a trigger's first answer it missed (sent before the two were matched) leaves it
+        no sample it would wait for in vain; every answer then says the rule itself.
+        """
         self.params = params
-        self.near_edge_only = False  # the trigger's declared waiting rule (its latest answer)
+        self.near_edge_only = near_edge_only  # the trigger's waiting rule (its latest answer)
         self.answers: dict[int, FeedforwardPlan] = {}  # sample stamp ns -> its answer's plan
         self.silent = False  # the trigger did not answer within the follower's bound
 

@@ -58,7 +58,7 @@ from .rclpy_adapter import SubscriptionWaitSet, take
 from .timers import node_now_ns
 from ..core.estimator import PassageEstimator
 from ..core.feedback import FeedbackController
-from ..core.feedforward_view import FeedforwardView
+from ..core.feedforward_view import declares_near_edge_only, FeedforwardView
 from ..core.sensing import Measurement
 from ..core.topics import command_topic, JOINT_STATES_TOPIC
 
@@ -79,7 +79,8 @@ class FeedbackNode(Node):
         self.controller = FeedbackController(self.params)
         self.settings = declare_estimator_parameters(self)
         self.estimator = None
-        self.view = FeedforwardView(self.params)
+        # The feedforward node's waiting rule, from the estimator settings both are given.
+        self.view = FeedforwardView(self.params, declares_near_edge_only(self.settings))
         # (Measurement, tick ns it came at, monotonic s it came at): the last sample acted on
         self.previous = None
         self.declare_parameter(

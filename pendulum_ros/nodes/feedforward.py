@@ -52,7 +52,7 @@ from .qos import COMMAND_QOS, EVENTS_QOS, TABLE_QOS
 from .timers import DeadlineTimers, node_now_ns
 from ..core.controller import FeedforwardTrigger
 from ..core.errors import TableError
-from ..core.feedforward_view import plan_of
+from ..core.feedforward_view import declares_near_edge_only, plan_of
 from ..core.lockstep import near_edge_answer_owed
 from ..core.protocols import load_table, ProtocolTable, table_from_dict
 from ..core.sensing import Measurement
@@ -78,7 +78,7 @@ class FeedforwardNode(Node):
         self.settings = declare_estimator_parameters(self)
         self.trigger = FeedforwardTrigger(self.params, load_table(table_file), self.settings)
         # The passage estimator may fire away from the raw sample's edge: answer every sample.
-        self.near_edge_only = self.trigger.estimator is None or self.trigger.estimator.exact
+        self.near_edge_only = declares_near_edge_only(self.settings)
         self.burn_timers = DeadlineTimers(self)
         # The last answer carried a non-zero torque or a switch (the ready one: no).
         self.last_answer_held = False
