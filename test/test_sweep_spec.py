@@ -250,15 +250,30 @@ def test_a_learning_cell_with_true_plant_learns_as_for_true_plant_does(tmp_path)
 
     world = {'friction': 0.02, 'v_min': 0.8, 'v_max': 1.2, 'max_sim_time': 1800.0}
     tasks = spec_tasks(
-        {'kind': 'learning', 'settings': world, 'axes': {'true_plant': [False, True]}},
+        {
+            'kind': 'learning',
+            'settings': world,
+            'axes': {'true_plant': [False, True], 'noisy_sensor': [False, True]},
+        },
         tmp_path,
     )
-    trials = [run_cell(task)['figures']['trials'] for task in tasks]
-    direct = run_learning_session(
-        PendulumParams(),
-        LearnerConfig.for_true_plant(seed=0, v_min=0.8, v_max=1.2),
-        max_sim_time=1800.0,
-        uncertainty=Uncertainty(seed=0, friction=0.02),
-    )
-    assert trials[1] == direct.summary()['trials'], trials
-    assert trials[0] != trials[1], trials  # the nominal rules learn this plant otherwise
+    trials = {
+        (task['values']['true_plant'], task['values']['noisy_sensor']): run_cell(task)[
+            'figures'
+        ]['trials']
+        for task in tasks
+    }
+
+    def direct(make):
+        config = make(seed=0, v_min=0.8, v_max=1.2)
+        run = run_learning_session(
+            PendulumParams(), config, max_sim_time=1800.0,
+            uncertainty=Uncertainty(seed=0, friction=0.02),
+        )  # fmt: skip
+        return run.summary()['trials']
+
+    assert trials[True, False] == direct(LearnerConfig.for_true_plant), trials
+    assert trials[False, False] != trials[True, False], trials  # the nominal rules differ
+    # noisy_sensor wins over true_plant: for_noisy_sensor (no floor search here) either way
+    assert trials[False, True] == trials[True, True] == direct(LearnerConfig.for_noisy_sensor)
+    assert trials[True, True] != trials[True, False], trials

@@ -202,9 +202,14 @@ def learner_config(values: dict) -> LearnerConfig:
     """
     Return the cell's LearnerConfig (refused by it in one line if out of range).
 
-    ``true_plant``: ``LearnerConfig.for_true_plant`` with the cell's fields on top.
+    ``true_plant``: ``LearnerConfig.for_true_plant`` with the cell's fields on top;
+    ``noisy_sensor``: ``LearnerConfig.for_noisy_sensor`` (the learner node's parameters).
     """
-    make = LearnerConfig.for_true_plant if values.get('true_plant') else LearnerConfig
+    make = LearnerConfig
+    if values.get('noisy_sensor'):
+        make = LearnerConfig.for_noisy_sensor
+    elif values.get('true_plant'):
+        make = LearnerConfig.for_true_plant
     return make(**{k: values[k] for k in LEARNER_FIELDS if values.get(k) is not None})
 
 
@@ -239,6 +244,7 @@ LEARNING = Kind(
     {
         **{name: learner_field(name) for name in LEARNER_FIELDS if name != 'seed'},
         'true_plant': Field(flag, False, 'learn as for a plant that is not the model'),
+        'noisy_sensor': Field(flag, False, 'true_plant through a noisy sensor (wider margins)'),
         **WORLD,
         **ESTIMATOR,
         'seed': SEED,
