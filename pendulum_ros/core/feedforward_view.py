@@ -109,6 +109,13 @@ def plan_of(trigger, t_ns: int) -> FeedforwardPlan:
     )
 
 
+def feedback_follows(settings) -> bool:
+    """Tell whether a feedback node on these estimator settings follows the trigger's answers."""
+    return settings is not None and (
+        (settings.passage and settings.feedback_filter) or settings.feedback_predict
+    )
+
+
 def declares_near_edge_only(settings) -> bool:
     """
     Tell whether a trigger on these estimator settings answers only near the edge.

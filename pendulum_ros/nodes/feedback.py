@@ -26,16 +26,17 @@ lockstep (``use_sim_time``) it acts on a sample only once it holds the answer to
 previous sample that the plant waited for (the view's rule), so it models the burn the
 reference models; an owed answer not here ``feedforward_timeout`` s (wall) after that
 previous sample came (a dead feedforward node: give the plant's ``stale_timeout``, so
-that the two give up together) marks the trigger silent until it answers again. With ``feedback_predict:=true`` (either estimator) it acts on the
-sample carried from its stamp to the node's time (latency compensation: the model with
-the commands it held since and the burn in force).
+that the two give up together) marks the trigger silent until it answers again. With
+``feedback_predict:=true`` (either estimator) it acts on the sample carried from its
+stamp to the node's time (latency compensation: the model with the commands it held
+since and the burn in force). It reports ready once the feedforward's writer is
+matched (:mod:`.startup_wait`).
 """
 
 from __future__ import annotations
 
 import time
 
-from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from trajectory_msgs.msg import JointTrajectory
 
@@ -55,10 +56,11 @@ from .participant import (
 )
 from .qos import COMMAND_QOS
 from .rclpy_adapter import SubscriptionWaitSet, take
+from .startup_wait import WAIT_S, when_seen
 from .timers import node_now_ns
 from ..core.estimator import PassageEstimator
 from ..core.feedback import FeedbackController
-from ..core.feedforward_view import declares_near_edge_only, FeedforwardView
+from ..core.feedforward_view import declares_near_edge_only, feedback_follows, FeedforwardView
 from ..core.sensing import Measurement
 from ..core.topics import command_topic, JOINT_STATES_TOPIC
 
@@ -66,8 +68,6 @@ SOURCE = 'feedback'
 FEEDFORWARD = 'feedforward'
 # s (wall): the default of feedforward_timeout, the plant's default stale_timeout.
 FEEDFORWARD_WAIT_S = 2.0
-MATCH_POLL_PERIOD = 0.02  # s (wall) between looks for the feedforward's command writer
-MATCH_WAIT_S = 5.0  # s (wall): no feedforward writer by then: a graph without one
 
 
 class FeedbackNode(Node):
@@ -104,9 +104,7 @@ class FeedbackNode(Node):
         self.samples = SampleInput(self, self.on_sample, with_delivery=True)
         self.ready = None
         declare_recorder_wait(self)  # read by the ready announcer, which may start later
-        if (self.settings.passage and self.settings.feedback_filter) or (
-            self.settings.feedback_predict
-        ):
+        if feedback_follows(self.settings):
             self.estimator = PassageEstimator(self.params, self.settings)
             self.answers = self.create_subscription(
                 JointTrajectory, command_topic(FEEDFORWARD), self.on_answer, COMMAND_QOS
@@ -114,10 +112,7 @@ class FeedbackNode(Node):
             self.answer_wait = SubscriptionWaitSet(self.context, [self.answers])
         if self.estimator is not None and self.lockstep:
             # Ready only once the trigger's answers can reach us: the first one owed counts.
-            self.match_deadline = time.monotonic() + MATCH_WAIT_S
-            self.match_timer = self.create_timer(
-                MATCH_POLL_PERIOD, self.poll_match, clock=Clock(clock_type=ClockType.STEADY_TIME)
-            )
+            when_seen(self, lambda: self.answers.get_publisher_count() >= 1, self.on_matched)
         else:
             self.ready = ReadyAnnouncer(self, self.command_publisher)
         refuse_undeclared_parameters(self)
@@ -128,18 +123,15 @@ class FeedbackNode(Node):
             f'; {describe_estimator(self.settings)}'
         )
 
-    def poll_match(self) -> None:
-        """Start the ready announcer once the feedforward's writer is matched (or never is)."""
-        matched = self.answers.get_publisher_count() >= 1
-        if matched or time.monotonic() >= self.match_deadline:
-            self.destroy_timer(self.match_timer)
-            if not matched:  # not waited for until it speaks (core.feedforward_view)
-                self.view.silent = True
-                self.get_logger().warning(
-                    f'no writer of {command_topic(FEEDFORWARD)} within {MATCH_WAIT_S:g} s: '
-                    'the filter models no burn until the feedforward node answers'
-                )
-            self.ready = ReadyAnnouncer(self, self.command_publisher)
+    def on_matched(self, matched: bool) -> None:
+        """Start the ready announcer: the feedforward's writer is matched, or never was."""
+        if not matched:  # not waited for until it speaks (core.feedforward_view)
+            self.view.silent = True
+            self.get_logger().warning(
+                f'no writer of {command_topic(FEEDFORWARD)} within {WAIT_S:g} s: '
+                'the filter models no burn until the feedforward node answers'
+            )
+        self.ready = ReadyAnnouncer(self, self.command_publisher)
 
     def on_answer(self, message: JointTrajectory) -> None:
         """Take one answer of the feedforward node (its plan; the view keeps it)."""

@@ -22,15 +22,18 @@ the deadline is exact whatever the lag of the node's clock (in lockstep the cloc
 may still be a tick behind the sample). A timer callback answers with the
 trigger's torque at its time and its switches to come (every answer carries the whole
 plan; an answer to a sample is tagged as one: the feedback node's filter learns the burn
-from them, ``core.feedforward_view``). The table comes from
-``table_file`` (parameter, re-settable) and from ``/pendulum/protocol_table``
-(std_msgs/String, YAML); a bad table is refused with a logged reason, the old kept.
+from them, ``core.feedforward_view``). The table comes from ``table_file`` (parameter,
+re-settable) and ``/pendulum/protocol_table`` (String, YAML); a bad one is refused, the old kept.
 With ``estimator:=passage`` (``nodes/estimator_parameters.py``) the trigger decides on
 the passage estimate and the node answers every sample; a firing decided after its
-burn was due is logged with how late, and its event carries ``burn_late_ns``.
+burn was due is logged with how late, and its event carries ``burn_late_ns``. When the
+feedback node follows its answers it reports ready only with that reader matched too
+(:mod:`.startup_wait`).
 """
 
 from __future__ import annotations
+
+from functools import partial
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.node import Node
@@ -47,12 +50,14 @@ from .parameters import (
     refuse_undeclared_parameters,
     string_descriptor,
 )
-from .participant import finish_participant, ReadyAnnouncer, spin_with_sample_fast_path
+from .participant import declare_recorder_wait, finish_participant, ReadyAnnouncer
+from .participant import spin_with_sample_fast_path
 from .qos import COMMAND_QOS, EVENTS_QOS, TABLE_QOS
+from .startup_wait import has_reader, WAIT_S, when_seen
 from .timers import DeadlineTimers, node_now_ns
 from ..core.controller import FeedforwardTrigger
 from ..core.errors import TableError
-from ..core.feedforward_view import declares_near_edge_only, plan_of
+from ..core.feedforward_view import declares_near_edge_only, feedback_follows, plan_of
 from ..core.lockstep import near_edge_answer_owed
 from ..core.protocols import load_table, ProtocolTable, table_from_dict
 from ..core.sensing import Measurement
@@ -61,6 +66,7 @@ from ..core.yaml_files import load_yaml_text
 from ..paths import default_table_file
 
 SOURCE = 'feedforward'
+FOLLOWER = 'feedback'  # the node whose filter follows the answers (feedback_follows)
 
 
 class FeedforwardNode(Node):
@@ -89,15 +95,28 @@ class FeedforwardNode(Node):
         add_validator(self, {'table_file': self.on_table_file})
         self.samples = SampleInput(self, self.on_sample, with_delivery=True)
         self.create_subscription(String, TABLE_TOPIC, self.on_table_message, TABLE_QOS)
-        # Its first answer already declares the near-edge rule: a plant that took a plain
-        # "ready" from it would wait for it on every sample, which it no longer answers.
-        self.ready = ReadyAnnouncer(
-            self, self.command_publisher, [self.event_publisher], self.answer
-        )
+        self.ready = None
+        declare_recorder_wait(self)  # read by the ready announcer, which may start later
+        if feedback_follows(self.settings):  # its answers must reach the feedback node too
+            seen = partial(has_reader, self, command_topic(SOURCE), FOLLOWER)
+            when_seen(self, seen, self.announce)
+        else:
+            self.announce(True)
         refuse_undeclared_parameters(self)
         self.get_logger().info(
             f'protocol table {table_file}: {self.describe_table(self.trigger.table)}; '
             f'{describe_estimator(self.settings)}'
+        )
+
+    def announce(self, seen: bool) -> None:
+        """Start the ready announcer (it waits for every reader seen to be matched)."""
+        if not seen:
+            message = f'no {FOLLOWER} node on {command_topic(SOURCE)} within {WAIT_S:g} s'
+            self.get_logger().warning(message + ': reporting ready without it')
+        # Its first answer already declares the near-edge rule: a plant that took a plain
+        # "ready" from it would wait for it on every sample, which it no longer answers.
+        self.ready = ReadyAnnouncer(
+            self, self.command_publisher, [self.event_publisher], self.answer
         )
 
     # --- tables ---------------------------------------------------------------------
@@ -212,7 +231,7 @@ class FeedforwardNode(Node):
         The burn's timers fire on /clock, which only the executor serves (out of view,
         where no samples come anyway).
         """
-        return not self.ready.done or self.burn_timers.pending
+        return self.ready is None or not self.ready.done or self.burn_timers.pending
 
 
 def spin_feedforward(node: FeedforwardNode) -> None:
