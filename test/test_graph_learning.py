@@ -370,6 +370,17 @@ def assert_graph_session_is_the_in_process_one(
 
 
 # A world the in-process session learns 2.4-2.8 rad/s on in 6 trials, about 40 s (sim).
+def run_estimated_graph(env, log_dir: Path, learner: dict, world: dict, estimator: dict):
+    """Run a learning graph on ``world``, one ``/**`` file of ``estimator`` for the three."""
+    params_file = log_dir / 'estimator.yaml'
+    params_file.write_text(yaml.safe_dump({'/**': {'ros__parameters': estimator}}))
+    state = log_dir / 'learner.json'
+    processes = start_graph(
+        env, log_dir, {**learner, 'state_file': str(state)}, world=world, params_file=params_file
+    )
+    return finish_graph(processes, log_dir), state
+
+
 NOISY_WORLD = {'seed': 1, 'sensor_noise_angle': 0.01, 'sensor_noise_rate': 0.1}
 
 
@@ -400,17 +411,7 @@ def test_under_sensor_noise_with_the_passage_estimator_the_graph_session_equals_
     reference = run_learning_session(
         PARAMS, config, max_sim_time=600.0, uncertainty=world, settings=settings
     )
-    params_file = tmp_path / 'estimator.yaml'
-    params_file.write_text(yaml.safe_dump({'/**': {'ros__parameters': estimator}}))
-    state = tmp_path / 'learner.json'
-    processes = start_graph(
-        ros_env,
-        tmp_path,
-        {**learner, 'state_file': str(state)},
-        world=NOISY_WORLD,
-        params_file=params_file,
-    )
-    result = finish_graph(processes, tmp_path)
+    result, state = run_estimated_graph(ros_env, tmp_path, learner, NOISY_WORLD, estimator)
     for node in ('feedback', 'feedforward', 'learner'):
         assert 'estimator passage' in result['logs'][node], result['logs'][node][-2000:]
         assert 'restarts on a bias of 5 sigma' in result['logs'][node]
@@ -432,20 +433,9 @@ def test_under_sensor_latency_the_graph_session_equals_in_process(ros_env, tmp_p
     ``header.frame_id``). The feedback acts on the sample carried to that tick
     (``feedback_predict``, one ``/**`` file for the three), as on the true plant.
     """
-    params_file = tmp_path / 'estimator.yaml'
-    params_file.write_text(
-        yaml.safe_dump({'/**': {'ros__parameters': {'feedback_predict': True}}})
-    )
-    state = tmp_path / 'learner.json'
     learner = {'v_min': 2.8, 'v_max': 3.2, 'seed': 2, 'true_plant': True}
-    processes = start_graph(
-        ros_env,
-        tmp_path,
-        {**learner, 'state_file': str(state)},
-        world=LATE_WORLD,
-        params_file=params_file,
-    )
-    result = finish_graph(processes, tmp_path)
+    estimator = {'feedback_predict': True}
+    result, state = run_estimated_graph(ros_env, tmp_path, learner, LATE_WORLD, estimator)
     for node in ('feedback', 'learner'):
         assert 'feedback carried to now' in result['logs'][node], result['logs'][node][-2000:]
     config = LearnerConfig.for_true_plant(v_min=2.8, v_max=3.2, seed=2)
