@@ -295,6 +295,10 @@ def test_interrupted_start_script_leaves_no_process_behind(sig, ros_env, tmp_pat
         stderr=subprocess.STDOUT,
         text=True,
         start_new_session=True,
+        # As from a terminal: a suite started from a background job (POSIX: a non-
+        # interactive shell's asynchronous commands ignore SIGINT) passes SIGINT on
+        # ignored, and bash cannot trap a signal that was ignored when it started.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     lines = []
     for line in script.stdout:  # until the run is under way
@@ -305,9 +309,7 @@ def test_interrupted_start_script_leaves_no_process_behind(sig, ros_env, tmp_pat
         lines
     )  # the script, its four nodes and the recorder
     script.send_signal(sig)
-    # A bound that catches a hang. Once, with the machine starved by other runs, the
-    # script was not done 30 s after SIGINT (cause not pinned down; 9 runs since: ~6 s).
-    output = script.communicate(timeout=90)[0]
+    output = script.communicate(timeout=30)[0]
     assert script.returncode in (130, 143)
     time.sleep(0.5)
     assert session_processes(script.pid) == [], output
