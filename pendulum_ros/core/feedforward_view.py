@@ -49,7 +49,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .lockstep import is_sync_sample, may_leave_window
+from .lockstep import near_edge_sample
 from .params import PendulumParams
 from .sensing import Measurement
 
@@ -171,10 +171,8 @@ class FeedforwardView:
         if not self.near_edge_only:
             return True
         held = self.plan_before(sample.t_ns)
-        return (
-            (held is not None and held.holds_at(delivered_ns))
-            or is_sync_sample(sample.t_ns, self.params.control_period_ns)
-            or may_leave_window(sample.theta, sample.omega, self.params)
+        return (held is not None and held.holds_at(delivered_ns)) or near_edge_sample(
+            sample.theta, sample.omega, sample.t_ns, self.params
         )
 
     def knows(self, sample: Measurement, delivered_ns: int) -> bool:

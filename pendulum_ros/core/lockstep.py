@@ -139,6 +139,18 @@ def is_sync_sample(t_ns: int, dt_ns: int) -> bool:
     return (t_ns // dt_ns) % SYNC_EVERY == 0
 
 
+def near_edge_sample(theta: float, omega: float, t_ns: int, params: PendulumParams) -> bool:
+    """
+    Tell whether a near-edge-only source is awaited on a sample whatever it holds.
+
+    A sync sample (:func:`is_sync_sample`), or one from which the pendulum may leave
+    the window within one step (:func:`may_leave_window`).
+    """
+    return is_sync_sample(t_ns, params.control_period_ns) or may_leave_window(
+        theta, omega, params
+    )
+
+
 def near_edge_answer_owed(
     theta: float, omega: float, t_ns: int, params: PendulumParams, holds: bool, held: bool
 ) -> bool:
@@ -149,12 +161,7 @@ def near_edge_answer_owed(
     previous answer did. True on every sample the plant may wait on it (see the module
     docstring), so a source that answers exactly these never leaves the plant waiting.
     """
-    return (
-        holds
-        or held
-        or is_sync_sample(t_ns, params.control_period_ns)
-        or may_leave_window(theta, omega, params)
-    )
+    return holds or held or near_edge_sample(theta, omega, t_ns, params)
 
 
 def tick_at_or_after(t_ns: int, dt_ns: int) -> int:
@@ -252,9 +259,7 @@ class CommandBook:
                 continue
             if state.near_edge_only and not state.holds_action():
                 if near_edge is None:
-                    near_edge = is_sync_sample(t_ns, self.dt_ns) or may_leave_window(
-                        theta, omega, self.params
-                    )
+                    near_edge = near_edge_sample(theta, omega, t_ns, self.params)
                 if not near_edge:
                     continue
             awaited.append(name)

@@ -264,9 +264,11 @@ def run_passage_trials(
                         e_theta % (2.0 * math.pi) - math.pi,
                         ec[E_NOISE_ANGLE], ec[E_NOISE_RATE], ec[E_NOISE_GROWTH],
                     )
-                    score_angle, score_rate = innovation_scores(
-                        e_theta, e_omega, p00, p11, z_theta, z_omega, r_theta, r_omega
-                    )
+                    score_angle, score_rate = 0.0, 0.0
+                    if bias_limit > 0.0:  # on the prediction, before the update
+                        score_angle, score_rate = innovation_scores(
+                            e_theta, e_omega, p00, p11, z_theta, z_omega, r_theta, r_omega
+                        )
                     e_theta, e_omega, p00, p01, p11 = kalman_update(
                         e_theta, e_omega, p00, p01, p11, z_theta, z_omega, r_theta, r_omega,
                         ec[E_GATE],

@@ -165,25 +165,25 @@ class FeedbackNode(Node):
             deadline = came_at + self.answer_timeout
             while not self.view.knows(previous, delivered_ns):
                 left = deadline - time.monotonic()
-                if left <= 0.0:
-                    self.take_answers()  # a last look: a starved process may have it queued
-                    if self.view.knows(previous, delivered_ns):
-                        break
+                if left > 0.0:
+                    self.answer_wait.wait(int(left * 1e9) + 1)
+                    self.take_answers()
+                    continue
+                self.take_answers()  # a last look: a starved process may have it queued
+                if not self.view.knows(previous, delivered_ns):
                     self.view.silent = True
                     self.get_logger().error(
                         f'no feedforward answer to the sample at {previous.t_ns} ns within '
                         f'{self.answer_timeout:g} s (wall): going on without it'
                     )
-                    break
-                self.answer_wait.wait(int(left * 1e9) + 1)
-                self.take_answers()
+                break
         return self.view.burn_since(previous)
 
     def on_sample(self, sample: Measurement, delivered_ns: int | None) -> None:
         """Answer the sample with the feedback torque (zero outside the region)."""
         theta, omega = sample.theta, sample.omega
-        came_at = time.monotonic()
         if self.estimator is not None:
+            came_at = time.monotonic()
             # Lockstep: the clock lags the tick; a late sample says the tick it came at.
             arrived_ns = sample.t_ns if delivered_ns is None else delivered_ns
             now_ns = max(node_now_ns(self), arrived_ns)
